@@ -1,0 +1,8 @@
+//! Contact detection and contact storage: a multi-level cell grid feeds Verlet neighbour
+//! lists with a skin; contact history is carried across rebuilds by pair identity.
+
+pub mod grid;
+pub mod neighbours;
+pub mod pairs;
+
+pub use pairs::{PairHistory, PairList, PairOut, WallContacts, NO_BOND};

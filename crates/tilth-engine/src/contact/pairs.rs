@@ -1,0 +1,89 @@
+//! Storage of sphere–sphere pairs and sphere–wall contacts (structure of arrays).
+
+use crate::law::linear::LinearState;
+use glam::DVec3;
+
+/// `PairList::bond` value of a pair with no bond.
+pub const NO_BOND: u32 = u32::MAX;
+
+/// History a contact carries from step to step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairHistory {
+    pub linear: LinearState,
+    /// Contact normal of the previous step (for carrying the shear force).
+    pub normal_prev: DVec3,
+    /// Active in the previous step (for the activation correction).
+    pub active: bool,
+}
+
+/// What a contact contributes this step: force on end 2 and the torques on both ends.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairOut {
+    pub force2: DVec3,
+    pub torque1: DVec3,
+    pub torque2: DVec3,
+}
+
+/// Sphere–sphere neighbour pairs; end 1 is the sphere with the lower stable id.
+#[derive(Clone, Debug, Default)]
+pub struct PairList {
+    pub end1: Vec<u32>,
+    pub end2: Vec<u32>,
+    /// Model index of the material pair (chosen once, when the pair is made).
+    pub model: Vec<u16>,
+    /// Index into the bond list or `NO_BOND`.
+    pub bond: Vec<u32>,
+    pub history: Vec<PairHistory>,
+    pub out: Vec<PairOut>,
+}
+
+impl PairList {
+    pub fn len(&self) -> usize {
+        self.end1.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.end1.is_empty()
+    }
+
+    pub(crate) fn clear(&mut self) {
+        self.end1.clear();
+        self.end2.clear();
+        self.model.clear();
+        self.bond.clear();
+        self.history.clear();
+        self.out.clear();
+    }
+}
+
+/// Sphere–wall contacts, grouped by sphere slot (`start[s]..start[s+1]`).
+#[derive(Clone, Debug, Default)]
+pub struct WallContacts {
+    pub sphere: Vec<u32>,
+    pub wall: Vec<u16>,
+    pub model: Vec<u16>,
+    pub history: Vec<PairHistory>,
+    /// `force2` is the force on the wall; `torque1` the torque on the sphere; `torque2`
+    /// holds the contact point (for the wall's moment).
+    pub out: Vec<PairOut>,
+    pub start: Vec<u32>,
+}
+
+impl WallContacts {
+    pub fn len(&self) -> usize {
+        self.sphere.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.sphere.is_empty()
+    }
+
+    pub(crate) fn clear(&mut self) {
+        self.sphere.clear();
+        self.wall.clear();
+        self.model.clear();
+        self.history.clear();
+        self.out.clear();
+        self.start.clear();
+    }
+}

@@ -1,0 +1,188 @@
+//! Per-step contact evaluation: geometry and relative motion at each contact (PHYSICS.md
+//! §0.3), handed to the laws in `law/`. Each contact writes only its own output slot, so
+//! the loops run in parallel without races; bodies gather in `integrate.rs`.
+
+use crate::bonds::BondStatus;
+use crate::contact::{PairHistory, PairOut, NO_BOND};
+use crate::law::linear::{self, Increments};
+use crate::law::{carry_with_plane, parallel_bond};
+use crate::world::World;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Two-body contact geometry at the current positions.
+#[derive(Clone, Copy)]
+struct Geometry {
+    normal: DVec3,
+    gap: f64,
+    point: DVec3,
+}
+
+#[inline]
+fn sphere_geometry(xa: DVec3, ra: f64, xb: DVec3, rb: f64) -> Geometry {
+    let d = xb - xa;
+    let dist = d.length();
+    let normal = if dist > 0.0 { d / dist } else { DVec3::Z };
+    let gap = dist - ra - rb;
+    Geometry { normal, gap, point: xa + normal * (ra + 0.5 * gap) }
+}
+
+/// Relative translational increment of end 2 w.r.t. end 1 at the contact point, split
+/// into normal (opening +) and shear parts.
+#[inline]
+fn split_increment(vrel: DVec3, n: DVec3, dt: f64) -> (f64, DVec3) {
+    let vn = vrel.dot(n);
+    (vn * dt, (vrel - n * vn) * dt)
+}
+
+/// Bonded parts of all intact bonds. Returns how many broke this step.
+pub(crate) fn bonds(w: &mut World) -> usize {
+    let s = &w.spheres;
+    let materials = &w.materials;
+    let dt = w.dt;
+    let b = &mut w.bonds;
+    let (e1, e2, model) = (&b.end1, &b.end2, &b.model);
+    (&mut b.status, &mut b.load, &mut b.normal_prev, &mut b.out, &mut b.fresh)
+        .into_par_iter()
+        .enumerate()
+        .map(|(k, (status, load, n_prev, out, fresh))| {
+            if *status != BondStatus::Bonded {
+                *out = PairOut::default();
+                return 0usize;
+            }
+            let (i, j) = (e1[k] as usize, e2[k] as usize);
+            let (xa, xb, ra, rb) = (s.position[i], s.position[j], s.radius[i], s.radius[j]);
+            let g = sphere_geometry(xa, ra, xb, rb);
+            let n = g.normal;
+            let (wa, wb) = (s.spin[i], s.spin[j]);
+            let spin_angle = 0.5 * (wa + wb).dot(n) * dt;
+            load.shear = carry_with_plane(load.shear, *n_prev, n, spin_angle);
+            load.bend = carry_with_plane(load.bend, *n_prev, n, spin_angle);
+            *n_prev = n;
+            let ua = s.velocity[i] + wa.cross(g.point - xa);
+            let ub = s.velocity[j] + wb.cross(g.point - xb);
+            let (dn, ds) = split_increment(ub - ua, n, dt);
+            let p = materials.model(model[k]).bond.expect("bonds only on bonded models");
+            let (kbn, kbs) = p.stiffness_for(ra, rb);
+            let sec = p.section(ra, rb);
+            let failure = parallel_bond::update(&p, kbn, kbs, &sec, n, dn, ds, (wb - wa) * dt, load);
+            if let Some(f) = failure {
+                *status = match f {
+                    parallel_bond::Failure::Tension => BondStatus::BrokenTension,
+                    parallel_bond::Failure::Shear => BondStatus::BrokenShear,
+                };
+                *fresh = Some(f);
+                *out = PairOut::default();
+                return 1;
+            }
+            let f2 = n * load.normal + load.shear;
+            let m2 = n * load.twist + load.bend;
+            *out = PairOut {
+                force2: f2,
+                torque1: (g.point - xa).cross(-f2) - m2,
+                torque2: (g.point - xb).cross(f2) + m2,
+            };
+            0
+        })
+        .sum()
+}
+
+/// Linear parts of all sphere–sphere pairs in the neighbour list.
+pub(crate) fn sphere_pairs(w: &mut World) {
+    let s = &w.spheres;
+    let materials = &w.materials;
+    let bond_status = &w.bonds.status;
+    let dt = w.dt;
+    let p = &mut w.pairs;
+    let (e1, e2, model, bond) = (&p.end1, &p.end2, &p.model, &p.bond);
+    (&mut p.history, &mut p.out).into_par_iter().enumerate().for_each(|(k, (hist, out))| {
+        let (i, j) = (e1[k] as usize, e2[k] as usize);
+        let (xa, xb, ra, rb) = (s.position[i], s.position[j], s.radius[i], s.radius[j]);
+        let lp = &materials.model(model[k]).linear;
+        let bonded = bond[k] != NO_BOND && bond_status[bond[k] as usize] == BondStatus::Bonded;
+        // cheap rejection before the square root: most listed pairs are apart
+        let d = xb - xa;
+        let reach = ra + rb + lp.rgap.max(0.0);
+        if !bonded && d.length_squared() > reach * reach {
+            *hist = PairHistory::default();
+            *out = PairOut::default();
+            return;
+        }
+        let g = sphere_geometry(xa, ra, xb, rb);
+        if !(g.gap - lp.rgap <= 0.0 || bonded) {
+            *hist = PairHistory::default();
+            *out = PairOut::default();
+            return;
+        }
+        let (wa, wb) = (s.spin[i], s.spin[j]);
+        let just_activated = !hist.active;
+        if !just_activated {
+            let spin_angle = 0.5 * (wa + wb).dot(g.normal) * dt;
+            hist.linear.shear = carry_with_plane(hist.linear.shear, hist.normal_prev, g.normal, spin_angle);
+        }
+        let ua = s.velocity[i] + wa.cross(g.point - xa);
+        let ub = s.velocity[j] + wb.cross(g.point - xb);
+        let (dn, ds) = split_increment(ub - ua, g.normal, dt);
+        let (kn, ks) = lp.stiffness_for(ra, rb);
+        let (ma, mb) = (s.mass[i], s.mass[j]);
+        let inc = Increments { overlap: lp.rgap - g.gap, dn, ds, dt };
+        let f =
+            linear::update(lp, kn, ks, ma * mb / (ma + mb), &inc, just_activated, bonded, &mut hist.linear);
+        hist.normal_prev = g.normal;
+        hist.active = true;
+        let f2 = g.normal * f.normal + f.shear;
+        *out = PairOut { force2: f2, torque1: (g.point - xa).cross(-f2), torque2: (g.point - xb).cross(f2) };
+    });
+}
+
+/// Sphere–wall contacts; then each wall's total force and moment, summed in list order.
+pub(crate) fn wall_contacts(w: &mut World) {
+    let s = &w.spheres;
+    let materials = &w.materials;
+    let walls = &w.walls;
+    let dt = w.dt;
+    let c = &mut w.wall_contacts;
+    let (sphere, wall, model) = (&c.sphere, &c.wall, &c.model);
+    (&mut c.history, &mut c.out).into_par_iter().enumerate().for_each(|(k, (hist, out))| {
+        let i = sphere[k] as usize;
+        let wl = &walls[wall[k] as usize];
+        let (x, r) = (s.position[i], s.radius[i]);
+        let lp = &materials.model(model[k]).linear;
+        let (n, dist) = wl.shape.normal_and_distance(x);
+        let gap = dist - r;
+        if gap - lp.rgap > 0.0 {
+            *hist = PairHistory::default();
+            *out = PairOut::default();
+            return;
+        }
+        let point = x + n * (r + 0.5 * gap);
+        let wi = s.spin[i];
+        let just_activated = !hist.active;
+        if !just_activated {
+            let spin_angle = 0.5 * (wi + wl.spin).dot(n) * dt;
+            hist.linear.shear = carry_with_plane(hist.linear.shear, hist.normal_prev, n, spin_angle);
+        }
+        let u1 = s.velocity[i] + wi.cross(point - x);
+        let u2 = wl.velocity_at(point);
+        let (dn, ds) = split_increment(u2 - u1, n, dt);
+        let (kn, ks) = lp.stiffness_for(r, f64::INFINITY);
+        let inc = Increments { overlap: lp.rgap - gap, dn, ds, dt };
+        let f = linear::update(lp, kn, ks, s.mass[i], &inc, just_activated, false, &mut hist.linear);
+        hist.normal_prev = n;
+        hist.active = true;
+        let f2 = n * f.normal + f.shear;
+        *out = PairOut { force2: f2, torque1: (point - x).cross(-f2), torque2: point };
+    });
+    for wl in &mut w.walls {
+        wl.force = DVec3::ZERO;
+        wl.moment = DVec3::ZERO;
+    }
+    for k in 0..c.len() {
+        if c.history[k].active {
+            let wl = &mut w.walls[c.wall[k] as usize];
+            let o = &c.out[k];
+            wl.force += o.force2;
+            wl.moment += (o.torque2 - wl.center_of_rotation).cross(o.force2);
+        }
+    }
+}

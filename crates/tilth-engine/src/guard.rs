@@ -1,0 +1,113 @@
+//! Blow-up guard: a non-finite state or a speed far beyond what the set-up allows stops
+//! the run with a diagnosis instead of silent garbage.
+
+use crate::world::World;
+use glam::DVec3;
+use std::fmt;
+
+/// Everything a user needs to see why a run blew up.
+#[derive(Clone, Debug)]
+pub struct BlowUpReport {
+    pub time: f64,
+    pub step: u64,
+    pub body_id: u32,
+    pub position: DVec3,
+    pub velocity: DVec3,
+    pub speed_limit: f64,
+    pub non_finite: bool,
+    /// (other body id or wall name, overlap / radius) of the body's active contacts.
+    pub contacts: Vec<(String, f64)>,
+    pub dt: f64,
+    /// Critical step √(m/k) of the current contacts times 0.8.
+    pub stable_dt: f64,
+    pub likely_cause: String,
+}
+
+impl fmt::Display for BlowUpReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "simulation blew up at t = {:.6e} s (step {}): sphere id {} {}",
+            self.time,
+            self.step,
+            self.body_id,
+            if self.non_finite {
+                "has a non-finite (NaN/inf) state".to_string()
+            } else {
+                format!(
+                    "moves at {:.3e} m/s, beyond the limit of {:.3e} m/s",
+                    self.velocity.length(),
+                    self.speed_limit
+                )
+            }
+        )?;
+        writeln!(f, "  position {:?} m, velocity {:?} m/s", self.position, self.velocity)?;
+        if self.contacts.is_empty() {
+            writeln!(f, "  no active contacts")?;
+        }
+        for (other, ov) in &self.contacts {
+            writeln!(f, "  contact with {other}: overlap = {:.3} × radius", ov)?;
+        }
+        writeln!(
+            f,
+            "  timestep {:.3e} s; stable timestep for the current contacts ≈ {:.3e} s",
+            self.dt, self.stable_dt
+        )?;
+        write!(f, "  likely cause: {}", self.likely_cause)
+    }
+}
+
+/// Builds the report for `slot`.
+pub(crate) fn diagnose(w: &World, slot: usize, non_finite: bool) -> BlowUpReport {
+    let s = &w.spheres;
+    let r = s.radius[slot];
+    let mut contacts = Vec::new();
+    let mut max_overlap: f64 = 0.0;
+    for &e in w.adjacency.of(slot) {
+        let k = (e >> 1) as usize;
+        if !w.pairs.history[k].active {
+            continue;
+        }
+        let other = if e & 1 == 0 { w.pairs.end2[k] } else { w.pairs.end1[k] } as usize;
+        let d = (s.position[other] - s.position[slot]).length();
+        let ov = (r + s.radius[other] - d) / r;
+        max_overlap = max_overlap.max(ov);
+        contacts.push((format!("sphere id {}", s.id[other]), ov));
+    }
+    let wc = &w.wall_contacts;
+    if slot + 1 < wc.start.len() {
+        for c in wc.start[slot] as usize..wc.start[slot + 1] as usize {
+            if wc.history[c].active {
+                let wall = &w.walls[wc.wall[c] as usize];
+                let (_, dist) = wall.shape.normal_and_distance(s.position[slot]);
+                let ov = (r - dist) / r;
+                max_overlap = max_overlap.max(ov);
+                contacts.push((format!("wall '{}'", wall.name), ov));
+            }
+        }
+    }
+    let stable_dt = 0.8 * crate::integrate::critical_timestep(w).dt;
+    let likely_cause = if w.dt > stable_dt {
+        format!(
+            "the timestep {:.3e} s is too large for the contact stiffness; use at most {:.3e} s (or timestep = \"auto\")",
+            w.dt, stable_dt
+        )
+    } else if max_overlap > 0.5 {
+        "overlaps of more than half a radius: bodies were created overlapping, or a wall moves too fast for the stiffness".to_string()
+    } else {
+        "a sudden large force: check stiffness, applied loads and prescribed velocities".to_string()
+    };
+    BlowUpReport {
+        time: w.time,
+        step: w.steps,
+        body_id: s.id[slot],
+        position: s.position[slot],
+        velocity: s.velocity[slot],
+        speed_limit: w.speed_limit,
+        non_finite,
+        contacts,
+        dt: w.dt,
+        stable_dt,
+        likely_cause,
+    }
+}

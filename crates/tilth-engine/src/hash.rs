@@ -1,0 +1,82 @@
+//! `state_hash`: one number for the whole final state, so anyone can check determinism
+//! (thread counts, restarts) from outside.
+
+use crate::bonds::BondStatus;
+use crate::world::World;
+
+/// FNV-1a over 64-bit words.
+struct Fnv(u64);
+
+impl Fnv {
+    fn word(&mut self, w: u64) {
+        for b in w.to_le_bytes() {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x100_0000_01b3);
+        }
+    }
+    fn f(&mut self, x: f64) {
+        self.word(x.to_bits());
+    }
+    fn v(&mut self, v: glam::DVec3) {
+        self.f(v.x);
+        self.f(v.y);
+        self.f(v.z);
+    }
+}
+
+impl World {
+    /// Hash of all sphere positions, velocities and spins (in stable-id order), every
+    /// active contact's linear force and every bond's state and load (in id-pair order),
+    /// and the time.
+    pub fn state_hash(&self) -> u64 {
+        let s = &self.spheres;
+        let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+        h.f(self.time);
+        let mut order: Vec<usize> = (0..s.len()).collect();
+        order.sort_unstable_by_key(|&k| s.id[k]);
+        for &k in &order {
+            h.word(s.id[k] as u64);
+            h.v(s.position[k]);
+            h.v(s.velocity[k]);
+            h.v(s.spin[k]);
+        }
+        let key = |a: u32, b: u32| (s.id[a as usize] as u64) << 32 | s.id[b as usize] as u64;
+        let p = &self.pairs;
+        let mut contacts: Vec<(u64, usize)> =
+            (0..p.len()).filter(|&k| p.history[k].active).map(|k| (key(p.end1[k], p.end2[k]), k)).collect();
+        contacts.sort_unstable();
+        for (k, i) in contacts {
+            h.word(k);
+            h.f(p.history[i].linear.normal);
+            h.v(p.history[i].linear.shear);
+        }
+        let wc = &self.wall_contacts;
+        let mut walls: Vec<(u64, usize)> = (0..wc.len())
+            .filter(|&c| wc.history[c].active)
+            .map(|c| ((s.id[wc.sphere[c] as usize] as u64) << 16 | wc.wall[c] as u64, c))
+            .collect();
+        walls.sort_unstable();
+        for (k, c) in walls {
+            h.word(k);
+            h.f(wc.history[c].linear.normal);
+            h.v(wc.history[c].linear.shear);
+        }
+        let b = &self.bonds;
+        let mut bonds: Vec<(u64, usize)> = (0..b.len()).map(|k| (key(b.end1[k], b.end2[k]), k)).collect();
+        bonds.sort_unstable();
+        for (k, i) in bonds {
+            h.word(k);
+            h.word(match b.status[i] {
+                BondStatus::Bonded => 3,
+                BondStatus::BrokenTension => 1,
+                BondStatus::BrokenShear => 2,
+            });
+            let l = &b.load[i];
+            h.f(l.normal);
+            h.v(l.shear);
+            h.f(l.twist);
+            h.v(l.bend);
+        }
+        h.0
+    }
+}

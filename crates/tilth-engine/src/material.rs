@@ -1,0 +1,249 @@
+//! Materials and the contact model of every pair of materials.
+//!
+//! Contact properties are given per *pair* of materials (soil–soil, soil–wall, …) and are
+//! never combined from per-body values: a pair without a model is an error when the world
+//! is prepared, not a silent default.
+
+use crate::error::EngineError;
+
+/// A body material: what a sphere or wall is made of.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// Particle (solid) density [kg/m³]; ignored for walls.
+    pub density: f64,
+    /// PFC local damping coefficient α (`damp`), 0 ≤ α < 1.
+    pub local_damping: f64,
+}
+
+/// How the linear springs are given (PHYSICS.md §1.1, §2.1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LinearStiffness {
+    /// Explicit `kn`, `ks` [N/m].
+    Fixed { kn: f64, ks: f64 },
+    /// PFC deformability method: `k_n = π r² E*/L`, `k_s = k_n/κ*`, r = min radius, L = Σ radii.
+    Deformability { emod: f64, kratio: f64 },
+}
+
+/// Normal-force update of the linear model (`lin_mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinMode {
+    /// `F_n = k_n δ` (lin_mode 0).
+    Absolute,
+    /// `F_n ← F_n − k_n Δδ_n` (lin_mode 1).
+    Incremental,
+}
+
+/// Parameters of the PFC linear contact model (PHYSICS.md §1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearParams {
+    pub stiffness: LinearStiffness,
+    /// Coulomb friction coefficient `fric`.
+    pub fric: f64,
+    /// Reference gap `rgap` [m].
+    pub rgap: f64,
+    pub lin_mode: LinMode,
+    /// Normal critical-damping ratio `dp_nratio`.
+    pub dp_nratio: f64,
+    /// Shear critical-damping ratio `dp_sratio`.
+    pub dp_sratio: f64,
+    /// Dashpot mode `dp_mode` 0..=3 (§1.4).
+    pub dp_mode: u8,
+}
+
+impl LinearParams {
+    /// A frictionless, undamped linear model with the given stiffnesses.
+    pub fn stiff(kn: f64, ks: f64) -> Self {
+        Self {
+            stiffness: LinearStiffness::Fixed { kn, ks },
+            fric: 0.0,
+            rgap: 0.0,
+            lin_mode: LinMode::Absolute,
+            dp_nratio: 0.0,
+            dp_sratio: 0.0,
+            dp_mode: 0,
+        }
+    }
+
+    /// Contact stiffnesses `(k_n, k_s)` for pieces of radii `r1`, `r2` (`f64::INFINITY` for a
+    /// wall facet, whose curvature is 0).
+    #[inline]
+    pub fn stiffness_for(&self, r1: f64, r2: f64) -> (f64, f64) {
+        match self.stiffness {
+            LinearStiffness::Fixed { kn, ks } => (kn, ks),
+            LinearStiffness::Deformability { emod, kratio } => {
+                let (r, l) = deformability_lengths(r1, r2);
+                let kn = std::f64::consts::PI * r * r * emod / l;
+                let ks = if kratio > 0.0 { kn / kratio } else { 0.0 };
+                (kn, ks)
+            }
+        }
+    }
+}
+
+/// `(r, L)` of the deformability construction (PHYSICS.md §2.1): `r = min` radius, `L` = sum
+/// of the finite radii (a facet, radius ∞, contributes nothing).
+#[inline]
+pub fn deformability_lengths(r1: f64, r2: f64) -> (f64, f64) {
+    let r = r1.min(r2);
+    let l = [r1, r2].iter().filter(|r| r.is_finite()).sum::<f64>();
+    (r, l)
+}
+
+/// How the parallel-bond stiffnesses are given (PHYSICS.md §3.1, §2.2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BondStiffness {
+    /// `pb_kn`, `pb_ks` [Pa/m].
+    Fixed { pb_kn: f64, pb_ks: f64 },
+    /// `k̄_n = Ē*/L`, `k̄_s = k̄_n/κ̄*`.
+    Deformability { pb_emod: f64, pb_kratio: f64 },
+}
+
+/// Parameters of the bonded part of the linear parallel bond model (PHYSICS.md §3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BondParams {
+    pub stiffness: BondStiffness,
+    /// Radius multiplier λ̄ (`pb_rmul`).
+    pub pb_rmul: f64,
+    /// Moment-contribution factor β̄ (`pb_mcf`).
+    pub pb_mcf: f64,
+    /// Tensile strength σ̄_c [Pa] (`pb_ten`).
+    pub pb_ten: f64,
+    /// Cohesion c̄ [Pa] (`pb_coh`).
+    pub pb_coh: f64,
+    /// Friction angle φ̄ [rad] (`pb_fa`, given in degrees in scenarios).
+    pub pb_fa: f64,
+}
+
+impl BondParams {
+    /// `(k̄_n, k̄_s)` [Pa/m] for pieces of radii `r1`, `r2`.
+    #[inline]
+    pub fn stiffness_for(&self, r1: f64, r2: f64) -> (f64, f64) {
+        match self.stiffness {
+            BondStiffness::Fixed { pb_kn, pb_ks } => (pb_kn, pb_ks),
+            BondStiffness::Deformability { pb_emod, pb_kratio } => {
+                let (_, l) = deformability_lengths(r1, r2);
+                let kn = pb_emod / l;
+                let ks = if pb_kratio > 0.0 { kn / pb_kratio } else { 0.0 };
+                (kn, ks)
+            }
+        }
+    }
+
+    /// Bond cross-section `(R̄, Ā, Ī, J̄)` for pieces of radii `r1`, `r2` (§3.2).
+    #[inline]
+    pub fn section(&self, r1: f64, r2: f64) -> BondSection {
+        let r = self.pb_rmul * r1.min(r2);
+        let a = std::f64::consts::PI * r * r;
+        let i = std::f64::consts::PI * r.powi(4) / 4.0;
+        BondSection { radius: r, area: a, inertia: i, polar: 2.0 * i }
+    }
+}
+
+/// Geometry of a bond's cement cylinder.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BondSection {
+    pub radius: f64,
+    pub area: f64,
+    /// Ī, about a diameter.
+    pub inertia: f64,
+    /// J̄ = 2Ī, polar.
+    pub polar: f64,
+}
+
+/// The model used by contacts between two materials: `linear`, or `linearpbond` when
+/// `bond` is set (bonds are then installed on demand, see `World::install_bonds`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactModel {
+    pub linear: LinearParams,
+    pub bond: Option<BondParams>,
+}
+
+/// All materials and the model of each pair of them.
+#[derive(Clone, Debug, Default)]
+pub struct MaterialTable {
+    materials: Vec<Material>,
+    models: Vec<ContactModel>,
+    /// `pair[a * n + b]` = index into `models`, symmetric.
+    pair: Vec<Option<u16>>,
+}
+
+/// Index of a material in its table.
+pub type MaterialId = u16;
+
+impl MaterialTable {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a material; names must be unique.
+    pub fn add_material(&mut self, material: Material) -> Result<MaterialId, EngineError> {
+        if self.materials.iter().any(|m| m.name == material.name) {
+            return Err(EngineError::Invalid(format!("material '{}' is defined twice", material.name)));
+        }
+        if !(material.local_damping >= 0.0 && material.local_damping < 1.0) {
+            return Err(EngineError::Invalid(format!(
+                "material '{}': local damping {} must lie in [0, 1)",
+                material.name, material.local_damping
+            )));
+        }
+        let n_old = self.materials.len();
+        self.materials.push(material);
+        let n = self.materials.len();
+        let mut pair = vec![None; n * n];
+        for a in 0..n_old {
+            for b in 0..n_old {
+                pair[a * n + b] = self.pair[a * n_old + b];
+            }
+        }
+        self.pair = pair;
+        Ok((n - 1) as MaterialId)
+    }
+
+    /// Sets the model of the pair `(a, b)` (and `(b, a)`).
+    pub fn set_model(&mut self, a: MaterialId, b: MaterialId, model: ContactModel) {
+        let n = self.materials.len();
+        let idx = self.models.len() as u16;
+        self.models.push(model);
+        self.pair[a as usize * n + b as usize] = Some(idx);
+        self.pair[b as usize * n + a as usize] = Some(idx);
+    }
+
+    pub fn id(&self, name: &str) -> Option<MaterialId> {
+        self.materials.iter().position(|m| m.name == name).map(|i| i as MaterialId)
+    }
+
+    pub fn get(&self, id: MaterialId) -> &Material {
+        &self.materials[id as usize]
+    }
+
+    pub fn len(&self) -> usize {
+        self.materials.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.materials.is_empty()
+    }
+
+    /// Index of the pair's model, if one was given.
+    #[inline]
+    pub fn model_index(&self, a: MaterialId, b: MaterialId) -> Option<u16> {
+        self.pair[a as usize * self.materials.len() + b as usize]
+    }
+
+    #[inline]
+    pub fn model(&self, index: u16) -> &ContactModel {
+        &self.models[index as usize]
+    }
+
+    pub fn models(&self) -> &[ContactModel] {
+        &self.models
+    }
+
+    /// The model for `(a, b)` or an error naming both materials.
+    pub fn require(&self, a: MaterialId, b: MaterialId) -> Result<u16, EngineError> {
+        self.model_index(a, b).ok_or_else(|| {
+            EngineError::MissingContactModel(self.get(a).name.clone(), self.get(b).name.clone())
+        })
+    }
+}

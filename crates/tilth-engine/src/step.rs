@@ -1,0 +1,139 @@
+//! The step pipeline, in order (PHYSICS.md §4.1, positions x(n), velocities v(n−½)):
+//! 1. neighbour lists: rebuild if the skin is used up (reorder now and then);
+//! 2. contacts at x(n) with the increments v(n−½)Δt: bonds, sphere pairs, walls;
+//! 3. per body: gather, local damping, v(n+½), x(n+1);
+//! 4. walls move; blow-up guard.
+
+use crate::bonds::{BondBreak, BondStatus};
+use crate::contact::neighbours;
+use crate::error::EngineError;
+use crate::world::{Timestep, World};
+use glam::DVec3;
+
+impl World {
+    /// Advances one step.
+    pub fn step(&mut self) -> Result<(), EngineError> {
+        if !self.prepared {
+            self.prepare()?;
+        }
+        if neighbours::needs_rebuild(self) {
+            let due = self.settings.reorder_every > 0
+                && self.rebuilds % self.settings.reorder_every as u64 == 0
+                && self.spheres.len() > 1;
+            if due {
+                let perm = neighbours::morton_order(&self.spheres.position, &self.spheres.id);
+                self.apply_permutation(&perm);
+            } else {
+                neighbours::rebuild(self, None, 0.0);
+            }
+            if let Timestep::Auto { safety } = self.settings.timestep {
+                self.dt = safety * crate::integrate::critical_timestep(self).dt;
+            }
+        }
+        let broke = if self.bonds.is_empty() { 0 } else { crate::forces::bonds(self) };
+        if broke > 0 {
+            self.log_bond_breaks();
+        }
+        crate::forces::sphere_pairs(self);
+        crate::forces::wall_contacts(self);
+        let stats = crate::integrate::advance(self);
+        let mut travel: f64 = 0.0;
+        for w in &mut self.walls {
+            travel = travel.max(w.advance(self.dt));
+        }
+        self.wall_travel += travel;
+        self.max_displacement = stats.max_displacement_sq.sqrt();
+        self.time += self.dt;
+        self.steps += 1;
+        if let Some(slot) = stats.non_finite {
+            return Err(EngineError::BlowUp(Box::new(crate::guard::diagnose(self, slot, true))));
+        }
+        if stats.max_speed_sq > self.speed_limit * self.speed_limit {
+            return Err(EngineError::BlowUp(Box::new(crate::guard::diagnose(self, stats.fastest, false))));
+        }
+        Ok(())
+    }
+
+    /// Advances `n` steps.
+    pub fn run_steps(&mut self, n: u64) -> Result<(), EngineError> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    fn log_bond_breaks(&mut self) {
+        let s = &self.spheres;
+        let b = &mut self.bonds;
+        for k in 0..b.len() {
+            if let Some(mode) = b.fresh[k].take() {
+                let (i, j) = (b.end1[k] as usize, b.end2[k] as usize);
+                let (ri, rj) = (s.radius[i], s.radius[j]);
+                let d = s.position[j] - s.position[i];
+                let dist = d.length();
+                let n = if dist > 0.0 { d / dist } else { DVec3::Z };
+                let position = s.position[i] + n * (ri + 0.5 * (dist - ri - rj));
+                self.bond_breaks.push(BondBreak { time: self.time, position, mode, ids: (s.id[i], s.id[j]) });
+            }
+        }
+    }
+
+    /// Installs parallel bonds on sphere pairs whose model has bond parameters and whose
+    /// contact gap lies in `[gap_min, gap_max]` (PFC `contact method bond gap`). Already
+    /// bonded pairs are skipped; broken ones are bonded afresh. With `reset_linear` the
+    /// linear force of each newly bonded pair is zeroed (PFC scripts' `lin_force 0`).
+    /// Returns the number of bonds made.
+    pub fn install_bonds(
+        &mut self,
+        gap_min: f64,
+        gap_max: f64,
+        reset_linear: bool,
+    ) -> Result<usize, EngineError> {
+        if !self.prepared {
+            self.prepare()?;
+        }
+        let extra = (gap_max - self.skin).max(0.0);
+        neighbours::rebuild(self, None, extra);
+        let s = &self.spheres;
+        let mut made = 0;
+        for k in 0..self.pairs.len() {
+            let model = self.pairs.model[k];
+            if self.materials.model(model).bond.is_none() {
+                continue;
+            }
+            let (i, j) = (self.pairs.end1[k] as usize, self.pairs.end2[k] as usize);
+            let d = s.position[j] - s.position[i];
+            let dist = d.length();
+            let gap = dist - s.radius[i] - s.radius[j];
+            if !(gap >= gap_min && gap <= gap_max) {
+                continue;
+            }
+            let existing = self.pairs.bond[k];
+            if existing != crate::contact::NO_BOND {
+                let e = existing as usize;
+                if self.bonds.status[e] == BondStatus::Bonded {
+                    continue;
+                }
+                self.bonds.status[e] = BondStatus::Bonded;
+                self.bonds.load[e] = Default::default();
+                self.bonds.normal_prev[e] = d / dist;
+            } else {
+                self.pairs.bond[k] = self.bonds.len() as u32;
+                self.bonds.push(i as u32, j as u32, model, if dist > 0.0 { d / dist } else { DVec3::Z });
+            }
+            if reset_linear {
+                self.pairs.history[k].linear = Default::default();
+            }
+            made += 1;
+        }
+        self.bonds.adjacency.build(self.spheres.len(), &self.bonds.end1, &self.bonds.end2);
+        Ok(made)
+    }
+
+    /// Sets every contact's stored linear force to zero (PFC `contact property lin_force 0`).
+    pub fn reset_linear_forces(&mut self) {
+        for h in self.pairs.history.iter_mut().chain(self.wall_contacts.history.iter_mut()) {
+            h.linear = Default::default();
+        }
+    }
+}

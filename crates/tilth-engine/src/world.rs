@@ -1,0 +1,306 @@
+//! `World`: all simulation state in one place. The step pipeline is in `step.rs`.
+
+use crate::body::{SphereInit, Spheres, Wall};
+use crate::bonds::{Adjacency, BondBreak, Bonds};
+use crate::contact::grid::SizeLevels;
+use crate::contact::{PairList, WallContacts};
+use crate::error::EngineError;
+use crate::material::{MaterialId, MaterialTable};
+use glam::DVec3;
+
+/// How the timestep is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Timestep {
+    /// PFC-style automatic estimate times a safety factor, renewed at each neighbour rebuild.
+    Auto { safety: f64 },
+    /// A fixed step [s].
+    Fixed(f64),
+}
+
+/// Engine settings; everything has a sensible default.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    pub gravity: DVec3,
+    pub timestep: Timestep,
+    /// Verlet skin [m]; default 0.4 × the smallest radius.
+    pub skin: Option<f64>,
+    /// Reorder spheres along a Morton curve every this many neighbour rebuilds (0: never).
+    pub reorder_every: u32,
+    /// Speed [m/s] above which the run stops as blown up; default derived from the setup.
+    pub max_speed: Option<f64>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            gravity: DVec3::new(0.0, 0.0, -9.81),
+            timestep: Timestep::Auto { safety: 0.8 },
+            skin: None,
+            reorder_every: 25,
+            max_speed: None,
+        }
+    }
+}
+
+/// The whole simulation state.
+pub struct World {
+    pub spheres: Spheres,
+    pub walls: Vec<Wall>,
+    pub materials: MaterialTable,
+    pub bonds: Bonds,
+    pub settings: Settings,
+    /// Simulated time [s].
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Current timestep [s] (valid after `prepare`).
+    pub dt: f64,
+    /// Every bond failure, in order.
+    pub bond_breaks: Vec<BondBreak>,
+    /// Compute Σ|F_c| per body each step (needed for the equilibrium ratios).
+    pub track_equilibrium: bool,
+    pub(crate) pairs: PairList,
+    pub(crate) spare_pairs: PairList,
+    pub(crate) wall_contacts: WallContacts,
+    pub(crate) spare_walls: WallContacts,
+    pub(crate) adjacency: Adjacency,
+    pub(crate) levels: SizeLevels,
+    pub(crate) counts: Vec<u32>,
+    pub(crate) starts: Vec<u32>,
+    /// Σ|F_c| + |m g| + |F_applied| per slot (when tracking equilibrium).
+    pub(crate) applied_sum: Vec<f64>,
+    pub(crate) damping_of_material: Vec<f64>,
+    pub(crate) max_displacement: f64,
+    pub(crate) wall_travel: f64,
+    pub(crate) rebuilds: u64,
+    pub(crate) prepared: bool,
+    pub(crate) skin: f64,
+    pub(crate) speed_limit: f64,
+    pub(crate) next_id: u32,
+}
+
+impl World {
+    pub fn new(materials: MaterialTable, settings: Settings) -> Self {
+        Self {
+            spheres: Spheres::default(),
+            walls: Vec::new(),
+            materials,
+            bonds: Bonds::default(),
+            settings,
+            time: 0.0,
+            steps: 0,
+            dt: 0.0,
+            bond_breaks: Vec::new(),
+            track_equilibrium: false,
+            pairs: PairList::default(),
+            spare_pairs: PairList::default(),
+            wall_contacts: WallContacts::default(),
+            spare_walls: WallContacts::default(),
+            adjacency: Adjacency::default(),
+            levels: SizeLevels::default(),
+            counts: Vec::new(),
+            starts: Vec::new(),
+            applied_sum: Vec::new(),
+            damping_of_material: Vec::new(),
+            max_displacement: 0.0,
+            wall_travel: 0.0,
+            rebuilds: 0,
+            prepared: false,
+            skin: 0.0,
+            speed_limit: f64::INFINITY,
+            next_id: 0,
+        }
+    }
+
+    /// Adds a sphere and returns its stable id. Mass and inertia follow from the
+    /// material density.
+    pub fn add_sphere(&mut self, init: SphereInit) -> Result<u32, EngineError> {
+        if !(init.radius > 0.0 && init.radius.is_finite()) {
+            return Err(EngineError::Invalid(format!(
+                "sphere radius must be positive and finite, got {} m",
+                init.radius
+            )));
+        }
+        if !init.position.is_finite() || !init.velocity.is_finite() || !init.spin.is_finite() {
+            return Err(EngineError::Invalid(format!(
+                "sphere at {:?} has a non-finite position, velocity or spin",
+                init.position
+            )));
+        }
+        if init.material as usize >= self.materials.len() {
+            return Err(EngineError::Invalid(format!("unknown material index {}", init.material)));
+        }
+        let density = self.materials.get(init.material).density;
+        let id = self.next_id;
+        self.next_id += 1;
+        self.spheres.push(id, &init, density);
+        self.prepared = false;
+        Ok(id)
+    }
+
+    pub fn add_wall(&mut self, wall: Wall) -> Result<usize, EngineError> {
+        if wall.material as usize >= self.materials.len() {
+            return Err(EngineError::Invalid(format!(
+                "wall '{}' has unknown material index {}",
+                wall.name, wall.material
+            )));
+        }
+        if matches!(wall.shape, crate::body::WallShape::Plane { .. }) && wall.spin != DVec3::ZERO {
+            return Err(EngineError::Invalid(format!("wall '{}': an infinite plane cannot spin", wall.name)));
+        }
+        self.walls.push(wall);
+        self.prepared = false;
+        Ok(self.walls.len() - 1)
+    }
+
+    pub fn wall_index(&self, name: &str) -> Option<usize> {
+        self.walls.iter().position(|w| w.name == name)
+    }
+
+    /// Slot of the sphere with stable id `id` (linear search; for tests and set-up).
+    pub fn slot_of(&self, id: u32) -> Option<usize> {
+        self.spheres.id.iter().position(|&i| i == id)
+    }
+
+    /// The skin in use (valid after `prepare`).
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// Number of neighbour-list rebuilds so far.
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    /// Speed above which the run is stopped as blown up.
+    pub fn speed_limit(&self) -> f64 {
+        self.speed_limit
+    }
+
+    /// Checks the world, builds the neighbour lists and fixes the timestep. Called by
+    /// `step` when needed; call it yourself to read `dt` before the first step.
+    pub fn prepare(&mut self) -> Result<(), EngineError> {
+        self.validate()?;
+        self.damping_of_material =
+            (0..self.materials.len()).map(|m| self.materials.get(m as MaterialId).local_damping).collect();
+        let r_min = self.spheres.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        self.skin = match self.settings.skin {
+            Some(s) => s,
+            None if r_min.is_finite() => 0.4 * r_min,
+            None => 1e-3,
+        };
+        self.speed_limit = self.settings.max_speed.unwrap_or_else(|| self.default_speed_limit());
+        crate::contact::neighbours::rebuild(self, None, 0.0);
+        self.dt = match self.settings.timestep {
+            Timestep::Fixed(dt) => dt,
+            Timestep::Auto { safety } => safety * crate::integrate::critical_timestep(self).dt,
+        };
+        self.prepared = true;
+        Ok(())
+    }
+
+    fn validate(&self) -> Result<(), EngineError> {
+        if let Timestep::Fixed(dt) = self.settings.timestep {
+            if !(dt > 0.0 && dt.is_finite()) {
+                return Err(EngineError::Invalid(format!("timestep must be positive, got {dt} s")));
+            }
+        }
+        if let Timestep::Auto { safety } = self.settings.timestep {
+            if !(safety > 0.0 && safety <= 1.0) {
+                return Err(EngineError::Invalid(format!(
+                    "timestep safety factor must lie in (0, 1], got {safety}"
+                )));
+            }
+        }
+        let n = self.materials.len();
+        let mut used = vec![false; n];
+        for &m in &self.spheres.material {
+            used[m as usize] = true;
+        }
+        for a in 0..n {
+            if !used[a] {
+                continue;
+            }
+            for b in a..n {
+                if used[b] {
+                    self.materials.require(a as MaterialId, b as MaterialId)?;
+                }
+            }
+            for w in &self.walls {
+                self.materials.require(a as MaterialId, w.material)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn default_speed_limit(&self) -> f64 {
+        let s = &self.spheres;
+        let mut v: f64 = 0.0;
+        for k in 0..s.len() {
+            v = v.max(s.velocity[k].length() + s.spin[k].length() * s.radius[k]);
+        }
+        for w in &self.walls {
+            v = v.max(w.velocity.length());
+        }
+        let (lo, hi) = s
+            .position
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.z), hi.max(p.z)));
+        let h = if hi > lo { hi - lo } else { 0.0 };
+        let fall = (2.0 * self.settings.gravity.length() * h).sqrt();
+        (10.0 * (v + fall)).max(50.0)
+    }
+
+    /// Removes the spheres for which `keep` is false (with their contacts and bonds).
+    /// Stable ids of the others are unchanged.
+    pub fn retain_spheres(&mut self, mut keep: impl FnMut(DVec3, f64, u32) -> bool) -> usize {
+        let s = &self.spheres;
+        let perm: Vec<u32> =
+            (0..s.len()).filter(|&k| keep(s.position[k], s.radius[k], s.id[k])).map(|k| k as u32).collect();
+        let removed = s.len() - perm.len();
+        if removed == 0 {
+            return 0;
+        }
+        self.apply_permutation(&perm);
+        removed
+    }
+
+    /// Reorders (or drops) sphere slots: new slot k takes old slot `perm[k]`; contacts and
+    /// bonds follow by identity.
+    pub(crate) fn apply_permutation(&mut self, perm: &[u32]) {
+        let old_n = self.spheres.len();
+        let mut new_slot = vec![u32::MAX; old_n];
+        for (k, &p) in perm.iter().enumerate() {
+            new_slot[p as usize] = k as u32;
+        }
+        self.spheres.permute(perm);
+        self.bonds.remap(&new_slot, perm.len());
+        if self.prepared || !self.pairs.is_empty() {
+            crate::contact::neighbours::rebuild(self, Some(perm), 0.0);
+        }
+    }
+
+    /// Total kinetic energy (translation + rotation) with mid-step velocities [J].
+    pub fn kinetic_energy(&self) -> f64 {
+        let s = &self.spheres;
+        (0..s.len())
+            .map(|k| {
+                0.5 * s.mass[k] * s.velocity[k].length_squared()
+                    + 0.5 * s.inertia[k] * s.spin[k].length_squared()
+            })
+            .sum()
+    }
+
+    /// Number of sphere–sphere and sphere–wall contacts active in the last step.
+    pub fn active_contacts(&self) -> (usize, usize) {
+        (
+            self.pairs.history.iter().filter(|h| h.active).count(),
+            self.wall_contacts.history.iter().filter(|h| h.active).count(),
+        )
+    }
+
+    /// Number of neighbour pairs in the Verlet list.
+    pub fn neighbour_pairs(&self) -> usize {
+        self.pairs.len()
+    }
+}
