@@ -155,10 +155,19 @@ pub struct CriticalStep {
 /// A body without contacts is taken to touch one body of its own kind through its
 /// stiffest model, so a loose cloud still gets a safe step.
 pub fn critical_timestep(w: &World) -> CriticalStep {
+    critical_timestep_with(w, &mut Vec::new(), &mut Vec::new())
+}
+
+/// `critical_timestep` with caller-owned scratch buffers (no allocation in the step loop).
+/// Contacts count when they touch now (gap ≤ rgap, or bonded), so the estimate is right
+/// before the first force evaluation too.
+pub(crate) fn critical_timestep_with(w: &World, kt: &mut Vec<f64>, kr: &mut Vec<f64>) -> CriticalStep {
     let s = &w.spheres;
     let n = s.len();
-    let mut kt = vec![0.0f64; n];
-    let mut kr = vec![0.0f64; n];
+    kt.clear();
+    kt.resize(n, 0.0);
+    kr.clear();
+    kr.resize(n, 0.0);
     let mats = &w.materials;
     // (translational, shear) effective stiffness of a linear contact
     let lin_k = |model: u16, r1: f64, r2: f64| {
@@ -168,10 +177,13 @@ pub fn critical_timestep(w: &World) -> CriticalStep {
         (damped_stiffness(kn, lp.dp_nratio) + ks, ks)
     };
     for k in 0..w.pairs.len() {
-        if !w.pairs.history[k].active {
+        let (i, j) = (w.pairs.end1[k] as usize, w.pairs.end2[k] as usize);
+        let gap = (s.position[j] - s.position[i]).length() - s.radius[i] - s.radius[j];
+        let bonded = w.pairs.bond[k] != crate::contact::NO_BOND
+            && w.bonds.status[w.pairs.bond[k] as usize] == crate::bonds::BondStatus::Bonded;
+        if gap > mats.model(w.pairs.model[k]).linear.rgap && !bonded {
             continue;
         }
-        let (i, j) = (w.pairs.end1[k] as usize, w.pairs.end2[k] as usize);
         let (k_lin, k_shear) = lin_k(w.pairs.model[k], s.radius[i], s.radius[j]);
         for (b, r) in [(i, s.radius[i]), (j, s.radius[j])] {
             kt[b] += k_lin;
@@ -195,8 +207,9 @@ pub fn critical_timestep(w: &World) -> CriticalStep {
     }
     let wc = &w.wall_contacts;
     for c in 0..wc.len() {
-        if wc.history[c].active {
-            let b = wc.sphere[c] as usize;
+        let b = wc.sphere[c] as usize;
+        let (_, dist) = w.walls[wc.wall[c] as usize].shape.normal_and_distance(s.position[b]);
+        if dist - s.radius[b] <= mats.model(wc.model[c]).linear.rgap {
             let (k_lin, k_shear) = lin_k(wc.model[c], s.radius[b], f64::INFINITY);
             kt[b] += k_lin;
             kr[b] += k_shear * s.radius[b] * s.radius[b];

@@ -10,6 +10,9 @@ use crate::error::EngineError;
 use crate::world::{Timestep, World};
 use glam::DVec3;
 
+/// Steps between renewals of the automatic timestep (it is also renewed at each rebuild).
+const TIMESTEP_EVERY: u64 = 50;
+
 impl World {
     /// Advances one step.
     pub fn step(&mut self) -> Result<(), EngineError> {
@@ -26,9 +29,11 @@ impl World {
             } else {
                 neighbours::rebuild(self, None, 0.0);
             }
-            if let Timestep::Auto { safety } = self.settings.timestep {
-                self.dt = safety * crate::integrate::critical_timestep(self).dt;
-            }
+            self.update_timestep();
+        } else if matches!(self.settings.timestep, Timestep::Auto { .. }) && self.steps % TIMESTEP_EVERY == 0
+        {
+            // contacts also form between rebuilds (pairs within the skin)
+            self.update_timestep();
         }
         let broke = if self.bonds.is_empty() { 0 } else { crate::forces::bonds(self) };
         if broke > 0 {

@@ -77,6 +77,7 @@ pub struct World {
     pub(crate) skin: f64,
     pub(crate) speed_limit: f64,
     pub(crate) next_id: u32,
+    pub(crate) scratch: (Vec<f64>, Vec<f64>),
 }
 
 impl World {
@@ -109,6 +110,7 @@ impl World {
             skin: 0.0,
             speed_limit: f64::INFINITY,
             next_id: 0,
+            scratch: (Vec::new(), Vec::new()),
         }
     }
 
@@ -191,12 +193,22 @@ impl World {
         };
         self.speed_limit = self.settings.max_speed.unwrap_or_else(|| self.default_speed_limit());
         crate::contact::neighbours::rebuild(self, None, 0.0);
-        self.dt = match self.settings.timestep {
-            Timestep::Fixed(dt) => dt,
-            Timestep::Auto { safety } => safety * crate::integrate::critical_timestep(self).dt,
-        };
+        self.update_timestep();
         self.prepared = true;
         Ok(())
+    }
+
+    /// Renews `dt` in auto mode from the current contacts (fixed mode: the fixed value).
+    pub(crate) fn update_timestep(&mut self) {
+        self.dt = match self.settings.timestep {
+            Timestep::Fixed(dt) => dt,
+            Timestep::Auto { safety } => {
+                let (mut kt, mut kr) = std::mem::take(&mut self.scratch);
+                let c = crate::integrate::critical_timestep_with(self, &mut kt, &mut kr);
+                self.scratch = (kt, kr);
+                safety * c.dt
+            }
+        };
     }
 
     fn validate(&self) -> Result<(), EngineError> {

@@ -1,0 +1,151 @@
+//! Thread-count determinism, history across neighbour rebuilds and reorders, mixed sizes.
+
+mod common;
+use common::*;
+use tilth_engine::*;
+
+/// A few thousand frictional spheres dropped into a box, bonded after a short settle,
+/// with a plate pushed through: exercises pairs, walls, bonds, breakage and reordering.
+fn busy_world() -> World {
+    let mut p = LinearParams::stiff(1e5, 1e5);
+    p.fric = 0.5;
+    p.dp_nratio = 0.2;
+    let bond = BondParams {
+        stiffness: BondStiffness::Fixed { pb_kn: 4.95e8, pb_ks: 4.95e8 },
+        pb_rmul: 0.5,
+        pb_mcf: 1.0,
+        pb_ten: 3.82e4,
+        pb_coh: 1.39e4,
+        pb_fa: 0.0,
+    };
+    let (t, b, wm) = table(0.3, ContactModel { linear: p, bond: Some(bond) }, linear(p));
+    let mut w =
+        World::new(t, Settings { timestep: Timestep::Fixed(2e-5), reorder_every: 2, ..Settings::default() });
+    let side = 0.12;
+    for (name, shape) in box_planes(DVec3::ZERO, DVec3::new(side, side, 0.5), true) {
+        w.add_wall(Wall::new(name, shape, wm)).unwrap();
+    }
+    let mut seed: u64 = 12345;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for k in 0..3000 {
+        let (i, j, l) = (k % 10, (k / 10) % 10, k / 100);
+        let r = R * (0.8 + 0.2 * rnd());
+        let x = DVec3::new(
+            (i as f64 + 0.5) * 0.012 + 0.001 * (rnd() - 0.5),
+            (j as f64 + 0.5) * 0.012 + 0.001 * (rnd() - 0.5),
+            (l as f64 + 0.5) * 0.012,
+        );
+        w.add_sphere(SphereInit::at(x, r, b)).unwrap();
+    }
+    w
+}
+
+fn run_busy(threads: usize) -> (u64, usize, u64) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut w = busy_world();
+        w.run_steps(1500).unwrap();
+        w.install_bonds(f64::NEG_INFINITY, 1e-4, true).unwrap();
+        let plate = WallShape::Rect {
+            center: DVec3::new(0.01, 0.06, 0.03),
+            u: DVec3::Y,
+            v: DVec3::Z,
+            half_u: 0.03,
+            half_v: 0.03,
+        };
+        let wm = w.materials.id("wall").unwrap();
+        let mut wall = Wall::new("plate", plate, wm);
+        wall.velocity = DVec3::new(2.0, 0.0, 0.0);
+        w.add_wall(wall).unwrap();
+        w.run_steps(1000).unwrap();
+        (w.state_hash(), w.bond_breaks.len(), w.rebuilds())
+    })
+}
+
+#[test]
+fn state_hash_is_equal_for_one_two_and_four_threads() {
+    let one = run_busy(1);
+    let two = run_busy(2);
+    let four = run_busy(4);
+    assert!(one.1 > 0, "the plate must break bonds for the test to cover breakage");
+    assert!(one.2 > 10, "several rebuilds and reorders expected, got {}", one.2);
+    assert_eq!(one, two);
+    assert_eq!(one, four);
+}
+
+/// A ball sticking on a held ball under tilted gravity keeps a loaded shear spring. A
+/// far-away falling ball forces rebuilds (tiny skin) and reorders every rebuild: the
+/// result must equal, bit for bit, a run with a skin so large nothing is ever rebuilt.
+fn sticking_pair(skin: f64, reorder_every: u32) -> World {
+    let mut p = LinearParams::stiff(1e5, 1e5);
+    p.fric = 0.7;
+    p.dp_nratio = 0.3;
+    p.dp_sratio = 0.3;
+    let (t, b, _) = table(0.0, linear(p), linear(p));
+    let g = DVec3::new(9.81 * 0.3f64.sin(), 0.0, -9.81 * 0.3f64.cos());
+    let mut w = World::new(
+        t,
+        Settings {
+            gravity: g,
+            timestep: Timestep::Fixed(2e-6),
+            skin: Some(skin),
+            reorder_every,
+            max_speed: None,
+        },
+    );
+    w.add_sphere(SphereInit::at(DVec3::ZERO, R, b)).unwrap();
+    w.add_sphere(SphereInit::at(DVec3::new(0.0, 0.0, 2.0 * R - 1e-7), R, b)).unwrap();
+    let mut far = SphereInit::at(DVec3::new(1.0, 0.0, 0.0), R, b);
+    far.velocity = DVec3::new(0.0, 3.0, 0.0);
+    w.add_sphere(far).unwrap();
+    w.spheres.set_fixity(0, Fixity { translation: true, rotation: true });
+    w.spheres.set_fixity(1, Fixity { translation: false, rotation: true });
+    w
+}
+
+#[test]
+fn contact_history_survives_rebuilds_and_reorders() {
+    let mut often = sticking_pair(1e-6, 1);
+    let mut never = sticking_pair(10.0, 0);
+    often.run_steps(20_000).unwrap();
+    never.run_steps(20_000).unwrap();
+    assert!(often.rebuilds() > 1000, "rebuilds {}", often.rebuilds());
+    assert_eq!(never.rebuilds(), 1);
+    // the shear spring is loaded: the upper ball sticks at a tilt of 0.3 rad
+    let upper = often.slot_of(1).unwrap();
+    assert!(often.spheres.velocity[upper].length() < 1e-3);
+    let fs = often.spheres.force[upper];
+    assert!(fs.length() < 1e-6, "in equilibrium: {fs:?}");
+    assert_eq!(often.state_hash(), never.state_hash());
+}
+
+/// 2 mm spheres among 10 mm ones (10 small per large): the listed pairs per sphere stay
+/// bounded, as they would for one size (no quadratic blow-up of the candidate lists).
+#[test]
+fn mixed_sizes_list_only_near_pairs() {
+    let p = LinearParams::stiff(1e5, 1e5);
+    let (t, b, _) = table(0.0, linear(p), linear(p));
+    let mut w = World::new(t, settings(DVec3::ZERO, 1e-6));
+    let mut seed: u64 = 7;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    // large spheres on a 10.5 mm lattice, small ones in the voids
+    for k in 0..1000 {
+        let (i, j, l) = (k % 10, (k / 10) % 10, k / 100);
+        let c = DVec3::new(i as f64, j as f64, l as f64) * 0.0105;
+        w.add_sphere(SphereInit::at(c, 5e-3, b)).unwrap();
+        for _ in 0..10 {
+            let off = DVec3::new(rnd(), rnd(), rnd()) * 0.0105;
+            w.add_sphere(SphereInit::at(c + off, 1e-3, b)).unwrap();
+        }
+    }
+    w.prepare().unwrap();
+    let per_sphere = w.neighbour_pairs() as f64 / w.spheres.len() as f64;
+    assert!(per_sphere < 15.0, "pairs per sphere {per_sphere}");
+    assert!(per_sphere > 0.5, "pairs per sphere {per_sphere}");
+}
