@@ -35,6 +35,17 @@ fn split_increment(vrel: DVec3, n: DVec3, dt: f64) -> (f64, DVec3) {
     (vn * dt, (vrel - n * vn) * dt)
 }
 
+/// An inactive contact carries no history and no force (PFC `resetForcesAndMoments`).
+/// Outputs are zeroed once, when the contact opens, to spare memory traffic; new pairs
+/// start zeroed.
+#[inline]
+fn separate(hist: &mut PairHistory, out: &mut PairOut) {
+    if hist.active {
+        *hist = PairHistory::default();
+        *out = PairOut::default();
+    }
+}
+
 /// Bonded parts of all intact bonds. Returns how many broke this step.
 pub(crate) fn bonds(w: &mut World) -> usize {
     let s = &w.spheres;
@@ -104,14 +115,12 @@ pub(crate) fn sphere_pairs(w: &mut World) {
         let d = xb - xa;
         let reach = ra + rb + lp.rgap.max(0.0);
         if !bonded && d.length_squared() > reach * reach {
-            *hist = PairHistory::default();
-            *out = PairOut::default();
+            separate(hist, out);
             return;
         }
         let g = sphere_geometry(xa, ra, xb, rb);
         if !(g.gap - lp.rgap <= 0.0 || bonded) {
-            *hist = PairHistory::default();
-            *out = PairOut::default();
+            separate(hist, out);
             return;
         }
         let (wa, wb) = (s.spin[i], s.spin[j]);
@@ -151,8 +160,7 @@ pub(crate) fn wall_contacts(w: &mut World) {
         let (n, dist) = wl.shape.normal_and_distance(x);
         let gap = dist - r;
         if gap - lp.rgap > 0.0 {
-            *hist = PairHistory::default();
-            *out = PairOut::default();
+            separate(hist, out);
             return;
         }
         let point = x + n * (r + 0.5 * gap);

@@ -221,6 +221,19 @@ impl MaterialTable {
         self.materials.len()
     }
 
+    /// Changes a material's local damping (e.g. settling at 0.7, tillage at 0.1). A world
+    /// picks the change up at its next `prepare` (`World::set_local_damping` does both).
+    pub fn set_local_damping(&mut self, id: MaterialId, alpha: f64) -> Result<(), EngineError> {
+        if !(alpha >= 0.0 && alpha < 1.0) {
+            return Err(EngineError::Invalid(format!(
+                "material '{}': local damping {alpha} must lie in [0, 1)",
+                self.materials[id as usize].name
+            )));
+        }
+        self.materials[id as usize].local_damping = alpha;
+        Ok(())
+    }
+
     pub fn is_empty(&self) -> bool {
         self.materials.is_empty()
     }

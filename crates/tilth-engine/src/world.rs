@@ -155,6 +155,21 @@ impl World {
         Ok(self.walls.len() - 1)
     }
 
+    /// Changes a material's local damping between stages.
+    pub fn set_local_damping(&mut self, material: MaterialId, alpha: f64) -> Result<(), EngineError> {
+        self.materials.set_local_damping(material, alpha)?;
+        if let Some(d) = self.damping_of_material.get_mut(material as usize) {
+            *d = alpha;
+        }
+        Ok(())
+    }
+
+    /// Sets a wall's prescribed translation velocity.
+    pub fn set_wall_velocity(&mut self, wall: usize, velocity: DVec3) {
+        self.walls[wall].velocity = velocity;
+        self.prepared = false;
+    }
+
     pub fn wall_index(&self, name: &str) -> Option<usize> {
         self.walls.iter().position(|w| w.name == name)
     }

@@ -5,26 +5,63 @@
 pub mod linear;
 pub mod parallel_bond;
 
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 
 /// Carries a vector stored in the contact plane along with the plane (PHYSICS.md §1.3,
 /// exact variant): rotate `n_old → n_new`, spin about `n_new` by `spin_angle`, drop any
-/// normal residue. Magnitude-preserving.
+/// normal residue. Magnitude-preserving; no trigonometry for the small angles of a step.
 #[inline]
 pub fn carry_with_plane(v: DVec3, n_old: DVec3, n_new: DVec3, spin_angle: f64) -> DVec3 {
     if v == DVec3::ZERO {
         return v;
     }
-    let mut r = if n_old == n_new { v } else { DQuat::from_rotation_arc(n_old, n_new) * v };
+    // rotation taking n_old to n_new: R v = v d + c × v + c (c·v)/(1 + d), c = n_old × n_new
+    let c = n_old.cross(n_new);
+    let d = n_old.dot(n_new);
+    let mut r = if d > -0.999_999 { v * d + c.cross(v) + c * (c.dot(v) / (1.0 + d)) } else { -v };
     if spin_angle != 0.0 {
-        r = DQuat::from_axis_angle(n_new, spin_angle) * r;
+        let (s, co) = small_sin_cos(spin_angle);
+        r = r * co + n_new.cross(r) * s;
     }
-    r - n_new * r.dot(n_new)
+    let r = r - n_new * r.dot(n_new);
+    // keep |v| exact against round-off
+    let len = r.length();
+    if len > 0.0 {
+        r * (v.length() / len)
+    } else {
+        r
+    }
+}
+
+/// sin and cos, by series for the tiny angles of one step (error below 1e-19 for
+/// |x| < 1e-3), by the library otherwise.
+#[inline]
+fn small_sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() < 1e-3 {
+        let x2 = x * x;
+        (x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0)), 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0))
+    } else {
+        x.sin_cos()
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::DQuat;
+
+    #[test]
+    fn carrying_matches_the_quaternion_rotation() {
+        let n_old = DVec3::new(1.0, 0.2, -0.1).normalize();
+        let n_new = DVec3::new(0.9, 0.3, 0.05).normalize();
+        let v0 = DVec3::new(0.3, -1.0, 1.0);
+        let v = v0 - n_old * v0.dot(n_old);
+        for spin in [0.0, 1e-5, 0.3] {
+            let want = DQuat::from_axis_angle(n_new, spin) * (DQuat::from_rotation_arc(n_old, n_new) * v);
+            let got = carry_with_plane(v, n_old, n_new, spin);
+            assert!((got - want).length() < 1e-14, "spin {spin}: {got:?} vs {want:?}");
+        }
+    }
 
     /// PHYSICS.md §1.8 test 5: a 1 N shear vector carried by a pair rotating at 10 rad/s
     /// about an axis ⟂ n̂ for 0.1 s (Δt = 1e-6) turns by 1 rad and keeps |F_s| = 1 N to 1e-9.

@@ -1,0 +1,175 @@
+//! `tilth bench`: fixed workloads, particle-steps per second. Set-up (settling, trimming,
+//! bonding) is not timed; only the final fixed number of steps is.
+
+use anyhow::{bail, Result};
+use serde::Serialize;
+use std::time::Instant;
+use tilth_engine::*;
+
+/// One workload's figures, printed as one JSON object.
+#[derive(Serialize)]
+pub struct BenchResult {
+    pub workload: String,
+    pub particles: usize,
+    pub steps: u64,
+    pub threads: usize,
+    /// Mean coordination number: (2 × sphere–sphere + sphere–wall contacts + 2 × intact
+    /// bonds not already touching, counted as contacts) / particles, at the end.
+    pub contacts_per_particle: f64,
+    pub wall_s: f64,
+    pub particle_steps_per_s: f64,
+    /// Wall time per step per active interaction (contact or intact bond).
+    pub ns_per_contact: f64,
+    pub setup_s: f64,
+    pub neighbour_rebuilds: u64,
+    pub state_hash: String,
+}
+
+pub const WORKLOADS: &[&str] = &["granular", "bonded"];
+
+const TIMED_STEPS: u64 = 2000;
+const SETTLE_STEPS: u64 = 3000;
+
+pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
+    let t0 = Instant::now();
+    let mut world = match name {
+        "granular" => granular()?,
+        "bonded" => bonded()?,
+        other => bail!("unknown workload '{other}'; available: {}", WORKLOADS.join(", ")),
+    };
+    let setup_s = t0.elapsed().as_secs_f64();
+    let rebuilds0 = world.rebuilds();
+    let t1 = Instant::now();
+    world.run_steps(TIMED_STEPS)?;
+    let wall_s = t1.elapsed().as_secs_f64();
+    let n = world.spheres.len();
+    let (pairs, walls) = world.active_contacts();
+    let bonds = world.bonds.intact();
+    let interactions = (pairs + walls + bonds) as f64;
+    Ok(BenchResult {
+        workload: name.to_string(),
+        particles: n,
+        steps: TIMED_STEPS,
+        threads,
+        contacts_per_particle: (2 * pairs + walls) as f64 / n as f64,
+        wall_s,
+        particle_steps_per_s: n as f64 * TIMED_STEPS as f64 / wall_s,
+        ns_per_contact: wall_s * 1e9 / (TIMED_STEPS as f64 * interactions.max(1.0)),
+        setup_s,
+        neighbour_rebuilds: world.rebuilds() - rebuilds0,
+        state_hash: format!("{:016x}", world.state_hash()),
+    })
+}
+
+/// Deterministic uniform numbers for jitter (set-up only).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Spheres of radius `r` in `n[2]` staggered layers of `n[0] × n[1]` (body-centred, each
+/// sphere nearly resting in the hollow of the four below), so a short settle gives a dense
+/// packing with about eight contacts per sphere. Returns the packing's extent.
+fn fill_stacked(w: &mut World, m: MaterialId, r: f64, n: [usize; 3], seed: u64) -> Result<DVec3> {
+    let a = 2.02 * r;
+    let h = 1.42 * r;
+    let mut rnd = Lcg(seed);
+    for l in 0..n[2] {
+        let off = if l % 2 == 1 { 0.5 * a } else { 0.0 };
+        for j in 0..n[1] {
+            for i in 0..n[0] {
+                let jitter = DVec3::new(rnd.next() - 0.5, rnd.next() - 0.5, 0.0) * 0.01 * r;
+                let x = DVec3::new(r + off + i as f64 * a, r + off + j as f64 * a, r * 1.01 + l as f64 * h);
+                w.add_sphere(SphereInit::at(x + jitter, r, m))?;
+            }
+        }
+    }
+    Ok(DVec3::new(
+        2.0 * r + (n[0] as f64 - 0.5) * a,
+        2.0 * r + (n[1] as f64 - 0.5) * a,
+        2.0 * r + n[2] as f64 * h,
+    ))
+}
+
+fn add_box(w: &mut World, m: MaterialId, max: DVec3) -> Result<()> {
+    for (name, shape) in box_planes(DVec3::ZERO, max, true) {
+        w.add_wall(Wall::new(name, shape, m))?;
+    }
+    Ok(())
+}
+
+/// 32,768 spheres of 10 mm, 2650 kg/m³, kn = ks = 1e5 N/m, μ = 0.5, β_n = 0.2, settled
+/// under gravity in a box, then timed at Δt = 1e-5 s.
+fn granular() -> Result<World> {
+    let mut t = MaterialTable::new();
+    let soil = t.add_material(Material { name: "grain".into(), density: 2650.0, local_damping: 0.0 })?;
+    let wall = t.add_material(Material { name: "wall".into(), density: 0.0, local_damping: 0.0 })?;
+    let mut p = LinearParams::stiff(1e5, 1e5);
+    p.fric = 0.5;
+    p.dp_nratio = 0.2;
+    t.set_model(soil, soil, ContactModel { linear: p, bond: None });
+    t.set_model(soil, wall, ContactModel { linear: p, bond: None });
+    let mut w = World::new(t, Settings { timestep: Timestep::Fixed(2e-5), ..Settings::default() });
+    let r = 5e-3;
+    let size = fill_stacked(&mut w, soil, r, [32, 32, 32], 1)?;
+    add_box(&mut w, wall, DVec3::new(size.x, size.y, 1.0))?;
+    // settle with local damping 0.7 at a larger step (not timed), then time at 1e-5 s undamped
+    w.set_local_damping(soil, 0.7)?;
+    w.run_steps(SETTLE_STEPS)?;
+    w.set_local_damping(soil, 0.0)?;
+    w.settings.timestep = Timestep::Fixed(1e-5);
+    w.prepare()?;
+    Ok(w)
+}
+
+/// 100,000 spheres of 10 mm with the Ch. 5 soil (studies.md Table 5.1), settled, trimmed
+/// flat, bonded, and a flat rigid plate pushed through the block at 1 m/s.
+fn bonded() -> Result<World> {
+    let mut t = MaterialTable::new();
+    let soil = t.add_material(Material { name: "soil".into(), density: 2650.0, local_damping: 0.5 })?;
+    let steel = t.add_material(Material { name: "wall".into(), density: 0.0, local_damping: 0.0 })?;
+    let mut soil_lin = LinearParams::stiff(8.73e3, 8.73e3);
+    soil_lin.fric = 0.36;
+    let bond = BondParams {
+        stiffness: BondStiffness::Fixed { pb_kn: 4.95e7, pb_ks: 4.95e7 },
+        pb_rmul: 0.5,
+        pb_mcf: 1.0,
+        pb_ten: 3.82e4,
+        pb_coh: 1.39e4,
+        pb_fa: 0.0,
+    };
+    t.set_model(soil, soil, ContactModel { linear: soil_lin, bond: Some(bond) });
+    // Table 5.1 gives the wall 1e8 N/m; as a contact stiffness that would force Δt ≈ 3e-6 s
+    // for 10 mm balls, so the benchmark keeps the soil's stiffness for wall contacts.
+    let mut wall_lin = LinearParams::stiff(8.73e3, 8.73e3);
+    wall_lin.fric = 0.5;
+    t.set_model(soil, steel, ContactModel { linear: wall_lin, bond: None });
+    let mut w = World::new(t, Settings { timestep: Timestep::Fixed(5e-5), ..Settings::default() });
+    let r = 5e-3;
+    let size = fill_stacked(&mut w, soil, r, [100, 40, 26], 2)?;
+    add_box(&mut w, steel, DVec3::new(size.x, size.y, 1.0))?;
+    w.run_steps(2000)?;
+    // trim flat: drop the loose top layer, then bond every touching pair
+    let top = size.z - 2.0 * r;
+    w.retain_spheres(|x, _, _| x.z <= top);
+    w.install_bonds(f64::NEG_INFINITY, 0.0, true)?;
+    w.settings.timestep = Timestep::Fixed(1e-5);
+    // a 0.2 m × 0.2 m blade reaching 0.1 m below the surface, starting at the front face
+    let plate = WallShape::Rect {
+        center: DVec3::new(1e-4, size.y / 2.0, top - 0.1 + 0.1),
+        u: DVec3::Y,
+        v: DVec3::Z,
+        half_u: 0.1,
+        half_v: 0.1,
+    };
+    let mut p = Wall::new("plate", plate, steel);
+    p.velocity = DVec3::new(1.0, 0.0, 0.0);
+    w.add_wall(p)?;
+    if w.spheres.len() < 95_000 {
+        bail!("bonded workload set-up kept only {} spheres", w.spheres.len());
+    }
+    Ok(w)
+}
