@@ -23,14 +23,8 @@ pub fn carry_with_plane(v: DVec3, n_old: DVec3, n_new: DVec3, spin_angle: f64) -
         let (s, co) = small_sin_cos(spin_angle);
         r = r * co + n_new.cross(r) * s;
     }
-    let r = r - n_new * r.dot(n_new);
-    // keep |v| exact against round-off
-    let len = r.length();
-    if len > 0.0 {
-        r * (v.length() / len)
-    } else {
-        r
-    }
+    // the rotations are exact for unit normals: only round-off leaves the plane
+    r - n_new * r.dot(n_new)
 }
 
 /// sin and cos, by series for the tiny angles of one step (error below 1e-19 for
