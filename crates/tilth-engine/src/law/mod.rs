@@ -15,9 +15,12 @@ pub fn carry_with_plane(v: DVec3, n_old: DVec3, n_new: DVec3, spin_angle: f64) -
     if v == DVec3::ZERO {
         return v;
     }
-    // rotation taking n_old to n_new: R v = v d + c × v + c (c·v)/(1 + d), c = n_old × n_new
-    let c = n_old.cross(n_new);
-    let d = n_old.dot(n_new);
+    // rotation taking n_old to n_new: R v = v d + c × v + c (c·v)/(1 + d), c = n_old × n_new,
+    // d = n_old·n_new, with c and d rescaled by 1/(|n_old||n_new|) (to first order in the
+    // normals' round-off) so that |R v| = |v| does not drift
+    let s = 2.0 - 0.5 * (n_old.length_squared() + n_new.length_squared());
+    let c = n_old.cross(n_new) * s;
+    let d = n_old.dot(n_new) * s;
     let mut r = if d > -0.999_999 { v * d + c.cross(v) + c * (c.dot(v) / (1.0 + d)) } else { -v };
     if spin_angle != 0.0 {
         let (s, co) = small_sin_cos(spin_angle);
@@ -68,7 +71,7 @@ mod tests {
         let mut fs = DVec3::Y; // in the plane ⟂ x, not along the axis ⟂ n... use y
         let fs0 = fs;
         for _ in 0..100_000 {
-            let n_new = DQuat::from_axis_angle(axis, w * dt) * n;
+            let n_new = (DQuat::from_axis_angle(axis, w * dt) * n).normalize();
             fs = carry_with_plane(fs, n, n_new, 0.0);
             n = n_new;
         }
