@@ -1,0 +1,346 @@
+//! Resolved scenario → engine `World`: materials, the model of each pair, walls, and the
+//! spheres of every generator (deterministic for a seed).
+
+use crate::error::SceneError;
+use crate::scenario::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::HashMap;
+use tilth_engine::{
+    box_planes, BondParams, BondStiffness, ContactModel, DVec3, LinMode, LinearParams, LinearStiffness,
+    Material, MaterialTable, Settings, SphereInit, Timestep, Wall, WallShape, World,
+};
+
+/// Consecutive failed random attempts after which a sphere is declared unplaceable.
+pub const RANDOM_ATTEMPTS: u32 = 20_000;
+
+/// Most spheres one generator makes (a guard against a unit slip such as "1 km").
+pub const MAX_SPHERES_PER_GENERATOR: u64 = 50_000_000;
+
+/// Random sequential insertion of equal spheres jams near this solid fraction; asking for
+/// more fails at once instead of after a long search.
+pub const RANDOM_MAX_FRACTION: f64 = 0.40;
+
+fn v3(a: [f64; 3]) -> DVec3 {
+    DVec3::new(a[0], a[1], a[2])
+}
+
+fn engine_err(context: impl Into<String>) -> impl FnOnce(tilth_engine::EngineError) -> SceneError {
+    let context = context.into();
+    move |source| SceneError::Engine { context, source }
+}
+
+/// The engine model of a resolved contact.
+pub fn contact_model(c: &ContactDef) -> ContactModel {
+    let stiffness = match c.stiffness {
+        LinearStiffnessDef::Fixed { kn, ks } => LinearStiffness::Fixed { kn, ks },
+        LinearStiffnessDef::Deformability { emod, kratio } => LinearStiffness::Deformability { emod, kratio },
+    };
+    let linear = LinearParams {
+        stiffness,
+        fric: c.fric,
+        rgap: c.rgap,
+        lin_mode: if c.lin_mode == 1 { LinMode::Incremental } else { LinMode::Absolute },
+        dp_nratio: c.dp_nratio,
+        dp_sratio: c.dp_sratio,
+        dp_mode: c.dp_mode,
+    };
+    let bond = c.bond.map(|b| BondParams {
+        stiffness: match b.stiffness {
+            BondStiffnessDef::Fixed { pb_kn, pb_ks } => BondStiffness::Fixed { pb_kn, pb_ks },
+            BondStiffnessDef::Deformability { pb_emod, pb_kratio } => {
+                BondStiffness::Deformability { pb_emod, pb_kratio }
+            }
+        },
+        pb_rmul: b.pb_rmul,
+        pb_mcf: b.pb_mcf,
+        pb_ten: b.pb_ten,
+        pb_coh: b.pb_coh,
+        pb_fa: b.pb_fa,
+    });
+    ContactModel { linear, bond }
+}
+
+/// Engine settings of a scenario.
+pub fn settings(s: &Scenario) -> Settings {
+    let sim = &s.simulation;
+    Settings {
+        gravity: DVec3::new(0.0, 0.0, -sim.gravity),
+        timestep: match sim.timestep {
+            TimestepDef::Auto { safety } => Timestep::Auto { safety },
+            TimestepDef::Fixed { dt } => Timestep::Fixed(dt),
+        },
+        skin: sim.skin,
+        reorder_every: sim.reorder_every,
+        max_speed: sim.max_speed,
+    }
+}
+
+/// Builds the world of a scenario: materials, models, walls and generated spheres.
+pub fn build_world(s: &Scenario) -> Result<World, SceneError> {
+    let mut table = MaterialTable::new();
+    for m in &s.materials {
+        table
+            .add_material(Material {
+                name: m.name.clone(),
+                density: m.density.unwrap_or(0.0),
+                local_damping: m.damp,
+            })
+            .map_err(engine_err(format!("{}:{}: material '{}'", s.source_path, m.line, m.name)))?;
+    }
+    let id = |name: &str, line: usize| {
+        table.id(name).ok_or_else(|| s.error_at(line, "material", format!("no material named '{name}'")))
+    };
+    let mut models = Vec::new();
+    for c in &s.contacts {
+        models.push((id(&c.materials[0], c.line)?, id(&c.materials[1], c.line)?, contact_model(c)));
+    }
+    for (a, b, m) in models {
+        table.set_model(a, b, m);
+    }
+    let mut world = World::new(table, settings(s));
+    for w in &s.walls {
+        let mat = world
+            .materials
+            .id(&w.material)
+            .ok_or_else(|| s.error_at(w.line, "wall", format!("no material named '{}'", w.material)))?;
+        let shapes: Vec<(String, WallShape)> = match &w.shape {
+            WallShapeDef::Box { min, max, open_top } => box_planes(v3(*min), v3(*max), *open_top)
+                .into_iter()
+                .map(|(side, shape)| (format!("{}.{}", w.name, side), shape))
+                .collect(),
+            WallShapeDef::Plane { point, normal } => {
+                vec![(
+                    w.name.clone(),
+                    WallShape::Plane { point: v3(*point), normal: v3(*normal).normalize() },
+                )]
+            }
+            WallShapeDef::Rect { center, u, v, size } => vec![(
+                w.name.clone(),
+                WallShape::Rect {
+                    center: v3(*center),
+                    u: v3(*u),
+                    v: v3(*v),
+                    half_u: 0.5 * size[0],
+                    half_v: 0.5 * size[1],
+                },
+            )],
+        };
+        for (name, shape) in shapes {
+            let mut wall = Wall::new(name, shape, mat);
+            wall.velocity = v3(w.velocity);
+            world
+                .add_wall(wall)
+                .map_err(engine_err(format!("{}:{}: wall '{}'", s.source_path, w.line, w.name)))?;
+        }
+    }
+    let mut placed: Vec<(DVec3, f64)> = Vec::new();
+    for (gi, g) in s.spheres.iter().enumerate() {
+        let mut rng = ChaCha8Rng::seed_from_u64(s.simulation.seed);
+        rng.set_stream(gi as u64 + 1);
+        let new = generate(g, &placed, &mut rng)
+            .map_err(|msg| s.error_at(g.line, format!("spheres[{gi}]"), msg))?;
+        let mat = world
+            .materials
+            .id(&g.material)
+            .ok_or_else(|| s.error_at(g.line, "spheres", format!("no material named '{}'", g.material)))?;
+        for &(p, r) in &new {
+            let mut init = SphereInit::at(p, r, mat);
+            init.velocity = v3(g.velocity);
+            world
+                .add_sphere(init)
+                .map_err(engine_err(format!("{}:{}: spheres[{gi}]", s.source_path, g.line)))?;
+        }
+        placed.extend(new);
+    }
+    Ok(world)
+}
+
+/// Spheres `(centre, radius)` of one generator, avoiding the `existing` ones.
+pub fn generate(
+    g: &SphereGen,
+    existing: &[(DVec3, f64)],
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<(DVec3, f64)>, String> {
+    let (lo, hi) = (v3(g.min), v3(g.max));
+    let r_max = g.radius.max();
+    let draw_radius = |rng: &mut ChaCha8Rng| match g.radius {
+        RadiusDef::Fixed { radius } => radius,
+        RadiusDef::Uniform { min, max } if max > min => rng.gen_range(min..=max),
+        RadiusDef::Uniform { min, .. } => min,
+    };
+    // earlier spheres that could touch this region
+    let near: Vec<(DVec3, f64)> = existing
+        .iter()
+        .copied()
+        .filter(|&(p, r)| {
+            let reach = r + r_max;
+            (0..3).all(|a| p[a] > lo[a] - reach && p[a] < hi[a] + reach)
+        })
+        .collect();
+    let big = near.iter().map(|s| s.1).fold(r_max, f64::max);
+    let mut grid = Grid::new(2.0 * big);
+    for &(p, r) in &near {
+        grid.insert(p, r);
+    }
+    match g.arrangement {
+        ArrangementDef::Lattice { spacing, jitter, count } => {
+            let sites = |a: usize| ((hi[a] - lo[a] - 2.0 * r_max) / spacing + 1e-9).floor() as u64 + 1;
+            let n = [sites(0), sites(1), sites(2)];
+            let total = n[0].saturating_mul(n[1]).saturating_mul(n[2]);
+            if let Some(c) = count {
+                if c > total {
+                    return Err(format!(
+                        "count = {c}, but the region holds only {total} lattice sites ({} × {} × {} at spacing {} m); \
+                         enlarge the region or lower count",
+                        n[0], n[1], n[2], spacing
+                    ));
+                }
+            }
+            let want = count.unwrap_or(total);
+            if want > MAX_SPHERES_PER_GENERATOR {
+                return Err(format!(
+                    "{want} lattice spheres are more than the {MAX_SPHERES_PER_GENERATOR} one generator may make; \
+                     give a smaller count or region"
+                ));
+            }
+            // centred in x and y, from the bottom of the region in z
+            let start = |a: usize| {
+                let used = (n[a] - 1) as f64 * spacing;
+                let slack = hi[a] - lo[a] - 2.0 * r_max - used;
+                lo[a] + r_max + if a < 2 { 0.5 * slack } else { 0.0 }
+            };
+            let origin = DVec3::new(start(0), start(1), start(2));
+            let amp = 0.5 * jitter * (spacing - 2.0 * r_max);
+            let mut out = Vec::with_capacity(want.min(10_000_000) as usize);
+            'fill: for k in 0..n[2] {
+                for j in 0..n[1] {
+                    for i in 0..n[0] {
+                        if out.len() as u64 >= want {
+                            break 'fill;
+                        }
+                        let r = draw_radius(rng);
+                        let mut p = origin + DVec3::new(i as f64, j as f64, k as f64) * spacing;
+                        if amp > 0.0 {
+                            for a in 0..3 {
+                                let d: f64 = rng.gen_range(-amp..=amp);
+                                p[a] = (p[a] + d).clamp(lo[a] + r, hi[a] - r);
+                            }
+                        }
+                        if !near.is_empty() && grid.overlaps(p, r) {
+                            continue;
+                        }
+                        out.push((p, r));
+                    }
+                }
+            }
+            if let Some(c) = count {
+                if (out.len() as u64) < c {
+                    return Err(format!(
+                        "only {} of count = {c} lattice sites are free of the spheres of earlier generators; \
+                         move the region or lower count",
+                        out.len()
+                    ));
+                }
+            }
+            Ok(out)
+        }
+        ArrangementDef::Random { count } => {
+            if count > MAX_SPHERES_PER_GENERATOR {
+                return Err(format!(
+                    "count = {count} is more than the {MAX_SPHERES_PER_GENERATOR} spheres one generator may make"
+                ));
+            }
+            let mean_r3 = match g.radius {
+                RadiusDef::Fixed { radius } => radius.powi(3),
+                RadiusDef::Uniform { min, max } if max > min => {
+                    (max.powi(4) - min.powi(4)) / (4.0 * (max - min))
+                }
+                RadiusDef::Uniform { min, .. } => min.powi(3),
+            };
+            let solid = count as f64 * 4.0 / 3.0 * std::f64::consts::PI * mean_r3;
+            let size = hi - lo;
+            let region = size.x * size.y * size.z;
+            let fraction = solid / region;
+            if fraction > RANDOM_MAX_FRACTION {
+                return Err(format!(
+                    "{count} spheres would fill {:.0} % of the region, but random insertion jams at about 38 %; \
+                     enlarge the region, lower count, or use arrangement = \"lattice\" and let them settle",
+                    100.0 * fraction
+                ));
+            }
+            let mut out = Vec::with_capacity(count.min(10_000_000) as usize);
+            while (out.len() as u64) < count {
+                let mut placed = false;
+                for _ in 0..RANDOM_ATTEMPTS {
+                    let r = draw_radius(rng);
+                    let mut p = DVec3::ZERO;
+                    for a in 0..3 {
+                        let (a0, a1) = (lo[a] + r, hi[a] - r);
+                        p[a] = if a1 > a0 { rng.gen_range(a0..a1) } else { 0.5 * (a0 + a1) };
+                    }
+                    if !grid.overlaps(p, r) {
+                        grid.insert(p, r);
+                        out.push((p, r));
+                        placed = true;
+                        break;
+                    }
+                }
+                if !placed {
+                    return Err(format!(
+                        "could place only {} of count = {count} spheres at random: sphere {} found no free \
+                         spot in {RANDOM_ATTEMPTS} attempts; enlarge the region, lower count, or use \
+                         arrangement = \"lattice\"",
+                        out.len(),
+                        out.len() + 1
+                    ));
+                }
+            }
+            Ok(out)
+        }
+    }
+}
+
+/// A uniform cell hash for overlap tests; `cell` ≥ the largest diameter.
+struct Grid {
+    cell: f64,
+    cells: HashMap<(i64, i64, i64), Vec<u32>>,
+    items: Vec<(DVec3, f64)>,
+}
+
+impl Grid {
+    fn new(cell: f64) -> Self {
+        Self { cell, cells: HashMap::new(), items: Vec::new() }
+    }
+
+    fn key(&self, p: DVec3) -> (i64, i64, i64) {
+        let c = |x: f64| (x / self.cell).floor() as i64;
+        (c(p.x), c(p.y), c(p.z))
+    }
+
+    fn insert(&mut self, p: DVec3, r: f64) {
+        let k = self.key(p);
+        self.cells.entry(k).or_default().push(self.items.len() as u32);
+        self.items.push((p, r));
+    }
+
+    fn overlaps(&self, p: DVec3, r: f64) -> bool {
+        let (x, y, z) = self.key(p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = self.cells.get(&(x + dx, y + dy, z + dz)) {
+                        for &m in list {
+                            let (q, rq) = self.items[m as usize];
+                            let d = r + rq;
+                            if (q - p).length_squared() < d * d {
+                                return true;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+}

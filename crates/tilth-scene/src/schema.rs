@@ -1,0 +1,228 @@
+//! The scenario file as written: raw serde structs, strict (unknown keys are errors), with
+//! units and ranges checked while deserializing. Fields needed by the cross-checks of
+//! `resolve` keep their place in the file (`Spanned`).
+
+use crate::units::*;
+use serde::de::{self, Deserializer, Visitor};
+use serde::Deserialize;
+use std::fmt;
+use toml::Spanned;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScenario {
+    pub simulation: Option<RawSimulation>,
+    #[serde(default)]
+    pub material: Vec<RawMaterial>,
+    #[serde(default)]
+    pub contact: Vec<RawContact>,
+    #[serde(default)]
+    pub wall: Vec<RawWall>,
+    #[serde(default)]
+    pub spheres: Vec<RawSpheres>,
+    #[serde(default)]
+    pub stage: Vec<RawStage>,
+    pub output: Option<RawOutput>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSimulation {
+    pub name: Option<String>,
+    pub seed: Option<u64>,
+    pub timestep: Option<Spanned<RawTimestep>>,
+    pub timestep_safety: Option<Spanned<Num<UnitOpenClosed>>>,
+    pub gravity: Option<NonNegativeAcceleration>,
+    pub skin: Option<PositiveLength>,
+    pub max_speed: Option<PositiveSpeed>,
+    pub reorder_every: Option<u32>,
+}
+
+/// `"auto"` or a positive time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RawTimestep {
+    Auto,
+    Fixed(f64),
+}
+
+struct TimestepVisitor;
+
+impl<'de> Visitor<'de> for TimestepVisitor {
+    type Value = RawTimestep;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "\"auto\" or {}", expectation::<Time>())
+    }
+
+    fn visit_str<E: de::Error>(self, s: &str) -> Result<RawTimestep, E> {
+        if s.trim() == "auto" {
+            return Ok(RawTimestep::Auto);
+        }
+        match parse_quantity::<Time>(s) {
+            Ok(dt) if dt > 0.0 => Ok(RawTimestep::Fixed(dt)),
+            Ok(_) => Err(E::custom(format!(
+                "must be positive (\"auto\" or {}), got \"{s}\"",
+                expectation::<Time>()
+            ))),
+            Err(_) => Err(E::custom(format!("expected \"auto\" or {}, got \"{s}\"", expectation::<Time>()))),
+        }
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<RawTimestep, E> {
+        Err(E::custom(format!(
+            "expected \"auto\" or {}, got {v} (a plain number: write it with a unit, as a string)",
+            expectation::<Time>()
+        )))
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<RawTimestep, E> {
+        self.visit_f64(v as f64)
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<RawTimestep, E> {
+        self.visit_f64(v as f64)
+    }
+}
+
+impl<'de> Deserialize<'de> for RawTimestep {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(TimestepVisitor)
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMaterial {
+    pub name: Spanned<String>,
+    pub density: Option<PositiveDensity>,
+    pub damp: Option<Fraction>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum RawModel {
+    #[serde(rename = "linear")]
+    Linear,
+    #[serde(rename = "linearpbond")]
+    LinearPbond,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawContact {
+    pub materials: Spanned<Vec<Spanned<String>>>,
+    pub model: Spanned<RawModel>,
+    pub kn: Option<Spanned<NonNegativeStiffness>>,
+    pub ks: Option<Spanned<NonNegativeStiffness>>,
+    pub emod: Option<Spanned<PositivePressure>>,
+    pub kratio: Option<Spanned<PositiveNum>>,
+    pub fric: Option<NonNegativeNum>,
+    pub rgap: Option<LengthQ>,
+    pub lin_mode: Option<IntIn<0, 1>>,
+    pub dp_nratio: Option<NonNegativeNum>,
+    pub dp_sratio: Option<NonNegativeNum>,
+    pub dp_mode: Option<IntIn<0, 3>>,
+    pub pb_kn: Option<Spanned<NonNegativeStiffnessPerArea>>,
+    pub pb_ks: Option<Spanned<NonNegativeStiffnessPerArea>>,
+    pub pb_emod: Option<Spanned<PositivePressure>>,
+    pub pb_kratio: Option<Spanned<PositiveNum>>,
+    pub pb_rmul: Option<Spanned<PositiveNum>>,
+    pub pb_mcf: Option<Spanned<Num<UnitClosed>>>,
+    pub pb_ten: Option<Spanned<NonNegativePressure>>,
+    pub pb_coh: Option<Spanned<NonNegativePressure>>,
+    pub pb_fa: Option<Spanned<NonNegativeAngle>>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum RawWallType {
+    #[serde(rename = "box")]
+    Box,
+    #[serde(rename = "plane")]
+    Plane,
+    #[serde(rename = "rect")]
+    Rect,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawWall {
+    pub name: Spanned<String>,
+    pub material: Spanned<String>,
+    #[serde(rename = "type")]
+    pub kind: Spanned<RawWallType>,
+    pub min: Option<Spanned<Vec3Q<Length>>>,
+    pub max: Option<Spanned<Vec3Q<Length>>>,
+    pub open_top: Option<Spanned<bool>>,
+    pub point: Option<Spanned<Vec3Q<Length>>>,
+    pub normal: Option<Spanned<Direction>>,
+    pub center: Option<Spanned<Vec3Q<Length>>>,
+    pub u: Option<Spanned<Direction>>,
+    pub v: Option<Spanned<Direction>>,
+    pub size: Option<Spanned<Size2>>,
+    pub velocity: Option<Vec3Q<Speed>>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum RawArrangement {
+    #[serde(rename = "lattice")]
+    Lattice,
+    #[serde(rename = "random")]
+    Random,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSpheres {
+    pub material: Spanned<String>,
+    pub radius: Option<Spanned<PositiveLength>>,
+    pub radius_min: Option<Spanned<PositiveLength>>,
+    pub radius_max: Option<Spanned<PositiveLength>>,
+    pub arrangement: Spanned<RawArrangement>,
+    pub min: Spanned<Vec3Q<Length>>,
+    pub max: Spanned<Vec3Q<Length>>,
+    pub count: Option<Spanned<u64>>,
+    pub spacing: Option<Spanned<PositiveLength>>,
+    pub jitter: Option<Spanned<Fraction>>,
+    pub velocity: Option<Vec3Q<Speed>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStage {
+    pub name: Option<Spanned<String>>,
+    pub duration: Option<Spanned<PositiveTime>>,
+    pub steps: Option<Spanned<u64>>,
+    pub until_ratio_average: Option<Spanned<PositiveNum>>,
+    pub delete_above: Option<LengthQ>,
+    pub install_bonds: Option<Spanned<RawInstallBonds>>,
+    pub reset_linear_force: Option<Spanned<bool>>,
+    pub wall_velocity: Option<Vec<RawWallVelocity>>,
+    pub damp: Option<Vec<RawDamp>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawInstallBonds {
+    pub gap: Option<Spanned<LengthQ>>,
+    pub gap_min: Option<Spanned<LengthQ>>,
+    pub gap_max: Option<Spanned<LengthQ>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawWallVelocity {
+    pub wall: Spanned<String>,
+    pub velocity: Vec3Q<Speed>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDamp {
+    pub material: Spanned<String>,
+    pub damp: Spanned<Fraction>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutput {
+    pub interval: Option<PositiveTime>,
+}

@@ -1,0 +1,199 @@
+//! Running the stages of a scenario on a world.
+
+use crate::error::SceneError;
+use crate::scenario::{Scenario, StageEnd};
+use serde::Serialize;
+use tilth_engine::{DVec3, World};
+
+/// Steps between two equilibrium-ratio evaluations.
+pub const RATIO_EVERY: u64 = 100;
+
+/// Where a running stage is; handed to the progress callback.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StageProgress {
+    /// Index of the stage in the scenario.
+    pub stage: usize,
+    pub stage_name: String,
+    /// World time [s].
+    pub sim_time: f64,
+    /// Time since the stage began [s].
+    pub stage_time: f64,
+    /// Planned duration of the stage [s] (for stages in steps: steps × current Δt).
+    pub stage_end: f64,
+    /// Steps taken in this stage.
+    pub steps: u64,
+    /// Last PFC ratio-average (evaluated every `RATIO_EVERY` steps).
+    pub ratio_average: Option<f64>,
+}
+
+/// What a stage did.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StageReport {
+    pub name: String,
+    /// Steps taken in this stage.
+    pub steps: u64,
+    /// World time at the end of the stage [s].
+    pub sim_time: f64,
+    /// The stage ended because the ratio-average fell below `until_ratio_average`.
+    pub stopped_by_ratio: bool,
+    /// Last ratio-average evaluated in the stage.
+    pub ratio_average: Option<f64>,
+    pub bonds_installed: usize,
+    pub spheres_deleted: usize,
+}
+
+/// Sampling interval of the time series [s]: `[output] interval`, or 1/200 of the run's
+/// planned duration.
+pub fn sample_interval(s: &Scenario) -> f64 {
+    s.output.interval.unwrap_or_else(|| s.planned_duration() / 200.0)
+}
+
+/// The first multiple of `interval` after `t` (a little tolerance absorbs rounding).
+fn next_sample_after(t: f64, interval: f64) -> f64 {
+    if !(interval > 0.0) {
+        return f64::INFINITY;
+    }
+    let k = (t / interval * (1.0 + 1e-12) + 1e-9).floor() + 1.0;
+    k * interval
+}
+
+/// Runs stage `index` of `s` on `world`: first its actions (delete_above, install_bonds,
+/// wall velocities, damping), then steps until its duration or step count is reached, or
+/// the ratio-average falls below `until_ratio_average`. `progress` gets the stage's state
+/// and the world every ~0.5 % of the stage (at least every 200 steps), whenever the
+/// simulated time passes a multiple of `sample_interval(s)`, and once at the end.
+pub fn run_stage(
+    world: &mut World,
+    s: &Scenario,
+    index: usize,
+    progress: &mut dyn FnMut(&StageProgress, &World),
+) -> Result<StageReport, SceneError> {
+    let Some(st) = s.stages.get(index) else {
+        return Err(s.error_at(
+            1,
+            "stage",
+            format!("there is no stage {index}: the scenario has {} stage(s)", s.stages.len()),
+        ));
+    };
+    let context = format!("{}: stage '{}' ({} of {})", s.source_path, st.name, index + 1, s.stages.len());
+    let engine = |source| SceneError::Engine { context: context.clone(), source };
+
+    let spheres_deleted = match st.delete_above {
+        Some(h) => world.retain_spheres(|p, _, _| p.z <= h),
+        None => 0,
+    };
+    let bonds_installed = match st.install_bonds {
+        Some(b) => world
+            .install_bonds(b.gap_min.unwrap_or(f64::NEG_INFINITY), b.gap_max, st.reset_linear_force)
+            .map_err(engine)?,
+        None => 0,
+    };
+    for wv in &st.wall_velocity {
+        let targets: Vec<String> = match s.walls.iter().find(|w| w.name == wv.wall) {
+            Some(w) => w.engine_names(),
+            None => vec![wv.wall.clone()],
+        };
+        let slots: Vec<usize> =
+            (0..world.walls.len()).filter(|&k| targets.contains(&world.walls[k].name)).collect();
+        let found = slots.len();
+        for k in slots {
+            world.set_wall_velocity(k, DVec3::new(wv.velocity[0], wv.velocity[1], wv.velocity[2]));
+        }
+        if found == 0 {
+            return Err(s.error_at(
+                st.line,
+                format!("stage[{index}].wall_velocity"),
+                format!("the world has no wall '{}'", wv.wall),
+            ));
+        }
+    }
+    for (k, d) in st.damp.iter().enumerate() {
+        let key = format!("stage[{index}].damp[{k}].damp");
+        let id = world
+            .materials
+            .id(&d.material)
+            .ok_or_else(|| s.error_at(d.line, key.clone(), format!("no material named '{}'", d.material)))?;
+        world.set_local_damping(id, d.damp).map_err(|e| s.error_at(d.line, key.clone(), e.to_string()))?;
+    }
+
+    // renew the timestep, the default speed limit and the damping for the new set-up
+    world.prepare().map_err(engine)?;
+    if !(world.dt > 0.0 && world.dt.is_finite()) {
+        return Err(s.error_at(
+            st.line,
+            format!("stage[{index}]"),
+            format!(
+                "cannot choose a timestep (Δt = {} s) for {} sphere(s); an automatic timestep needs spheres \
+                 (did delete_above remove them all?)",
+                world.dt,
+                world.spheres.len()
+            ),
+        ));
+    }
+
+    let t0 = world.time;
+    let steps0 = world.steps;
+    let planned_steps = match st.end {
+        StageEnd::Steps(n) => n,
+        StageEnd::Duration(d) => (d / world.dt).ceil().max(1.0) as u64,
+    };
+    let report_every = (planned_steps / 200).clamp(1, 200);
+    let interval = sample_interval(s);
+    let mut next_sample = next_sample_after(world.time, interval);
+    let mut ratio_average = None;
+    let mut stopped_by_ratio = false;
+    let snapshot = |world: &World, ratio: Option<f64>| StageProgress {
+        stage: index,
+        stage_name: st.name.clone(),
+        sim_time: world.time,
+        stage_time: world.time - t0,
+        stage_end: match st.end {
+            StageEnd::Duration(d) => d,
+            StageEnd::Steps(n) => n as f64 * world.dt,
+        },
+        steps: world.steps - steps0,
+        ratio_average: ratio,
+    };
+    loop {
+        let done = world.steps - steps0;
+        let finished = match st.end {
+            StageEnd::Steps(n) => done >= n,
+            StageEnd::Duration(d) => world.time - t0 + 0.5 * world.dt >= d,
+        };
+        if finished {
+            break;
+        }
+        let check = (done + 1) % RATIO_EVERY == 0;
+        world.track_equilibrium = check;
+        let result = world.step();
+        world.track_equilibrium = false;
+        result.map_err(engine)?;
+        if check {
+            let r = world.equilibrium_ratios().average;
+            ratio_average = Some(r);
+            if let Some(limit) = st.until_ratio_average {
+                if r < limit {
+                    stopped_by_ratio = true;
+                    break;
+                }
+            }
+        }
+        let sample_due = interval > 0.0 && world.time >= next_sample - 1e-9 * interval;
+        if sample_due {
+            next_sample = next_sample_after(world.time, interval);
+        }
+        if (done + 1) % report_every == 0 || sample_due {
+            progress(&snapshot(world, ratio_average), world);
+        }
+    }
+    progress(&snapshot(world, ratio_average), world);
+    Ok(StageReport {
+        name: st.name.clone(),
+        steps: world.steps - steps0,
+        sim_time: world.time,
+        stopped_by_ratio,
+        ratio_average,
+        bonds_installed,
+        spheres_deleted,
+    })
+}
