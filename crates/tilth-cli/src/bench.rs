@@ -22,7 +22,19 @@ pub struct BenchResult {
     pub ns_per_contact: f64,
     pub setup_s: f64,
     pub neighbour_rebuilds: u64,
+    /// Seconds of the timed steps spent in each phase.
+    pub phase_s: Phases,
     pub state_hash: String,
+}
+
+/// Seconds per step phase (see `tilth_engine::step::PhaseTimings`).
+#[derive(Serialize)]
+pub struct Phases {
+    pub neighbours: f64,
+    pub bonds: f64,
+    pub pairs: f64,
+    pub walls: f64,
+    pub motion: f64,
 }
 
 pub const WORKLOADS: &[&str] = &["granular", "bonded"];
@@ -39,6 +51,7 @@ pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
     };
     let setup_s = t0.elapsed().as_secs_f64();
     let rebuilds0 = world.rebuilds();
+    world.timings = Default::default();
     let t1 = Instant::now();
     world.run_steps(TIMED_STEPS)?;
     let wall_s = t1.elapsed().as_secs_f64();
@@ -57,6 +70,13 @@ pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
         ns_per_contact: wall_s * 1e9 / (TIMED_STEPS as f64 * interactions.max(1.0)),
         setup_s,
         neighbour_rebuilds: world.rebuilds() - rebuilds0,
+        phase_s: Phases {
+            neighbours: world.timings.neighbours,
+            bonds: world.timings.bonds,
+            pairs: world.timings.pairs,
+            walls: world.timings.walls,
+            motion: world.timings.motion,
+        },
         state_hash: format!("{:016x}", world.state_hash()),
     })
 }

@@ -1,9 +1,11 @@
 //! `tilth`: the command line over the tilth crates.
 
 mod bench;
+mod run;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use std::path::PathBuf;
 
 #[derive(Parser)]
 #[command(name = "tilth", version, about = "Fast open DEM for soil–residue–tillage-tool interaction")]
@@ -14,6 +16,21 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a scenario and write a run directory (summary.json, history.csv, log.txt, …).
+    Run {
+        scenario: PathBuf,
+        /// Run directory (default: runs/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores). Results are identical for any count.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar or log lines on the terminal.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a scenario (and build its world) without running it.
+    Check { scenario: PathBuf },
     /// Run fixed benchmark workloads; prints one JSON object per workload.
     Bench {
         /// Workload(s) to run (default: all): granular, bonded.
@@ -40,6 +57,12 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Run { scenario, out, threads, quiet } => {
+            let pool = thread_pool(threads)?;
+            let n = pool.current_num_threads();
+            pool.install(|| run::run(&scenario, out, n, quiet))?;
+        }
+        Command::Check { scenario } => run::check(&scenario)?,
         Command::Bench { workloads, threads, json } => {
             let pool = thread_pool(threads)?;
             let names: Vec<String> = if workloads.is_empty() {

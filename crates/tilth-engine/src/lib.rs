@@ -16,7 +16,7 @@ pub mod integrate;
 pub mod law;
 pub mod material;
 mod par;
-mod step;
+pub mod step;
 pub mod world;
 
 pub use body::{box_planes, Fixity, SphereInit, Spheres, Wall, WallShape};

@@ -10,6 +10,30 @@ use crate::error::EngineError;
 use crate::world::{Timestep, World};
 use glam::DVec3;
 
+/// Wall-clock seconds spent in each phase of the step, summed over all steps (for
+/// `tilth bench` and profiling; never used by the physics).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimings {
+    pub neighbours: f64,
+    pub bonds: f64,
+    pub pairs: f64,
+    pub walls: f64,
+    pub motion: f64,
+}
+
+struct PhaseClock(std::time::Instant);
+
+impl PhaseClock {
+    fn start() -> Self {
+        Self(std::time::Instant::now())
+    }
+    fn lap(&mut self, into: &mut f64) {
+        let now = std::time::Instant::now();
+        *into += (now - self.0).as_secs_f64();
+        self.0 = now;
+    }
+}
+
 /// Steps between renewals of the automatic timestep (it is also renewed at each rebuild).
 const TIMESTEP_EVERY: u64 = 50;
 
@@ -19,6 +43,7 @@ impl World {
         if !self.prepared {
             self.prepare()?;
         }
+        let mut clock = PhaseClock::start();
         if neighbours::needs_rebuild(self) {
             let due = self.settings.reorder_every > 0
                 && self.rebuilds % self.settings.reorder_every as u64 == 0
@@ -35,13 +60,18 @@ impl World {
             // contacts also form between rebuilds (pairs within the skin)
             self.update_timestep();
         }
+        clock.lap(&mut self.timings.neighbours);
         let broke = if self.bonds.is_empty() { 0 } else { crate::forces::bonds(self) };
         if broke > 0 {
             self.log_bond_breaks();
         }
+        clock.lap(&mut self.timings.bonds);
         crate::forces::sphere_pairs(self);
+        clock.lap(&mut self.timings.pairs);
         crate::forces::wall_contacts(self);
+        clock.lap(&mut self.timings.walls);
         let stats = crate::integrate::advance(self);
+        clock.lap(&mut self.timings.motion);
         let mut travel: f64 = 0.0;
         for w in &mut self.walls {
             travel = travel.max(w.advance(self.dt));

@@ -59,6 +59,8 @@ pub struct World {
     pub bond_breaks: Vec<BondBreak>,
     /// Compute Σ|F_c| per body each step (needed for the equilibrium ratios).
     pub track_equilibrium: bool,
+    /// Time spent per step phase (diagnostics only).
+    pub timings: crate::step::PhaseTimings,
     pub(crate) pairs: PairList,
     pub(crate) spare_pairs: PairList,
     pub(crate) wall_contacts: WallContacts,
@@ -93,6 +95,7 @@ impl World {
             dt: 0.0,
             bond_breaks: Vec::new(),
             track_equilibrium: false,
+            timings: Default::default(),
             pairs: PairList::default(),
             spare_pairs: PairList::default(),
             wall_contacts: WallContacts::default(),

@@ -36,7 +36,7 @@ pub fn stresses(p: &BondParams, sec: &BondSection, load: &BondLoad) -> BondStres
     let sn = -load.normal / sec.area;
     let sigma = sn + p.pb_mcf * load.bend.length() * sec.radius / sec.inertia;
     let tau = load.shear.length() / sec.area + p.pb_mcf * load.twist.abs() * sec.radius / sec.polar;
-    let shear_strength = p.pb_coh - sn.min(p.pb_ten) * p.pb_fa.tan();
+    let shear_strength = if p.pb_fa == 0.0 { p.pb_coh } else { p.pb_coh - sn.min(p.pb_ten) * p.pb_fa.tan() };
     BondStresses { sigma, tau, shear_strength }
 }
 

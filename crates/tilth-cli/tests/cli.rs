@@ -1,0 +1,159 @@
+//! The `tilth` binary from outside: run directories, thread-count determinism through
+//! `summary.json`, and error messages.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn tilth() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tilth"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tilth-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A small version of the quickstart: settle, trim and bond, push a plate.
+const SMALL: &str = r#"
+[simulation]
+name = "small"
+seed = 7
+
+[[material]]
+name = "soil"
+density = "2650 kg/m3"
+damp = 0.7
+
+[[material]]
+name = "steel"
+
+[[contact]]
+materials = ["soil", "soil"]
+model = "linearpbond"
+kn = "8.73e3 N/m"
+ks = "8.73e3 N/m"
+fric = 0.36
+lin_mode = 1
+pb_kn = "4.95e7 Pa/m"
+pb_ks = "4.95e7 Pa/m"
+pb_rmul = 0.5
+pb_ten = "3.82e4 Pa"
+pb_coh = "1.39e4 Pa"
+
+[[contact]]
+materials = ["soil", "steel"]
+model = "linear"
+kn = "1e5 N/m"
+ks = "1e5 N/m"
+fric = 0.3
+
+[[wall]]
+name = "bin"
+material = "steel"
+type = "box"
+min = ["0 m", "0 m", "0 m"]
+max = ["0.1 m", "0.06 m", "0.2 m"]
+open_top = true
+
+[[wall]]
+name = "plate"
+material = "steel"
+type = "rect"
+center = ["-5 mm", "30 mm", "40 mm"]
+u = [0, 1, 0]
+v = [0, 0, 1]
+size = ["40 mm", "60 mm"]
+
+[[spheres]]
+material = "soil"
+radius = "5 mm"
+arrangement = "random"
+min = ["0 m", "0 m", "0 m"]
+max = ["0.1 m", "0.06 m", "0.15 m"]
+count = 250
+
+[[stage]]
+name = "settle"
+duration = "0.3 s"
+
+[[stage]]
+name = "bond"
+delete_above = "40 mm"
+install_bonds = { gap = "0.5 mm" }
+reset_linear_force = true
+duration = "0.01 s"
+
+[[stage]]
+name = "push"
+wall_velocity = [{ wall = "plate", velocity = ["1 m/s", "0 m/s", "0 m/s"] }]
+duration = "0.03 s"
+"#;
+
+fn run_small(dir: &Path, threads: &str) -> serde_json::Value {
+    let scenario = dir.join("small.toml");
+    std::fs::write(&scenario, SMALL).unwrap();
+    let out = dir.join(format!("run-{threads}"));
+    let st = tilth()
+        .args([
+            "run",
+            scenario.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            threads,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "run failed: {}", String::from_utf8_lossy(&st.stderr));
+    for f in [
+        "scenario.toml",
+        "resolved_scenario.json",
+        "log.txt",
+        "history.csv",
+        "bond_breaks.csv",
+        "summary.json",
+    ] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn state_hash_in_summary_is_equal_for_one_two_and_four_threads() {
+    let dir = temp_dir("threads");
+    let one = run_small(&dir, "1");
+    let two = run_small(&dir, "2");
+    let four = run_small(&dir, "4");
+    let hash = |v: &serde_json::Value| v["state_hash"].as_str().unwrap().to_string();
+    assert_eq!(hash(&one), hash(&two));
+    assert_eq!(hash(&one), hash(&four));
+    assert!(one["bonds"]["installed"].as_u64().unwrap() > 100, "{}", one["bonds"]);
+    assert!(one["stages"][1]["spheres_deleted"].as_u64().unwrap() > 0);
+    assert_eq!(one["threads"].as_u64(), Some(1));
+    assert_eq!(four["threads"].as_u64(), Some(4));
+}
+
+#[test]
+fn check_accepts_the_quickstart() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/quickstart.toml");
+    let st = tilth().args(["check", root.to_str().unwrap()]).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(String::from_utf8_lossy(&st.stdout).contains("ok"));
+}
+
+#[test]
+fn check_reports_file_line_key_value_and_what_is_allowed() {
+    let dir = temp_dir("errors");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, SMALL.replace("radius = \"5 mm\"", "radius = \"5 kg\"")).unwrap();
+    let st = tilth().args(["check", bad.to_str().unwrap()]).output().unwrap();
+    assert!(!st.status.success());
+    let err = String::from_utf8_lossy(&st.stderr);
+    let line = SMALL.lines().position(|l| l.starts_with("radius")).unwrap() + 1;
+    assert!(err.contains(&format!("bad.toml:{line}")), "{err}");
+    assert!(err.contains("spheres[0].radius") && err.contains("5 kg") && err.contains("mm"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
