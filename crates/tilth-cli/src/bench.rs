@@ -31,7 +31,6 @@ pub struct BenchResult {
 #[derive(Serialize)]
 pub struct Phases {
     pub neighbours: f64,
-    pub bonds: f64,
     pub pairs: f64,
     pub walls: f64,
     pub motion: f64,
@@ -72,7 +71,6 @@ pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
         neighbour_rebuilds: world.rebuilds() - rebuilds0,
         phase_s: Phases {
             neighbours: world.timings.neighbours,
-            bonds: world.timings.bonds,
             pairs: world.timings.pairs,
             walls: world.timings.walls,
             motion: world.timings.motion,

@@ -1,6 +1,5 @@
 //! Parallel bonds: their own persistent list, born at installation, dying only by failure.
 
-use crate::contact::PairOut;
 use crate::law::parallel_bond::{BondLoad, Failure};
 use glam::DVec3;
 
@@ -86,7 +85,8 @@ impl Adjacency {
 }
 
 /// All installed bonds (structure of arrays). Ends are sphere slots; end 1 has the lower
-/// stable id.
+/// stable id. A bond is evaluated together with the linear part of its sphere pair (the
+/// pair list always holds every intact bond's pair), sharing its geometry and normal.
 #[derive(Clone, Debug, Default)]
 pub struct Bonds {
     pub end1: Vec<u32>,
@@ -94,8 +94,6 @@ pub struct Bonds {
     pub model: Vec<u16>,
     pub status: Vec<BondStatus>,
     pub load: Vec<BondLoad>,
-    pub normal_prev: Vec<DVec3>,
-    pub out: Vec<PairOut>,
     pub(crate) fresh: Vec<Option<Failure>>,
     pub(crate) adjacency: Adjacency,
 }
@@ -121,14 +119,12 @@ impl Bonds {
         self.status.iter().filter(|s| **s == BondStatus::BrokenShear).count()
     }
 
-    pub(crate) fn push(&mut self, end1: u32, end2: u32, model: u16, normal: DVec3) {
+    pub(crate) fn push(&mut self, end1: u32, end2: u32, model: u16) {
         self.end1.push(end1);
         self.end2.push(end2);
         self.model.push(model);
         self.status.push(BondStatus::Bonded);
         self.load.push(BondLoad::default());
-        self.normal_prev.push(normal);
-        self.out.push(PairOut::default());
         self.fresh.push(None);
     }
 
@@ -147,8 +143,6 @@ impl Bonds {
         pick(&mut self.model, &keep);
         pick(&mut self.status, &keep);
         pick(&mut self.load, &keep);
-        pick(&mut self.normal_prev, &keep);
-        pick(&mut self.out, &keep);
         pick(&mut self.fresh, &keep);
         for e in self.end1.iter_mut().chain(self.end2.iter_mut()) {
             *e = new_slot[*e as usize];

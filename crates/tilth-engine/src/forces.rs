@@ -6,6 +6,7 @@ use crate::bonds::BondStatus;
 use crate::contact::{PairHistory, PairOut, NO_BOND};
 use crate::law::linear::{self, Increments};
 use crate::law::{carry_with_plane, parallel_bond};
+use crate::par::DisjointSlice;
 use crate::world::World;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -46,102 +47,103 @@ fn separate(hist: &mut PairHistory, out: &mut PairOut) {
     }
 }
 
-/// Bonded parts of all intact bonds. Returns how many broke this step.
-pub(crate) fn bonds(w: &mut World) -> usize {
+/// Linear parts of all listed sphere pairs and, for bonded pairs, the bond (same geometry,
+/// same contact plane). Returns how many bonds broke this step.
+pub(crate) fn sphere_pairs(w: &mut World) -> usize {
     let s = &w.spheres;
     let materials = &w.materials;
     let dt = w.dt;
     let b = &mut w.bonds;
-    let (e1, e2, model) = (&b.end1, &b.end2, &b.model);
-    (&mut b.status, &mut b.load, &mut b.normal_prev, &mut b.out, &mut b.fresh)
-        .into_par_iter()
-        .enumerate()
-        .map(|(k, (status, load, n_prev, out, fresh))| {
-            if *status != BondStatus::Bonded {
-                *out = PairOut::default();
-                return 0usize;
-            }
-            let (i, j) = (e1[k] as usize, e2[k] as usize);
-            let (xa, xb, ra, rb) = (s.position[i], s.position[j], s.radius[i], s.radius[j]);
-            let g = sphere_geometry(xa, ra, xb, rb);
-            let n = g.normal;
-            let (wa, wb) = (s.spin[i], s.spin[j]);
-            let spin_angle = 0.5 * (wa + wb).dot(n) * dt;
-            load.shear = carry_with_plane(load.shear, *n_prev, n, spin_angle);
-            load.bend = carry_with_plane(load.bend, *n_prev, n, spin_angle);
-            *n_prev = n;
-            let ua = s.velocity[i] + wa.cross(g.point - xa);
-            let ub = s.velocity[j] + wb.cross(g.point - xb);
-            let (dn, ds) = split_increment(ub - ua, n, dt);
-            let p = materials.model(model[k]).bond.expect("bonds only on bonded models");
-            let (kbn, kbs) = p.stiffness_for(ra, rb);
-            let sec = p.section(ra, rb);
-            let failure = parallel_bond::update(&p, kbn, kbs, &sec, n, dn, ds, (wb - wa) * dt, load);
-            if let Some(f) = failure {
-                *status = match f {
-                    parallel_bond::Failure::Tension => BondStatus::BrokenTension,
-                    parallel_bond::Failure::Shear => BondStatus::BrokenShear,
-                };
-                *fresh = Some(f);
-                *out = PairOut::default();
-                return 1;
-            }
-            let f2 = n * load.normal + load.shear;
-            let m2 = n * load.twist + load.bend;
-            *out = PairOut {
-                force2: f2,
-                torque1: (g.point - xa).cross(-f2) - m2,
-                torque2: (g.point - xb).cross(f2) + m2,
-            };
-            0
-        })
-        .sum()
-}
-
-/// Linear parts of all sphere–sphere pairs in the neighbour list.
-pub(crate) fn sphere_pairs(w: &mut World) {
-    let s = &w.spheres;
-    let materials = &w.materials;
-    let bond_status = &w.bonds.status;
-    let dt = w.dt;
+    // SAFETY (below): each bond belongs to exactly one listed pair, so the pair kernels
+    // touch disjoint bond slots.
+    let status = DisjointSlice::new(&mut b.status);
+    let loads = DisjointSlice::new(&mut b.load);
+    let fresh = DisjointSlice::new(&mut b.fresh);
     let p = &mut w.pairs;
     let (e1, e2, model, bond) = (&p.end1, &p.end2, &p.model, &p.bond);
-    (&mut p.history, &mut p.out).into_par_iter().enumerate().for_each(|(k, (hist, out))| {
-        let (i, j) = (e1[k] as usize, e2[k] as usize);
-        let (xa, xb, ra, rb) = (s.position[i], s.position[j], s.radius[i], s.radius[j]);
-        let lp = &materials.model(model[k]).linear;
-        let bonded = bond[k] != NO_BOND && bond_status[bond[k] as usize] == BondStatus::Bonded;
-        // cheap rejection before the square root: most listed pairs are apart
-        let d = xb - xa;
-        let reach = ra + rb + lp.rgap.max(0.0);
-        if !bonded && d.length_squared() > reach * reach {
-            separate(hist, out);
-            return;
-        }
-        let g = sphere_geometry(xa, ra, xb, rb);
-        if !(g.gap - lp.rgap <= 0.0 || bonded) {
-            separate(hist, out);
-            return;
-        }
-        let (wa, wb) = (s.spin[i], s.spin[j]);
-        let just_activated = !hist.active;
-        if !just_activated {
+    (&mut p.history, &mut p.out)
+        .into_par_iter()
+        .enumerate()
+        .map(|(k, (hist, out))| {
+            let (i, j) = (e1[k] as usize, e2[k] as usize);
+            let (xa, xb, ra, rb) = (s.position[i], s.position[j], s.radius[i], s.radius[j]);
+            let m = materials.model(model[k]);
+            let lp = &m.linear;
+            let bk = bond[k] as usize;
+            let bonded = bond[k] != NO_BOND && unsafe { *status.get(bk) } == BondStatus::Bonded;
+            // cheap rejection before the square root: most listed pairs are apart
+            let d = xb - xa;
+            let reach = ra + rb + lp.rgap.max(0.0);
+            if !bonded && d.length_squared() > reach * reach {
+                separate(hist, out);
+                return 0;
+            }
+            let g = sphere_geometry(xa, ra, xb, rb);
+            if !(g.gap - lp.rgap <= 0.0 || bonded) {
+                separate(hist, out);
+                return 0;
+            }
+            let (wa, wb) = (s.spin[i], s.spin[j]);
+            let just_activated = !hist.active;
             let spin_angle = 0.5 * (wa + wb).dot(g.normal) * dt;
-            hist.linear.shear = carry_with_plane(hist.linear.shear, hist.normal_prev, g.normal, spin_angle);
-        }
-        let ua = s.velocity[i] + wa.cross(g.point - xa);
-        let ub = s.velocity[j] + wb.cross(g.point - xb);
-        let (dn, ds) = split_increment(ub - ua, g.normal, dt);
-        let (kn, ks) = lp.stiffness_for(ra, rb);
-        let (ma, mb) = (s.mass[i], s.mass[j]);
-        let inc = Increments { overlap: lp.rgap - g.gap, dn, ds, dt };
-        let f =
-            linear::update(lp, kn, ks, ma * mb / (ma + mb), &inc, just_activated, bonded, &mut hist.linear);
-        hist.normal_prev = g.normal;
-        hist.active = true;
-        let f2 = g.normal * f.normal + f.shear;
-        *out = PairOut { force2: f2, torque1: (g.point - xa).cross(-f2), torque2: (g.point - xb).cross(f2) };
-    });
+            if !just_activated {
+                hist.linear.shear =
+                    carry_with_plane(hist.linear.shear, hist.normal_prev, g.normal, spin_angle);
+            }
+            let ua = s.velocity[i] + wa.cross(g.point - xa);
+            let ub = s.velocity[j] + wb.cross(g.point - xb);
+            let (dn, ds) = split_increment(ub - ua, g.normal, dt);
+            let (kn, ks) = lp.stiffness_for(ra, rb);
+            let (ma, mb) = (s.mass[i], s.mass[j]);
+            let inc = Increments { overlap: lp.rgap - g.gap, dn, ds, dt };
+            let f = linear::update(
+                lp,
+                kn,
+                ks,
+                ma * mb / (ma + mb),
+                &inc,
+                just_activated,
+                bonded,
+                &mut hist.linear,
+            );
+            let mut f2 = g.normal * f.normal + f.shear;
+            let mut moment2 = DVec3::ZERO;
+            let mut broke = 0;
+            if bonded {
+                // SAFETY: see above
+                let load = unsafe { loads.get_mut(bk) };
+                if !just_activated {
+                    load.shear = carry_with_plane(load.shear, hist.normal_prev, g.normal, spin_angle);
+                    load.bend = carry_with_plane(load.bend, hist.normal_prev, g.normal, spin_angle);
+                }
+                let bp = m.bond.as_ref().expect("bonds only on bonded models");
+                let (kbn, kbs) = bp.stiffness_for(ra, rb);
+                let sec = bp.section(ra, rb);
+                match parallel_bond::update(bp, kbn, kbs, &sec, g.normal, dn, ds, (wb - wa) * dt, load) {
+                    None => {
+                        f2 += g.normal * load.normal + load.shear;
+                        moment2 = g.normal * load.twist + load.bend;
+                    }
+                    Some(failure) => unsafe {
+                        *status.get_mut(bk) = match failure {
+                            parallel_bond::Failure::Tension => BondStatus::BrokenTension,
+                            parallel_bond::Failure::Shear => BondStatus::BrokenShear,
+                        };
+                        *fresh.get_mut(bk) = Some(failure);
+                        broke = 1;
+                    },
+                }
+            }
+            hist.normal_prev = g.normal;
+            hist.active = true;
+            *out = PairOut {
+                force2: f2,
+                torque1: (g.point - xa).cross(-f2) - moment2,
+                torque2: (g.point - xb).cross(f2) + moment2,
+            };
+            broke
+        })
+        .sum()
 }
 
 /// Sphere–wall contacts; then each wall's total force and moment, summed in list order.

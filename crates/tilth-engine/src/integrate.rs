@@ -69,8 +69,6 @@ pub(crate) fn advance(w: &mut World) -> MotionStats {
     let n = w.spheres.len();
     let pairs = &w.pairs.out;
     let adj = &w.adjacency;
-    let bonds = &w.bonds.out;
-    let bond_adj = &w.bonds.adjacency;
     let wc = &w.wall_contacts;
     let damping = &w.damping_of_material;
     let s = &mut w.spheres;
@@ -88,15 +86,6 @@ pub(crate) fn advance(w: &mut World) -> MotionStats {
                 let mut fsum = 0.0;
                 for &e in adj.of(k) {
                     let o = &pairs[(e >> 1) as usize];
-                    let fc = if e & 1 == 1 { o.force2 } else { -o.force2 };
-                    f += fc;
-                    t += if e & 1 == 1 { o.torque2 } else { o.torque1 };
-                    if track {
-                        fsum += fc.length();
-                    }
-                }
-                for &e in bond_adj.of(k) {
-                    let o = &bonds[(e >> 1) as usize];
                     let fc = if e & 1 == 1 { o.force2 } else { -o.force2 };
                     f += fc;
                     t += if e & 1 == 1 { o.torque2 } else { o.torque1 };

@@ -25,6 +25,23 @@ impl<'a, T> DisjointSlice<'a, T> {
         assert!(i < self.len);
         unsafe { self.ptr.add(i).write(v) }
     }
+
+    /// # Safety
+    /// Index `i` is read and written by one thread only while the slice is shared.
+    #[inline]
+    pub unsafe fn get(&self, i: usize) -> &T {
+        assert!(i < self.len);
+        unsafe { &*self.ptr.add(i) }
+    }
+
+    /// # Safety
+    /// As for `get`; no other reference to index `i` exists.
+    #[inline]
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn get_mut(&self, i: usize) -> &mut T {
+        assert!(i < self.len);
+        unsafe { &mut *self.ptr.add(i) }
+    }
 }
 
 /// Exclusive prefix sum of `counts` into `starts` (`starts.len() == counts.len() + 1`).

@@ -15,7 +15,7 @@ use glam::DVec3;
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PhaseTimings {
     pub neighbours: f64,
-    pub bonds: f64,
+    /// Sphere pairs: linear parts and bonds.
     pub pairs: f64,
     pub walls: f64,
     pub motion: f64,
@@ -61,12 +61,10 @@ impl World {
             self.update_timestep();
         }
         clock.lap(&mut self.timings.neighbours);
-        let broke = if self.bonds.is_empty() { 0 } else { crate::forces::bonds(self) };
+        let broke = crate::forces::sphere_pairs(self);
         if broke > 0 {
             self.log_bond_breaks();
         }
-        clock.lap(&mut self.timings.bonds);
-        crate::forces::sphere_pairs(self);
         clock.lap(&mut self.timings.pairs);
         crate::forces::wall_contacts(self);
         clock.lap(&mut self.timings.walls);
@@ -151,10 +149,9 @@ impl World {
                 }
                 self.bonds.status[e] = BondStatus::Bonded;
                 self.bonds.load[e] = Default::default();
-                self.bonds.normal_prev[e] = d / dist;
             } else {
                 self.pairs.bond[k] = self.bonds.len() as u32;
-                self.bonds.push(i as u32, j as u32, model, if dist > 0.0 { d / dist } else { DVec3::Z });
+                self.bonds.push(i as u32, j as u32, model);
             }
             if reset_linear {
                 self.pairs.history[k].linear = Default::default();

@@ -80,6 +80,7 @@ pub struct World {
     pub(crate) speed_limit: f64,
     pub(crate) next_id: u32,
     pub(crate) scratch: (Vec<f64>, Vec<f64>),
+    pub(crate) bond_listed: Vec<bool>,
 }
 
 impl World {
@@ -114,6 +115,7 @@ impl World {
             speed_limit: f64::INFINITY,
             next_id: 0,
             scratch: (Vec::new(), Vec::new()),
+            bond_listed: Vec::new(),
         }
     }
 

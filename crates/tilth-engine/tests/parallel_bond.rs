@@ -146,3 +146,22 @@ fn bonds_are_installed_by_gap_interval() {
     assert_eq!(w.install_bonds(1e-4, 1e-3, false).unwrap(), 1);
     assert_eq!(bonded_pairs(&w), vec![1]);
 }
+
+/// A bond stretched far beyond the Verlet skin keeps its pair listed and keeps pulling:
+/// F̄_n = −K̄_n Δu exactly for a pure separation.
+#[test]
+fn stretched_bond_stays_listed_beyond_the_skin() {
+    let mut w = bonded_pair(bond_params(1.0, 1e12, 1e12, 1.0));
+    w.settings.skin = Some(1e-6);
+    w.prepare().unwrap();
+    w.spheres.velocity[1] = DVec3::new(1e-2, 0.0, 0.0);
+    w.run_steps(10_000).unwrap(); // Δu = 1e-4 m = 100 skins
+    assert!(w.rebuilds() > 100, "rebuilds {}", w.rebuilds());
+    let du = w.spheres.position[1].x - w.spheres.position[0].x - 2.0 * R;
+    let kbar = 1e10 * std::f64::consts::PI * R * R;
+    let f = w.bonds.load[0].normal;
+    // each step's increment uses v(n−½), which the leapfrog counts as having moved the body
+    // into x(n): after N steps the bond has seen the same N increments as the position
+    assert!((f + kbar * du).abs() < 1e-9 * kbar * du, "F̄n = {f}, expected {}", -kbar * du);
+    assert!((w.spheres.force[1].x + kbar * du).abs() < 1e-9 * kbar * du);
+}

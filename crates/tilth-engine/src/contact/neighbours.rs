@@ -104,6 +104,39 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, extra: f64) {
             },
         );
     }
+    // an intact bond may have stretched beyond the list's reach: its pair must stay listed
+    if !w.bonds.is_empty() {
+        let listed = &mut w.bond_listed;
+        listed.clear();
+        listed.resize(w.bonds.len(), false);
+        for &b in &new.bond {
+            if b != NO_BOND {
+                listed[b as usize] = true;
+            }
+        }
+        for b in 0..w.bonds.len() {
+            if listed[b] || w.bonds.status[b] != crate::bonds::BondStatus::Bonded {
+                continue;
+            }
+            let (a, c) = (w.bonds.end1[b], w.bonds.end2[b]);
+            let (oa, oc) = match perm {
+                Some(p) => (p[a as usize], p[c as usize]),
+                None => (a, c),
+            };
+            let hist = w
+                .adjacency
+                .find(oa, oc, &w.pairs.end1, &w.pairs.end2)
+                .map(|o| w.pairs.history[o])
+                .filter(|h| h.active)
+                .unwrap_or_default();
+            new.end1.push(a);
+            new.end2.push(c);
+            new.model.push(w.bonds.model[b]);
+            new.bond.push(b as u32);
+            new.history.push(hist);
+            new.out.push(PairOut::default());
+        }
+    }
     std::mem::swap(&mut w.pairs, &mut w.spare_pairs);
     w.adjacency.build(n, &w.pairs.end1, &w.pairs.end2);
 
