@@ -2,8 +2,10 @@
 //! §0.3), handed to the laws in `law/`. Each contact writes only its own output slot, so
 //! the loops run in parallel without races; bodies gather in `integrate.rs`.
 
+use crate::body::mesh::{closest_point_triangle, suppress_duplicates, FeatureKey, MeshHit, MAX_HITS};
+use crate::body::{Wall, WallShape};
 use crate::bonds::BondStatus;
-use crate::contact::{PairHistory, PairOut, NO_BOND};
+use crate::contact::{PairHistory, PairOut, WallHistory, MAX_WALL_CONTACTS, NO_BOND};
 use crate::law::linear::{self, Increments};
 use crate::law::{carry_with_plane, parallel_bond};
 use crate::par::DisjointSlice;
@@ -146,53 +148,173 @@ pub(crate) fn sphere_pairs(w: &mut World) -> usize {
         .sum()
 }
 
+/// One geometric contact of a sphere with a wall, in world coordinates.
+#[derive(Clone, Copy, Default)]
+struct WallHit {
+    key: FeatureKey,
+    /// Contact normal, sphere → wall.
+    normal: DVec3,
+    /// Centre-to-surface distance.
+    distance: f64,
+}
+
+/// The contacts of sphere `(x, r)` with wall `wl` whose gap is at most `rgap`: one for a
+/// plane or rectangle; for a mesh, the feature-suppressed set over the listed triangles.
+/// Returns the count written to `out`.
+#[inline]
+fn wall_hits(
+    wl: &Wall,
+    x: DVec3,
+    r: f64,
+    rgap: f64,
+    tris: &[u32],
+    out: &mut [WallHit; MAX_WALL_CONTACTS],
+) -> usize {
+    match &wl.shape {
+        WallShape::Mesh(m) => {
+            let p = m.to_local(x);
+            let mut hits =
+                [MeshHit { key: FeatureKey(0), triangle: 0, point: DVec3::ZERO, distance: 0.0 }; MAX_HITS];
+            let mut n = 0;
+            for &t in tris {
+                let [a, b, c] = m.data.triangle(t);
+                let (q, f) = closest_point_triangle(p, a, b, c);
+                let d = (q - p).length();
+                if d - r > rgap {
+                    continue;
+                }
+                let hit = MeshHit {
+                    key: FeatureKey::of(f, t, m.data.triangles[t as usize]),
+                    triangle: t,
+                    point: q,
+                    distance: d,
+                };
+                if n < MAX_HITS {
+                    hits[n] = hit;
+                    n += 1;
+                } else if let Some(far) =
+                    (0..n).max_by(|&i, &j| hits[i].distance.total_cmp(&hits[j].distance))
+                {
+                    if d < hits[far].distance {
+                        hits[far] = hit;
+                    }
+                }
+            }
+            let n = suppress_duplicates(&mut hits[..n], &m.data.triangles).min(MAX_WALL_CONTACTS);
+            for k in 0..n {
+                let h = hits[k];
+                let q = m.to_world(h.point);
+                let normal = if h.distance > 1e-12 * r {
+                    (q - x) / h.distance
+                } else {
+                    // centre on the surface: push out along the face normal
+                    let [a, b, c] = m.data.triangle(h.triangle);
+                    -(m.rotation * (b - a).cross(c - a)).normalize()
+                };
+                out[k] = WallHit { key: h.key, normal, distance: h.distance };
+            }
+            n
+        }
+        shape => {
+            let (normal, distance) = shape.normal_and_distance(x);
+            if distance - r > rgap {
+                return 0;
+            }
+            out[0] = WallHit { key: FeatureKey(0), normal, distance };
+            1
+        }
+    }
+}
+
+/// How many contacts wall-contact entry `c` has at the current positions.
+pub(crate) fn wall_contacts_now(w: &World, c: usize) -> usize {
+    let wc = &w.wall_contacts;
+    let i = wc.sphere[c] as usize;
+    let rgap = w.materials.model(wc.model[c]).linear.rgap;
+    let tris = &wc.tris[wc.tri_start[c] as usize..wc.tri_start[c + 1] as usize];
+    let mut hits = [WallHit::default(); MAX_WALL_CONTACTS];
+    wall_hits(
+        &w.walls[wc.wall[c] as usize],
+        w.spheres.position[i],
+        w.spheres.radius[i],
+        rgap,
+        tris,
+        &mut hits,
+    )
+}
+
 /// Sphere–wall contacts; then each wall's total force and moment, summed in list order.
+/// A contact keeps its history while it stays on the same feature; when a sphere's single
+/// contact moves to a neighbouring feature (face → edge → face) the history goes with it.
 pub(crate) fn wall_contacts(w: &mut World) {
     let s = &w.spheres;
     let materials = &w.materials;
     let walls = &w.walls;
     let dt = w.dt;
     let c = &mut w.wall_contacts;
-    let (sphere, wall, model) = (&c.sphere, &c.wall, &c.model);
+    let (sphere, wall, model, tri_start, tris) = (&c.sphere, &c.wall, &c.model, &c.tri_start, &c.tris);
     (&mut c.history, &mut c.out).into_par_iter().enumerate().for_each(|(k, (hist, out))| {
         let i = sphere[k] as usize;
         let wl = &walls[wall[k] as usize];
         let (x, r) = (s.position[i], s.radius[i]);
         let lp = &materials.model(model[k]).linear;
-        let (n, dist) = wl.shape.normal_and_distance(x);
-        let gap = dist - r;
-        if gap - lp.rgap > 0.0 {
-            separate(hist, out);
+        let mut hits = [WallHit::default(); MAX_WALL_CONTACTS];
+        let n =
+            wall_hits(wl, x, r, lp.rgap, &tris[tri_start[k] as usize..tri_start[k + 1] as usize], &mut hits);
+        if n == 0 {
+            if hist.count > 0 {
+                *hist = WallHistory::default();
+                *out = PairOut::default();
+            }
             return;
         }
-        let point = x + n * (r + 0.5 * gap);
+        let old = *hist;
+        let mut new = WallHistory { count: n as u8, ..Default::default() };
+        let (mut force, mut torque, mut moment) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
         let wi = s.spin[i];
-        let just_activated = !hist.active;
-        if !just_activated {
-            let spin_angle = 0.5 * (wi + wl.spin).dot(n) * dt;
-            hist.linear.shear = carry_with_plane(hist.linear.shear, hist.normal_prev, n, spin_angle);
+        for (h, hit) in hits[..n].iter().enumerate() {
+            let same = old.keys[..old.count as usize].iter().position(|key| *key == hit.key);
+            let handed_over = old.count == 1 && n == 1;
+            let mut slot = match same {
+                Some(o) => old.slots[o],
+                None if handed_over => old.slots[0],
+                None => PairHistory::default(),
+            };
+            let gap = hit.distance - r;
+            let nrm = hit.normal;
+            let point = x + nrm * (r + 0.5 * gap);
+            let just_activated = !slot.active;
+            if !just_activated {
+                let spin_angle = 0.5 * (wi + wl.spin).dot(nrm) * dt;
+                slot.linear.shear = carry_with_plane(slot.linear.shear, slot.normal_prev, nrm, spin_angle);
+            }
+            let u1 = s.velocity[i] + wi.cross(point - x);
+            let u2 = wl.velocity_at(point);
+            let (dn, ds) = split_increment(u2 - u1, nrm, dt);
+            let (kn, ks) = lp.stiffness_for(r, f64::INFINITY);
+            let inc = Increments { overlap: lp.rgap - gap, dn, ds, dt };
+            let f = linear::update(lp, kn, ks, s.mass[i], &inc, just_activated, false, &mut slot.linear);
+            slot.normal_prev = nrm;
+            slot.active = true;
+            let f2 = nrm * f.normal + f.shear;
+            force += f2;
+            torque += (point - x).cross(-f2);
+            moment += (point - wl.center_of_rotation).cross(f2);
+            new.keys[h] = hit.key;
+            new.slots[h] = slot;
         }
-        let u1 = s.velocity[i] + wi.cross(point - x);
-        let u2 = wl.velocity_at(point);
-        let (dn, ds) = split_increment(u2 - u1, n, dt);
-        let (kn, ks) = lp.stiffness_for(r, f64::INFINITY);
-        let inc = Increments { overlap: lp.rgap - gap, dn, ds, dt };
-        let f = linear::update(lp, kn, ks, s.mass[i], &inc, just_activated, false, &mut hist.linear);
-        hist.normal_prev = n;
-        hist.active = true;
-        let f2 = n * f.normal + f.shear;
-        *out = PairOut { force2: f2, torque1: (point - x).cross(-f2), torque2: point };
+        *hist = new;
+        *out = PairOut { force2: force, torque1: torque, torque2: moment };
     });
     for wl in &mut w.walls {
         wl.force = DVec3::ZERO;
         wl.moment = DVec3::ZERO;
     }
     for k in 0..c.len() {
-        if c.history[k].active {
+        if c.history[k].count > 0 {
             let wl = &mut w.walls[c.wall[k] as usize];
-            let o = &c.out[k];
-            wl.force += o.force2;
-            wl.moment += (o.torque2 - wl.center_of_rotation).cross(o.force2);
+            wl.force += c.out[k].force2;
+            wl.moment += c.out[k].torque2;
         }
     }
 }

@@ -77,7 +77,7 @@ pub(crate) fn diagnose(w: &World, slot: usize, non_finite: bool) -> BlowUpReport
     let wc = &w.wall_contacts;
     if slot + 1 < wc.start.len() {
         for c in wc.start[slot] as usize..wc.start[slot + 1] as usize {
-            if wc.history[c].active {
+            if wc.history[c].count > 0 {
                 let wall = &w.walls[wc.wall[c] as usize];
                 let (_, dist) = wall.shape.normal_and_distance(s.position[slot]);
                 let ov = (r - dist) / r;

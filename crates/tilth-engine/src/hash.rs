@@ -52,14 +52,18 @@ impl World {
         }
         let wc = &self.wall_contacts;
         let mut walls: Vec<(u64, usize)> = (0..wc.len())
-            .filter(|&c| wc.history[c].active)
+            .filter(|&c| wc.history[c].count > 0)
             .map(|c| ((s.id[wc.sphere[c] as usize] as u64) << 16 | wc.wall[c] as u64, c))
             .collect();
         walls.sort_unstable();
         for (k, c) in walls {
             h.word(k);
-            h.f(wc.history[c].linear.normal);
-            h.v(wc.history[c].linear.shear);
+            let wh = &wc.history[c];
+            for (key, slot) in wh.keys.iter().zip(wh.active()) {
+                h.word(key.0);
+                h.f(slot.linear.normal);
+                h.v(slot.linear.shear);
+            }
         }
         let b = &self.bonds;
         let mut bonds: Vec<(u64, usize)> = (0..b.len()).map(|k| (key(b.end1[k], b.end2[k]), k)).collect();

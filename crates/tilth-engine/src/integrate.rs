@@ -197,11 +197,11 @@ pub(crate) fn critical_timestep_with(w: &World, kt: &mut Vec<f64>, kr: &mut Vec<
     let wc = &w.wall_contacts;
     for c in 0..wc.len() {
         let b = wc.sphere[c] as usize;
-        let (_, dist) = w.walls[wc.wall[c] as usize].shape.normal_and_distance(s.position[b]);
-        if dist - s.radius[b] <= mats.model(wc.model[c]).linear.rgap {
+        let touching = crate::forces::wall_contacts_now(w, c) as f64;
+        if touching > 0.0 {
             let (k_lin, k_shear) = lin_k(wc.model[c], s.radius[b], f64::INFINITY);
-            kt[b] += k_lin;
-            kr[b] += k_shear * s.radius[b] * s.radius[b];
+            kt[b] += touching * k_lin;
+            kr[b] += touching * k_shear * s.radius[b] * s.radius[b];
         }
     }
     let mut best = CriticalStep { dt: f64::INFINITY, slot: usize::MAX };

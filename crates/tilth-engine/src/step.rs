@@ -164,8 +164,13 @@ impl World {
 
     /// Sets every contact's stored linear force to zero (PFC `contact property lin_force 0`).
     pub fn reset_linear_forces(&mut self) {
-        for h in self.pairs.history.iter_mut().chain(self.wall_contacts.history.iter_mut()) {
+        for h in self.pairs.history.iter_mut() {
             h.linear = Default::default();
+        }
+        for h in self.wall_contacts.history.iter_mut() {
+            for slot in h.slots.iter_mut() {
+                slot.linear = Default::default();
+            }
         }
     }
 }

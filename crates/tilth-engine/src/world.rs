@@ -81,6 +81,7 @@ pub struct World {
     pub(crate) next_id: u32,
     pub(crate) scratch: (Vec<f64>, Vec<f64>),
     pub(crate) bond_listed: Vec<bool>,
+    pub(crate) mesh_scratch: Vec<u32>,
 }
 
 impl World {
@@ -116,6 +117,7 @@ impl World {
             next_id: 0,
             scratch: (Vec::new(), Vec::new()),
             bond_listed: Vec::new(),
+            mesh_scratch: Vec::new(),
         }
     }
 
@@ -325,10 +327,7 @@ impl World {
 
     /// Number of sphere–sphere and sphere–wall contacts active in the last step.
     pub fn active_contacts(&self) -> (usize, usize) {
-        (
-            self.pairs.history.iter().filter(|h| h.active).count(),
-            self.wall_contacts.history.iter().filter(|h| h.active).count(),
-        )
+        (self.pairs.history.iter().filter(|h| h.active).count(), self.wall_contacts.active_count())
     }
 
     /// Number of neighbour pairs in the Verlet list.

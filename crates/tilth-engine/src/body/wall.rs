@@ -3,6 +3,7 @@
 //! A wall answers one geometric question, the closest point of its surface to a sphere
 //! centre; tool meshes (next issue) will answer the same question through `WallShape`.
 
+use super::mesh::MeshShape;
 use crate::material::MaterialId;
 use glam::DVec3;
 
@@ -13,6 +14,8 @@ pub enum WallShape {
     Plane { point: DVec3, normal: DVec3 },
     /// Two-sided finite rectangle: centre, unit in-plane axes `u`, `v`, half extents.
     Rect { center: DVec3, u: DVec3, v: DVec3, half_u: f64, half_v: f64 },
+    /// A triangle mesh (a tool); contacts by feature (PHYSICS.md §6.4).
+    Mesh(MeshShape),
 }
 
 impl WallShape {
@@ -27,6 +30,7 @@ impl WallShape {
                 let b = d.dot(v).clamp(-half_v, half_v);
                 center + u * a + v * b
             }
+            WallShape::Mesh(ref m) => m.closest_point(x).0,
         }
     }
 
@@ -47,6 +51,10 @@ impl WallShape {
                     (-(u.cross(v)), 0.0)
                 }
             }
+            WallShape::Mesh(ref m) => {
+                let (q, d) = m.closest_point(x);
+                ((q - x) / d.max(1e-300), d)
+            }
         }
     }
 
@@ -61,6 +69,10 @@ impl WallShape {
                 *u = (rot * *u).normalize();
                 *v = (rot * *v).normalize();
             }
+            WallShape::Mesh(m) => {
+                m.translation = pivot + rot * (m.translation - pivot);
+                m.rotation = (rot * m.rotation).normalize();
+            }
         }
     }
 
@@ -68,6 +80,7 @@ impl WallShape {
         match self {
             WallShape::Plane { point, .. } => *point += dx,
             WallShape::Rect { center, .. } => *center += dx,
+            WallShape::Mesh(m) => m.translation += dx,
         }
     }
 
@@ -79,6 +92,7 @@ impl WallShape {
             WallShape::Rect { center, half_u, half_v, .. } => {
                 (center - pivot).length() + (half_u * half_u + half_v * half_v).sqrt()
             }
+            WallShape::Mesh(ref m) => m.extent_from(pivot),
         }
     }
 }
@@ -98,6 +112,8 @@ pub struct Wall {
     pub force: DVec3,
     /// Total moment about `center_of_rotation` in the last step [N·m].
     pub moment: DVec3,
+    /// Largest distance of the surface from the centre of rotation (rigid, so constant).
+    reach: f64,
 }
 
 impl Wall {
@@ -105,7 +121,9 @@ impl Wall {
         let c = match shape {
             WallShape::Plane { point, .. } => point,
             WallShape::Rect { center, .. } => center,
+            WallShape::Mesh(ref m) => m.translation,
         };
+        let reach = shape.extent_from(c);
         Self {
             name: name.into(),
             shape,
@@ -115,7 +133,14 @@ impl Wall {
             center_of_rotation: c,
             force: DVec3::ZERO,
             moment: DVec3::ZERO,
+            reach,
         }
+    }
+
+    /// Sets the centre of rotation (the axle of a disc).
+    pub fn set_center_of_rotation(&mut self, c: DVec3) {
+        self.center_of_rotation = c;
+        self.reach = self.shape.extent_from(c);
     }
 
     /// Velocity of the wall's material point at `x`: `v_w + ω_w × (x − x_cr)` (PHYSICS.md §7.1).
@@ -131,7 +156,7 @@ impl Wall {
         let w = self.spin.length();
         if w > 0.0 {
             let rot = glam::DQuat::from_axis_angle(self.spin / w, w * dt);
-            travel += w * dt * self.shape.extent_from(self.center_of_rotation);
+            travel += w * dt * self.reach;
             self.shape.rotate_about(self.center_of_rotation, rot);
         }
         let dx = self.velocity * dt;
@@ -188,7 +213,7 @@ mod tests {
             },
             0,
         );
-        wall.center_of_rotation = DVec3::ZERO;
+        wall.set_center_of_rotation(DVec3::ZERO);
         wall.velocity = DVec3::new(v, 0.0, 0.0);
         wall.spin = DVec3::new(0.0, w, 0.0);
         for _ in 0..100_000 {

@@ -5,4 +5,4 @@ pub mod grid;
 pub mod neighbours;
 pub mod pairs;
 
-pub use pairs::{PairHistory, PairList, PairOut, WallContacts, NO_BOND};
+pub use pairs::{PairHistory, PairList, PairOut, WallContacts, WallHistory, MAX_WALL_CONTACTS, NO_BOND};

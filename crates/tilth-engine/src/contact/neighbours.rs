@@ -1,7 +1,9 @@
 //! Verlet neighbour lists: rebuilt when a body has used up half the skin; contact history
 //! is carried over by identity, so a rebuild never changes the physics.
 
-use super::pairs::{PairHistory, PairOut, NO_BOND};
+use super::pairs::{PairHistory, PairOut, WallHistory, NO_BOND};
+use crate::body::mesh::closest_point_triangle;
+use crate::body::WallShape;
 use crate::par::{prefix_sum, DisjointSlice};
 use crate::world::World;
 use glam::DVec3;
@@ -154,32 +156,49 @@ fn rebuild_wall_contacts(w: &mut World, perm: Option<&[u32]>, margin: f64) {
     let new = &mut w.spare_walls;
     new.clear();
     new.start.push(0);
+    new.tri_start.push(0);
+    let seen = &mut w.mesh_scratch;
     for s in 0..n {
         let x = w.spheres.position[s];
         let r = w.spheres.radius[s];
         let os = perm.map_or(s, |p| p[s] as usize);
         for (k, wall) in w.walls.iter().enumerate() {
-            let (_, dist) = wall.shape.normal_and_distance(x);
-            if dist - r < margin {
-                let hist = if os + 1 < old.start.len() {
-                    (old.start[os] as usize..old.start[os + 1] as usize)
-                        .find(|&c| old.wall[c] as usize == k)
-                        .map(|c| old.history[c])
-                        .filter(|h| h.active)
-                        .unwrap_or_default()
-                } else {
-                    PairHistory::default()
-                };
-                new.sphere.push(s as u32);
-                new.wall.push(k as u16);
-                new.model.push(
-                    w.materials
-                        .model_index(w.spheres.material[s], wall.material)
-                        .expect("contact models validated in prepare"),
-                );
-                new.history.push(hist);
-                new.out.push(PairOut::default());
+            let near = match &wall.shape {
+                WallShape::Mesh(m) => {
+                    let p = m.to_local(x);
+                    let before = new.tris.len();
+                    m.data.near(p, r + margin, seen, |t| {
+                        let [a, b, c] = m.data.triangle(t);
+                        let (q, _) = closest_point_triangle(p, a, b, c);
+                        if (q - p).length() - r < margin {
+                            new.tris.push(t);
+                        }
+                    });
+                    new.tris.len() > before
+                }
+                shape => shape.normal_and_distance(x).1 - r < margin,
+            };
+            if !near {
+                continue;
             }
+            let hist = if os + 1 < old.start.len() {
+                (old.start[os] as usize..old.start[os + 1] as usize)
+                    .find(|&c| old.wall[c] as usize == k)
+                    .map(|c| old.history[c])
+                    .unwrap_or_default()
+            } else {
+                WallHistory::default()
+            };
+            new.sphere.push(s as u32);
+            new.wall.push(k as u16);
+            new.model.push(
+                w.materials
+                    .model_index(w.spheres.material[s], wall.material)
+                    .expect("contact models validated in prepare"),
+            );
+            new.history.push(hist);
+            new.out.push(PairOut::default());
+            new.tri_start.push(new.tris.len() as u32);
         }
         new.start.push(new.sphere.len() as u32);
     }

@@ -1,5 +1,6 @@
 //! Storage of sphere–sphere pairs and sphere–wall contacts (structure of arrays).
 
+use crate::body::mesh::FeatureKey;
 use crate::law::linear::LinearState;
 use glam::DVec3;
 
@@ -56,17 +57,38 @@ impl PairList {
     }
 }
 
-/// Sphere–wall contacts, grouped by sphere slot (`start[s]..start[s+1]`).
+/// Most simultaneous contacts of one sphere with one wall (a mesh's concave corner: 3).
+pub const MAX_WALL_CONTACTS: usize = 3;
+
+/// History of one sphere's contacts with one wall: one slot for planes and rectangles,
+/// up to `MAX_WALL_CONTACTS` for meshes, each with the mesh feature it sits on.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WallHistory {
+    pub count: u8,
+    pub keys: [FeatureKey; MAX_WALL_CONTACTS],
+    pub slots: [PairHistory; MAX_WALL_CONTACTS],
+}
+
+impl WallHistory {
+    pub fn active(&self) -> &[PairHistory] {
+        &self.slots[..self.count as usize]
+    }
+}
+
+/// Sphere–wall entries, grouped by sphere slot (`start[s]..start[s+1]`). For a mesh, an
+/// entry lists the triangles near the sphere (`tri_start[e]..tri_start[e+1]` in `tris`).
 #[derive(Clone, Debug, Default)]
 pub struct WallContacts {
     pub sphere: Vec<u32>,
     pub wall: Vec<u16>,
     pub model: Vec<u16>,
-    pub history: Vec<PairHistory>,
-    /// `force2` is the force on the wall; `torque1` the torque on the sphere; `torque2`
-    /// holds the contact point (for the wall's moment).
+    pub history: Vec<WallHistory>,
+    /// `force2`: force on the wall; `torque1`: torque on the sphere; `torque2`: moment on
+    /// the wall about its centre of rotation.
     pub out: Vec<PairOut>,
     pub start: Vec<u32>,
+    pub tri_start: Vec<u32>,
+    pub tris: Vec<u32>,
 }
 
 impl WallContacts {
@@ -78,6 +100,11 @@ impl WallContacts {
         self.sphere.is_empty()
     }
 
+    /// Number of active sphere–wall contacts (mesh features counted one by one).
+    pub fn active_count(&self) -> usize {
+        self.history.iter().map(|h| h.count as usize).sum()
+    }
+
     pub(crate) fn clear(&mut self) {
         self.sphere.clear();
         self.wall.clear();
@@ -85,5 +112,7 @@ impl WallContacts {
         self.history.clear();
         self.out.clear();
         self.start.clear();
+        self.tri_start.clear();
+        self.tris.clear();
     }
 }
