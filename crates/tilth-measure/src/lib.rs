@@ -1,0 +1,51 @@
+//! Outputs a researcher opens directly.
+//!
+//! - [`vtk`]: VTK XML files for ParaView — particles as an UnstructuredGrid (`.vtu`), meshes
+//!   as PolyData (`.vtp`), and a `.pvd` collection that strings frames into a time series.
+//!   Binary data is appended raw (UInt64 headers, little endian).
+//! - [`plot`]: PNG line plots (tool forces against travel distance, time series).
+//! - [`stats`]: steady-state statistics of a sampled signal.
+//! - [`csv`]: a small buffered CSV writer for columns of `f64`.
+//!
+//! The crate knows nothing about the engine: plain slices in, files out. Every file that is
+//! written whole (VTK, PVD, PNG) is written to a temporary file beside its target and then
+//! renamed over it, so a crash never leaves a half-written file under the final name.
+//!
+//! ```no_run
+//! use tilth_measure::{line_plot, window_mean_std, middle_window, write_particles_vtu};
+//! use tilth_measure::{DataArray, Pvd, Series};
+//!
+//! # fn main() -> Result<(), tilth_measure::MeasureError> {
+//! // One frame of particles, listed in a collection ParaView opens as a time series.
+//! let points = [[0.0, 0.0, 0.01], [0.02, 0.0, 0.01]];
+//! let radius = [0.01, 0.01];
+//! let ids = DataArray::ints("id", vec![0, 1]);
+//! write_particles_vtu("out/particles_0000.vtu", &points, &radius, &[ids])?;
+//! let mut pvd = Pvd::new("out/particles.pvd");
+//! pvd.add(0.0, "particles_0000.vtu", 0);
+//! pvd.write()?;
+//!
+//! // A force history and its steady-state mean over the middle half of the pass.
+//! let x: Vec<f64> = (0..100).map(|i| i as f64 * 0.01).collect();
+//! let fx: Vec<f64> = x.iter().map(|d| 150.0 + 10.0 * (d * 40.0).sin()).collect();
+//! line_plot("out/draft.png", "Draft", "travel distance (m)", "force (N)",
+//!           &[Series::new("draft", x.clone(), fx.clone())])?;
+//! let (from, to) = middle_window(x[0], x[99], 0.5);
+//! let (mean, std, n) = window_mean_std(&x, &fx, from, to).expect("samples in the window");
+//! println!("draft {mean:.1} ± {std:.1} N over {n} samples");
+//! # Ok(())
+//! # }
+//! ```
+
+pub mod csv;
+mod error;
+mod fsutil;
+pub mod plot;
+pub mod stats;
+pub mod vtk;
+
+pub use csv::CsvWriter;
+pub use error::MeasureError;
+pub use plot::{line_plot, line_plot_with, PlotOptions, Series};
+pub use stats::{middle_mean_std, middle_window, window_mean_std, DEFAULT_MIDDLE_FRACTION};
+pub use vtk::{dvec3_to_arrays, write_mesh_vtp, write_particles_vtu, DataArray, DataValues, Pvd, PvdEntry};

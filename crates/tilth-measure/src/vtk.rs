@@ -1,0 +1,413 @@
+//! VTK XML writers for ParaView: particles (`.vtu`), meshes (`.vtp`) and `.pvd` collections.
+//!
+//! Layout of every data file: an XML header whose `DataArray`s are all
+//! `format="appended"`, followed by one `<AppendedData encoding="raw">` block holding, for
+//! each array in header order, a little-endian `u64` byte count and the array's bytes
+//! (`header_type="UInt64"`, `byte_order="LittleEndian"`). No compression, no base64: files
+//! are about as small as the numbers themselves and are written at disk speed.
+//!
+//! Particles are an UnstructuredGrid with one `VTK_VERTEX` cell per particle, so ParaView
+//! shows them as points at once; the `radius` point array is always written (it is the
+//! active scalar), so a Glyph filter (sphere, scale array `radius`, scale factor 2) draws
+//! them at their real size. Meshes are PolyData triangles.
+
+use std::collections::HashSet;
+use std::fmt::Write as _;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use crate::fsutil::write_atomic;
+use crate::MeasureError;
+
+/// The values of one named array: one entry per point (or per cell).
+#[derive(Clone, Debug, PartialEq)]
+pub enum DataValues {
+    /// One `f64` per entry (`Float64`, 1 component).
+    Scalars(Vec<f64>),
+    /// Three `f64` per entry (`Float64`, 3 components).
+    Vectors(Vec<[f64; 3]>),
+    /// One `i32` per entry (`Int32`, 1 component): ids, materials, flags.
+    Ints(Vec<i32>),
+}
+
+impl DataValues {
+    /// Number of entries (points or cells), not of numbers.
+    pub fn len(&self) -> usize {
+        match self {
+            DataValues::Scalars(v) => v.len(),
+            DataValues::Vectors(v) => v.len(),
+            DataValues::Ints(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A named point or cell array.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DataArray {
+    pub name: String,
+    pub values: DataValues,
+}
+
+impl DataArray {
+    pub fn scalars(name: impl Into<String>, values: Vec<f64>) -> Self {
+        DataArray { name: name.into(), values: DataValues::Scalars(values) }
+    }
+
+    pub fn vectors(name: impl Into<String>, values: Vec<[f64; 3]>) -> Self {
+        DataArray { name: name.into(), values: DataValues::Vectors(values) }
+    }
+
+    pub fn ints(name: impl Into<String>, values: Vec<i32>) -> Self {
+        DataArray { name: name.into(), values: DataValues::Ints(values) }
+    }
+
+    /// A vector array from glam vectors (as the engine stores velocities, forces, …).
+    pub fn vectors_from_dvec3(name: impl Into<String>, values: &[DVec3]) -> Self {
+        Self::vectors(name, dvec3_to_arrays(values))
+    }
+
+    /// Number of entries (points or cells).
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+}
+
+/// Copies glam vectors into plain arrays (for `points` / `vertices` arguments).
+pub fn dvec3_to_arrays(values: &[DVec3]) -> Vec<[f64; 3]> {
+    values.iter().map(|v| v.to_array()).collect()
+}
+
+/// VTK cell type of a single point.
+const VTK_VERTEX: u8 = 1;
+
+/// Writes particles as a VTK UnstructuredGrid (`.vtu`): one `VTK_VERTEX` cell per point, the
+/// point array `radius` first, then `point_data` in the given order.
+///
+/// Every array must have one entry per point and a distinct, non-empty name (`radius` is
+/// taken); otherwise nothing is written and the error names the array. The file is written
+/// to a temporary file and renamed over `path`.
+pub fn write_particles_vtu(
+    path: impl AsRef<Path>,
+    points: &[[f64; 3]],
+    radius: &[f64],
+    point_data: &[DataArray],
+) -> Result<(), MeasureError> {
+    let path = path.as_ref();
+    let n = points.len();
+    check_len("radius", radius.len(), n, "point")?;
+    check_arrays(point_data, n, "point", &["radius"])?;
+
+    let mut doc = Doc::new("UnstructuredGrid");
+    let _ = writeln!(doc.xml, "  <UnstructuredGrid>");
+    let _ = writeln!(doc.xml, "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">");
+    let _ = writeln!(doc.xml, "      <PointData Scalars=\"radius\">");
+    doc.array(8, "Float64", Some("radius"), 1, Block::F64(radius));
+    for a in point_data {
+        doc.data_array(8, a);
+    }
+    let _ = writeln!(doc.xml, "      </PointData>");
+    let _ = writeln!(doc.xml, "      <Points>");
+    doc.array(8, "Float64", Some("Points"), 3, Block::Vec3(points));
+    let _ = writeln!(doc.xml, "      </Points>");
+    let _ = writeln!(doc.xml, "      <Cells>");
+    doc.array(8, "Int64", Some("connectivity"), 1, Block::Iota64 { first: 0, count: n });
+    doc.array(8, "Int64", Some("offsets"), 1, Block::Iota64 { first: 1, count: n });
+    doc.array(8, "UInt8", Some("types"), 1, Block::U8Const { value: VTK_VERTEX, count: n });
+    let _ = writeln!(doc.xml, "      </Cells>");
+    let _ = writeln!(doc.xml, "    </Piece>");
+    let _ = writeln!(doc.xml, "  </UnstructuredGrid>");
+    doc.write(path)
+}
+
+/// Writes a triangle mesh as VTK PolyData (`.vtp`), with one entry per triangle in every
+/// `cell_data` array.
+///
+/// Triangles index `vertices` from 0; an index past the end, an array of the wrong length
+/// or a repeated name is an error and nothing is written.
+pub fn write_mesh_vtp(
+    path: impl AsRef<Path>,
+    vertices: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    cell_data: &[DataArray],
+) -> Result<(), MeasureError> {
+    let path = path.as_ref();
+    let nv = vertices.len();
+    let nt = triangles.len();
+    for (t, tri) in triangles.iter().enumerate() {
+        if let Some(&vertex) = tri.iter().find(|&&i| i as usize >= nv) {
+            return Err(MeasureError::BadIndex { triangle: t, vertex, vertices: nv });
+        }
+    }
+    check_arrays(cell_data, nt, "triangle", &[])?;
+
+    let mut doc = Doc::new("PolyData");
+    let _ = writeln!(doc.xml, "  <PolyData>");
+    let _ = writeln!(
+        doc.xml,
+        "    <Piece NumberOfPoints=\"{nv}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" \
+         NumberOfStrips=\"0\" NumberOfPolys=\"{nt}\">"
+    );
+    if !cell_data.is_empty() {
+        let _ = writeln!(doc.xml, "      <CellData>");
+        for a in cell_data {
+            doc.data_array(8, a);
+        }
+        let _ = writeln!(doc.xml, "      </CellData>");
+    }
+    let _ = writeln!(doc.xml, "      <Points>");
+    doc.array(8, "Float64", Some("Points"), 3, Block::Vec3(vertices));
+    let _ = writeln!(doc.xml, "      </Points>");
+    let _ = writeln!(doc.xml, "      <Polys>");
+    doc.array(8, "Int64", Some("connectivity"), 1, Block::Triangles(triangles));
+    doc.array(8, "Int64", Some("offsets"), 1, Block::Step64 { step: 3, count: nt });
+    let _ = writeln!(doc.xml, "      </Polys>");
+    let _ = writeln!(doc.xml, "    </Piece>");
+    let _ = writeln!(doc.xml, "  </PolyData>");
+    doc.write(path)
+}
+
+/// One data set of a [`Pvd`] collection.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PvdEntry {
+    /// Simulated time, s.
+    pub time: f64,
+    /// The data file, relative to the folder of the `.pvd` file.
+    pub file: String,
+    /// Which part of the scene (e.g. 0 particles, 1 tool mesh): ParaView shows the parts of
+    /// one time side by side as blocks of one data set.
+    pub part: u32,
+}
+
+/// A ParaView `.pvd` collection: a list of (time, file, part) that opens as one time series.
+///
+/// `write` rewrites the whole file atomically, so calling it after every `add` keeps a
+/// readable collection on disk however the run ends.
+#[derive(Clone, Debug)]
+pub struct Pvd {
+    path: PathBuf,
+    entries: Vec<PvdEntry>,
+}
+
+impl Pvd {
+    /// A collection to be written at `path`; nothing is written until [`Pvd::write`].
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        Pvd { path: path.into(), entries: Vec::new() }
+    }
+
+    /// Adds a data set: `relative_file` is relative to the folder of the `.pvd` file.
+    pub fn add(&mut self, time: f64, relative_file: impl Into<String>, part: u32) {
+        self.entries.push(PvdEntry { time, file: relative_file.into(), part });
+    }
+
+    pub fn entries(&self) -> &[PvdEntry] {
+        &self.entries
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Writes the whole collection (temporary file, synced, renamed over the `.pvd`).
+    pub fn write(&self) -> Result<(), MeasureError> {
+        let mut xml = String::with_capacity(200 + 90 * self.entries.len());
+        xml.push_str("<?xml version=\"1.0\"?>\n");
+        xml.push_str("<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
+        xml.push_str("  <Collection>\n");
+        for e in &self.entries {
+            if !e.time.is_finite() {
+                return Err(MeasureError::Invalid(format!(
+                    "{}: time {} of `{}` is not finite",
+                    self.path.display(),
+                    e.time,
+                    e.file
+                )));
+            }
+            if e.file.is_empty() || e.file.chars().any(char::is_control) {
+                return Err(MeasureError::Invalid(format!(
+                    "{}: data file name {:?} is empty or has control characters",
+                    self.path.display(),
+                    e.file
+                )));
+            }
+            let _ = writeln!(
+                xml,
+                "    <DataSet timestep=\"{:e}\" group=\"\" part=\"{}\" file=\"{}\"/>",
+                e.time,
+                e.part,
+                escape(&e.file)
+            );
+        }
+        xml.push_str("  </Collection>\n</VTKFile>\n");
+        write_atomic(&self.path, true, |w| w.write_all(xml.as_bytes()))
+    }
+}
+
+fn check_len(name: &str, got: usize, expected: usize, per: &'static str) -> Result<(), MeasureError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(MeasureError::LengthMismatch { name: name.to_string(), got, expected, per })
+    }
+}
+
+fn check_arrays(
+    arrays: &[DataArray],
+    expected: usize,
+    per: &'static str,
+    reserved: &[&str],
+) -> Result<(), MeasureError> {
+    let mut names: HashSet<&str> = reserved.iter().copied().collect();
+    for a in arrays {
+        if a.name.trim().is_empty() || a.name.chars().any(char::is_control) {
+            return Err(MeasureError::BadName(a.name.clone()));
+        }
+        if !names.insert(a.name.as_str()) {
+            return Err(MeasureError::DuplicateName(a.name.clone()));
+        }
+        check_len(&a.name, a.len(), expected, per)?;
+    }
+    Ok(())
+}
+
+/// Escapes text for an XML attribute value.
+fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// The bytes of one appended array, described without copying them.
+enum Block<'a> {
+    F64(&'a [f64]),
+    Vec3(&'a [[f64; 3]]),
+    I32(&'a [i32]),
+    /// `first, first + 1, …` (`count` values) as i64.
+    Iota64 {
+        first: i64,
+        count: usize,
+    },
+    /// `step, 2 step, …` (`count` values) as i64.
+    Step64 {
+        step: i64,
+        count: usize,
+    },
+    U8Const {
+        value: u8,
+        count: usize,
+    },
+    /// Triangle corners as i64 connectivity.
+    Triangles(&'a [[u32; 3]]),
+}
+
+impl Block<'_> {
+    fn byte_len(&self) -> u64 {
+        let n = match self {
+            Block::F64(v) => v.len() * 8,
+            Block::Vec3(v) => v.len() * 24,
+            Block::I32(v) => v.len() * 4,
+            Block::Iota64 { count, .. } | Block::Step64 { count, .. } => count * 8,
+            Block::U8Const { count, .. } => *count,
+            Block::Triangles(v) => v.len() * 24,
+        };
+        n as u64
+    }
+
+    fn write(&self, w: &mut impl Write) -> io::Result<()> {
+        match self {
+            Block::F64(v) => put(w, v.iter().map(|x| x.to_le_bytes())),
+            Block::Vec3(v) => put(w, v.iter().flatten().map(|x| x.to_le_bytes())),
+            Block::I32(v) => put(w, v.iter().map(|x| x.to_le_bytes())),
+            Block::Iota64 { first, count } => put(w, (0..*count as i64).map(|i| (first + i).to_le_bytes())),
+            Block::Step64 { step, count } => put(w, (1..=*count as i64).map(|i| (step * i).to_le_bytes())),
+            Block::U8Const { value, count } => put(w, (0..*count).map(|_| [*value])),
+            Block::Triangles(v) => put(w, v.iter().flatten().map(|&i| i64::from(i).to_le_bytes())),
+        }
+    }
+}
+
+/// Writes fixed-size byte groups through a local chunk (fewer, larger writes).
+fn put<const N: usize>(w: &mut impl Write, items: impl Iterator<Item = [u8; N]>) -> io::Result<()> {
+    const CHUNK: usize = 1 << 16;
+    let mut buf = Vec::with_capacity(CHUNK + N);
+    for item in items {
+        buf.extend_from_slice(&item);
+        if buf.len() >= CHUNK {
+            w.write_all(&buf)?;
+            buf.clear();
+        }
+    }
+    w.write_all(&buf)
+}
+
+/// A VTK XML document being put together: header text plus the blocks it refers to.
+struct Doc<'a> {
+    xml: String,
+    blocks: Vec<Block<'a>>,
+    offset: u64,
+}
+
+impl<'a> Doc<'a> {
+    fn new(kind: &str) -> Self {
+        let mut xml = String::with_capacity(2048);
+        xml.push_str("<?xml version=\"1.0\"?>\n");
+        let _ = writeln!(
+            xml,
+            "<VTKFile type=\"{kind}\" version=\"1.0\" byte_order=\"LittleEndian\" \
+             header_type=\"UInt64\">"
+        );
+        Doc { xml, blocks: Vec::new(), offset: 0 }
+    }
+
+    fn array(&mut self, indent: usize, ty: &str, name: Option<&str>, components: usize, block: Block<'a>) {
+        let _ = write!(self.xml, "{:indent$}<DataArray type=\"{ty}\"", "");
+        if let Some(name) = name {
+            let _ = write!(self.xml, " Name=\"{}\"", escape(name));
+        }
+        if components != 1 {
+            let _ = write!(self.xml, " NumberOfComponents=\"{components}\"");
+        }
+        let _ = writeln!(self.xml, " format=\"appended\" offset=\"{}\"/>", self.offset);
+        self.offset += 8 + block.byte_len();
+        self.blocks.push(block);
+    }
+
+    fn data_array(&mut self, indent: usize, a: &'a DataArray) {
+        match &a.values {
+            DataValues::Scalars(v) => self.array(indent, "Float64", Some(&a.name), 1, Block::F64(v)),
+            DataValues::Vectors(v) => self.array(indent, "Float64", Some(&a.name), 3, Block::Vec3(v)),
+            DataValues::Ints(v) => self.array(indent, "Int32", Some(&a.name), 1, Block::I32(v)),
+        }
+    }
+
+    fn write(mut self, path: &Path) -> Result<(), MeasureError> {
+        self.xml.push_str("  <AppendedData encoding=\"raw\">\n   _");
+        let Doc { xml, blocks, .. } = self;
+        write_atomic(path, false, |w| {
+            w.write_all(xml.as_bytes())?;
+            for b in &blocks {
+                w.write_all(&b.byte_len().to_le_bytes())?;
+                b.write(w)?;
+            }
+            w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
+        })
+    }
+}
