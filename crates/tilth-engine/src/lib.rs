@@ -6,6 +6,7 @@
 
 pub mod body;
 pub mod bonds;
+pub mod checkpoint;
 pub mod contact;
 pub mod equilibrium;
 pub mod error;

@@ -149,3 +149,52 @@ fn mixed_sizes_list_only_near_pairs() {
     assert!(per_sphere < 15.0, "pairs per sphere {per_sphere}");
     assert!(per_sphere > 0.5, "pairs per sphere {per_sphere}");
 }
+
+/// A world restored from a saved state continues bit-identically (same state hash as an
+/// uninterrupted run), including bonds, breakage, walls and the rebuild schedule.
+#[test]
+fn restored_state_continues_bit_identically() {
+    let setup = |w: &mut World| {
+        w.run_steps(1500).unwrap();
+        w.install_bonds(f64::NEG_INFINITY, 1e-4, true).unwrap();
+        let plate = WallShape::Rect {
+            center: DVec3::new(0.01, 0.06, 0.03),
+            u: DVec3::Y,
+            v: DVec3::Z,
+            half_u: 0.03,
+            half_v: 0.03,
+        };
+        let mut wall = Wall::new("plate", plate, w.materials.id("wall").unwrap());
+        wall.velocity = DVec3::new(2.0, 0.0, 0.0);
+        w.add_wall(wall).unwrap();
+        w.run_steps(300).unwrap();
+    };
+    let mut a = busy_world();
+    setup(&mut a);
+    let saved = a.save_state();
+    a.run_steps(700).unwrap();
+
+    // a fresh world with the same definition (materials, walls), then the saved state
+    let mut b = busy_world();
+    let plate = WallShape::Rect { center: DVec3::ZERO, u: DVec3::Y, v: DVec3::Z, half_u: 0.03, half_v: 0.03 };
+    b.add_wall(Wall::new("plate", plate.clone(), b.materials.id("wall").unwrap())).unwrap();
+    b.restore_state(&saved).unwrap();
+    b.run_steps(700).unwrap();
+    assert!(a.bond_breaks.len() > 0);
+    assert_eq!(a.bond_breaks.len(), b.bond_breaks.len());
+    assert_eq!(a.state_hash(), b.state_hash());
+
+    // damaged or foreign states are refused, and the world is left as it was
+    let mut c = busy_world();
+    c.add_wall(Wall::new("plate", plate, c.materials.id("wall").unwrap())).unwrap();
+    let before = c.state_hash();
+    assert!(c.restore_state(&saved[..saved.len() / 2]).is_err());
+    let mut wrong = saved.clone();
+    wrong[0] ^= 0xff;
+    let e = c.restore_state(&wrong).unwrap_err().to_string();
+    assert!(e.contains("version"), "{e}");
+    assert_eq!(c.state_hash(), before);
+    let mut other = busy_world(); // no plate wall: does not fit
+    let e = other.restore_state(&saved).unwrap_err().to_string();
+    assert!(e.contains("wall counts"), "{e}");
+}

@@ -1,0 +1,421 @@
+//! Engine state as bytes, for checkpoints: everything that evolves (spheres, contact and
+//! bond history, the neighbour list in its exact order, wall poses, time, the rebuild
+//! schedule), so that a restored world continues bit-identically. What the scenario
+//! defines (materials, models, wall geometry) is rebuilt by the caller and only checked.
+//! Plain little-endian encoding; the file container (header, checksum, atomic write)
+//! belongs to the caller.
+
+use crate::body::mesh::FeatureKey;
+use crate::body::WallShape;
+use crate::bonds::{BondStatus, Bonds};
+use crate::contact::{PairHistory, PairList, PairOut, WallContacts, WallHistory, MAX_WALL_CONTACTS};
+use crate::error::EngineError;
+use crate::law::linear::LinearState;
+use crate::law::parallel_bond::{BondLoad, Failure};
+use crate::world::World;
+use glam::{DQuat, DVec3};
+
+/// Version of the state encoding; bump on any change.
+pub const STATE_VERSION: u32 = 1;
+
+#[derive(Default)]
+struct Enc(Vec<u8>);
+
+impl Enc {
+    fn u8(&mut self, v: u8) {
+        self.0.push(v);
+    }
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f(&mut self, v: f64) {
+        self.u64(v.to_bits());
+    }
+    fn v(&mut self, v: DVec3) {
+        self.f(v.x);
+        self.f(v.y);
+        self.f(v.z);
+    }
+    fn len(&mut self, n: usize) {
+        self.u64(n as u64);
+    }
+    fn hist(&mut self, h: &PairHistory) {
+        self.f(h.linear.normal);
+        self.v(h.linear.shear);
+        self.u8(h.linear.slip as u8 | (h.active as u8) << 1);
+        self.v(h.normal_prev);
+    }
+}
+
+struct Dec<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+
+fn corrupt(what: &str) -> EngineError {
+    EngineError::Invalid(format!("checkpoint state is damaged or incomplete ({what})"))
+}
+
+impl Dec<'_> {
+    fn take(&mut self, n: usize) -> Result<&[u8], EngineError> {
+        let s = self.b.get(self.at..self.at + n).ok_or_else(|| corrupt("truncated"))?;
+        self.at += n;
+        Ok(s)
+    }
+    fn u8(&mut self) -> Result<u8, EngineError> {
+        Ok(self.take(1)?[0])
+    }
+    fn u32(&mut self) -> Result<u32, EngineError> {
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
+    }
+    fn u64(&mut self) -> Result<u64, EngineError> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+    fn f(&mut self) -> Result<f64, EngineError> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+    fn v(&mut self) -> Result<DVec3, EngineError> {
+        Ok(DVec3::new(self.f()?, self.f()?, self.f()?))
+    }
+    /// A length, bounded by what the remaining bytes could hold.
+    fn len(&mut self, min_item: usize) -> Result<usize, EngineError> {
+        let n = self.u64()? as usize;
+        if n.saturating_mul(min_item.max(1)) > self.b.len() - self.at {
+            return Err(corrupt("impossible length"));
+        }
+        Ok(n)
+    }
+    fn hist(&mut self) -> Result<PairHistory, EngineError> {
+        let normal = self.f()?;
+        let shear = self.v()?;
+        let flags = self.u8()?;
+        let normal_prev = self.v()?;
+        Ok(PairHistory {
+            linear: LinearState { normal, shear, slip: flags & 1 != 0 },
+            normal_prev,
+            active: flags & 2 != 0,
+        })
+    }
+}
+
+impl World {
+    /// Encodes the evolving state (see the module docs).
+    pub fn save_state(&self) -> Vec<u8> {
+        let mut e = Enc::default();
+        e.u32(STATE_VERSION);
+        e.f(self.time);
+        e.u64(self.steps);
+        e.f(self.dt);
+        e.u64(self.rebuilds);
+        e.f(self.max_displacement);
+        e.f(self.wall_travel);
+        e.f(self.skin);
+        e.f(self.speed_limit);
+        e.u32(self.next_id);
+        e.u8(self.prepared as u8);
+        e.len(self.materials.len());
+        for m in 0..self.materials.len() {
+            e.f(self.materials.get(m as u16).local_damping);
+        }
+        let s = &self.spheres;
+        e.len(s.len());
+        for k in 0..s.len() {
+            e.u32(s.id[k]);
+            e.v(s.position[k]);
+            e.v(s.velocity[k]);
+            e.v(s.spin[k]);
+            e.f(s.radius[k]);
+            e.f(s.mass[k]);
+            e.f(s.inertia[k]);
+            e.u32(s.material[k] as u32);
+            e.u8(s.fixity[k]);
+            e.v(s.force[k]);
+            e.v(s.torque[k]);
+            e.v(s.applied_force[k]);
+            e.v(s.position_at_build[k]);
+            e.v(s.initial_position[k]);
+        }
+        e.len(self.walls.len());
+        for w in &self.walls {
+            match &w.shape {
+                WallShape::Plane { point, normal } => {
+                    e.u8(0);
+                    e.v(*point);
+                    e.v(*normal);
+                }
+                WallShape::Rect { center, u, v, half_u, half_v } => {
+                    e.u8(1);
+                    e.v(*center);
+                    e.v(*u);
+                    e.v(*v);
+                    e.f(*half_u);
+                    e.f(*half_v);
+                }
+                WallShape::Mesh(m) => {
+                    e.u8(2);
+                    e.len(m.data.triangles.len());
+                    for x in m.rotation.to_array() {
+                        e.f(x);
+                    }
+                    e.v(m.translation);
+                }
+            }
+            e.v(w.velocity);
+            e.v(w.spin);
+            e.v(w.center_of_rotation);
+            e.v(w.force);
+            e.v(w.moment);
+        }
+        let p = &self.pairs;
+        e.len(p.len());
+        for k in 0..p.len() {
+            e.u32(p.end1[k]);
+            e.u32(p.end2[k]);
+            e.u32(p.model[k] as u32);
+            e.u32(p.bond[k]);
+            e.hist(&p.history[k]);
+        }
+        let c = &self.wall_contacts;
+        e.len(c.len());
+        for k in 0..c.len() {
+            e.u32(c.sphere[k]);
+            e.u32(c.wall[k] as u32);
+            e.u32(c.model[k] as u32);
+            let h = &c.history[k];
+            e.u8(h.count);
+            for i in 0..MAX_WALL_CONTACTS {
+                e.u64(h.keys[i].0);
+                e.hist(&h.slots[i]);
+            }
+            e.u32(c.tri_start[k]);
+        }
+        e.len(c.start.len());
+        for &x in &c.start {
+            e.u32(x);
+        }
+        e.u32(*c.tri_start.last().unwrap_or(&0));
+        e.len(c.tris.len());
+        for &t in &c.tris {
+            e.u32(t);
+        }
+        let b = &self.bonds;
+        e.len(b.len());
+        for k in 0..b.len() {
+            e.u32(b.end1[k]);
+            e.u32(b.end2[k]);
+            e.u32(b.model[k] as u32);
+            e.u8(b.status[k].pfc_state());
+            let l = &b.load[k];
+            e.f(l.normal);
+            e.v(l.shear);
+            e.f(l.twist);
+            e.v(l.bend);
+        }
+        e.len(self.bond_breaks.len());
+        for br in &self.bond_breaks {
+            e.f(br.time);
+            e.v(br.position);
+            e.u8(matches!(br.mode, Failure::Shear) as u8);
+            e.u32(br.ids.0);
+            e.u32(br.ids.1);
+        }
+        e.0
+    }
+
+    /// Restores the state saved by `save_state` into a world built from the same
+    /// scenario (same materials, models and walls). Refuses states of another version or
+    /// that do not fit this world.
+    pub fn restore_state(&mut self, bytes: &[u8]) -> Result<(), EngineError> {
+        let mut d = Dec { b: bytes, at: 0 };
+        let version = d.u32()?;
+        if version != STATE_VERSION {
+            return Err(EngineError::Invalid(format!(
+                "checkpoint state version {version} is not supported (this build reads version {STATE_VERSION})"
+            )));
+        }
+        let mismatch = |what: &str| {
+            EngineError::Invalid(format!("checkpoint does not fit this scenario: {what} differ"))
+        };
+        let time = d.f()?;
+        let steps = d.u64()?;
+        let dt = d.f()?;
+        let rebuilds = d.u64()?;
+        let max_displacement = d.f()?;
+        let wall_travel = d.f()?;
+        let skin = d.f()?;
+        let speed_limit = d.f()?;
+        let next_id = d.u32()?;
+        let prepared = d.u8()? != 0;
+        if d.len(8)? != self.materials.len() {
+            return Err(mismatch("the material counts"));
+        }
+        let mut damping = Vec::new();
+        for _ in 0..self.materials.len() {
+            damping.push(d.f()?);
+        }
+        let n = d.len(100)?;
+        let mut s = crate::body::Spheres::default();
+        for _ in 0..n {
+            s.id.push(d.u32()?);
+            s.position.push(d.v()?);
+            s.velocity.push(d.v()?);
+            s.spin.push(d.v()?);
+            s.radius.push(d.f()?);
+            s.mass.push(d.f()?);
+            s.inertia.push(d.f()?);
+            let m = d.u32()?;
+            if m as usize >= self.materials.len() {
+                return Err(corrupt("sphere material"));
+            }
+            s.material.push(m as u16);
+            s.fixity.push(d.u8()?);
+            s.force.push(d.v()?);
+            s.torque.push(d.v()?);
+            s.applied_force.push(d.v()?);
+            s.position_at_build.push(d.v()?);
+            s.initial_position.push(d.v()?);
+        }
+        if d.len(1)? != self.walls.len() {
+            return Err(mismatch("the wall counts"));
+        }
+        let mut walls = self.walls.clone();
+        for w in walls.iter_mut() {
+            let tag = d.u8()?;
+            match (&mut w.shape, tag) {
+                (WallShape::Plane { point, normal }, 0) => {
+                    *point = d.v()?;
+                    *normal = d.v()?;
+                }
+                (WallShape::Rect { center, u, v, half_u, half_v }, 1) => {
+                    *center = d.v()?;
+                    *u = d.v()?;
+                    *v = d.v()?;
+                    *half_u = d.f()?;
+                    *half_v = d.f()?;
+                }
+                (WallShape::Mesh(m), 2) => {
+                    if d.len(0)? != m.data.triangles.len() {
+                        return Err(mismatch(&format!("the triangle counts of wall '{}'", w.name)));
+                    }
+                    let q = [d.f()?, d.f()?, d.f()?, d.f()?];
+                    m.rotation = DQuat::from_array(q);
+                    m.translation = d.v()?;
+                }
+                _ => return Err(mismatch(&format!("the kinds of wall '{}'", w.name))),
+            }
+            w.velocity = d.v()?;
+            w.spin = d.v()?;
+            let c = d.v()?;
+            w.set_center_of_rotation(c);
+            w.force = d.v()?;
+            w.moment = d.v()?;
+        }
+        let models = self.materials.models().len() as u32;
+        let np = d.len(40)?;
+        let mut p = PairList::default();
+        for _ in 0..np {
+            let (a, b, m, bond) = (d.u32()?, d.u32()?, d.u32()?, d.u32()?);
+            if a as usize >= n || b as usize >= n || m >= models {
+                return Err(corrupt("pair"));
+            }
+            p.end1.push(a);
+            p.end2.push(b);
+            p.model.push(m as u16);
+            p.bond.push(bond);
+            p.history.push(d.hist()?);
+            p.out.push(PairOut::default());
+        }
+        let nc = d.len(20)?;
+        let mut c = WallContacts::default();
+        for _ in 0..nc {
+            let (sph, wall, m) = (d.u32()?, d.u32()?, d.u32()?);
+            if sph as usize >= n || wall as usize >= self.walls.len() || m >= models {
+                return Err(corrupt("wall contact"));
+            }
+            c.sphere.push(sph);
+            c.wall.push(wall as u16);
+            c.model.push(m as u16);
+            let count = d.u8()?;
+            let mut h = WallHistory { count: count.min(MAX_WALL_CONTACTS as u8), ..Default::default() };
+            for i in 0..MAX_WALL_CONTACTS {
+                h.keys[i] = FeatureKey(d.u64()?);
+                h.slots[i] = d.hist()?;
+            }
+            c.history.push(h);
+            c.out.push(PairOut::default());
+            c.tri_start.push(d.u32()?);
+        }
+        let ns = d.len(4)?;
+        for _ in 0..ns {
+            c.start.push(d.u32()?);
+        }
+        c.tri_start.push(d.u32()?);
+        let nt = d.len(4)?;
+        for _ in 0..nt {
+            c.tris.push(d.u32()?);
+        }
+        if c.start.len() != n + 1 || c.tri_start.last().copied() != Some(nt as u32) {
+            return Err(corrupt("wall contact index"));
+        }
+        let nb = d.len(60)?;
+        let mut bonds = Bonds::default();
+        for _ in 0..nb {
+            let (a, b, m) = (d.u32()?, d.u32()?, d.u32()?);
+            if a as usize >= n || b as usize >= n || m >= models {
+                return Err(corrupt("bond"));
+            }
+            bonds.push(a, b, m as u16);
+            let k = bonds.len() - 1;
+            bonds.status[k] = match d.u8()? {
+                3 => BondStatus::Bonded,
+                1 => BondStatus::BrokenTension,
+                2 => BondStatus::BrokenShear,
+                _ => return Err(corrupt("bond state")),
+            };
+            bonds.load[k] = BondLoad { normal: d.f()?, shear: d.v()?, twist: d.f()?, bend: d.v()? };
+        }
+        let nbr = d.len(41)?;
+        let mut breaks = Vec::with_capacity(nbr);
+        for _ in 0..nbr {
+            breaks.push(crate::bonds::BondBreak {
+                time: d.f()?,
+                position: d.v()?,
+                mode: if d.u8()? == 1 { Failure::Shear } else { Failure::Tension },
+                ids: (d.u32()?, d.u32()?),
+            });
+        }
+        if d.at != bytes.len() {
+            return Err(corrupt("trailing bytes"));
+        }
+        if p.bond.iter().any(|&b| b != crate::contact::NO_BOND && b as usize >= nb) {
+            return Err(corrupt("pair bond index"));
+        }
+        // all checks passed: commit
+        for (m, a) in damping.iter().enumerate() {
+            self.materials.set_local_damping(m as u16, *a)?;
+        }
+        self.damping_of_material = damping;
+        self.spheres = s;
+        self.walls = walls;
+        bonds.adjacency.build(n, &bonds.end1, &bonds.end2);
+        self.bonds = bonds;
+        self.adjacency.build(n, &p.end1, &p.end2);
+        self.pairs = p;
+        self.wall_contacts = c;
+        self.bond_breaks = breaks;
+        self.time = time;
+        self.steps = steps;
+        self.dt = dt;
+        self.rebuilds = rebuilds;
+        self.max_displacement = max_displacement;
+        self.wall_travel = wall_travel;
+        self.skin = skin;
+        self.speed_limit = speed_limit;
+        self.next_id = next_id;
+        self.prepared = prepared;
+        Ok(())
+    }
+}
