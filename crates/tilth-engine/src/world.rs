@@ -335,3 +335,45 @@ impl World {
         self.pairs.len()
     }
 }
+
+/// Read-only views for outputs (probes never change the physics).
+impl World {
+    /// Σ|F_c| over each sphere's contacts (pairs with their bonds, walls) in the last step.
+    pub fn contact_force_magnitudes(&self) -> Vec<f64> {
+        let mut m = vec![0.0; self.spheres.len()];
+        for (k, o) in self.pairs.out.iter().enumerate() {
+            let f = o.force2.length();
+            m[self.pairs.end1[k] as usize] += f;
+            m[self.pairs.end2[k] as usize] += f;
+        }
+        for (k, o) in self.wall_contacts.out.iter().enumerate() {
+            m[self.wall_contacts.sphere[k] as usize] += o.force2.length();
+        }
+        m
+    }
+
+    /// Broken bonds each sphere took part in.
+    pub fn broken_bonds_per_sphere(&self) -> Vec<u32> {
+        let mut n = vec![0; self.spheres.len()];
+        for k in 0..self.bonds.len() {
+            if self.bonds.status[k] != crate::bonds::BondStatus::Bonded {
+                n[self.bonds.end1[k] as usize] += 1;
+                n[self.bonds.end2[k] as usize] += 1;
+            }
+        }
+        n
+    }
+
+    /// A wall's surface as triangles in world coordinates (infinite planes: `None`).
+    pub fn wall_triangles(&self, wall: usize) -> Option<(Vec<DVec3>, Vec<[u32; 3]>)> {
+        match &self.walls[wall].shape {
+            crate::body::WallShape::Plane { .. } => None,
+            crate::body::WallShape::Rect { center, u, v, half_u, half_v } => {
+                let (a, b) = (*u * *half_u, *v * *half_v);
+                let c = *center;
+                Some((vec![c - a - b, c + a - b, c + a + b, c - a + b], vec![[0, 1, 2], [0, 2, 3]]))
+            }
+            crate::body::WallShape::Mesh(m) => Some((m.world_vertices(), m.data.triangles.clone())),
+        }
+    }
+}

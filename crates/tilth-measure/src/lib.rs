@@ -6,8 +6,11 @@
 //! - [`plot`]: PNG line plots (tool forces against travel distance, time series).
 //! - [`stats`]: steady-state statistics of a sampled signal.
 //! - [`csv`]: a small buffered CSV writer for columns of `f64`.
+//! - [`tool_forces`]: the tool-force probe (draft, lateral, vertical, torque, power).
+//! - [`frames`]: VTK frames of a running world.
 //!
-//! The crate knows nothing about the engine: plain slices in, files out. Every file that is
+//! The writers know nothing about the engine (plain slices in, files out); the probes
+//! (`tool_forces`, `frames`) read a `World` and never change it. Every file that is
 //! written whole (VTK, PVD, PNG) is written to a temporary file beside its target and then
 //! renamed over it, so a crash never leaves a half-written file under the final name.
 //!
@@ -39,9 +42,11 @@
 
 pub mod csv;
 mod error;
+pub mod frames;
 mod fsutil;
 pub mod plot;
 pub mod stats;
+pub mod tool_forces;
 pub mod vtk;
 
 pub use csv::CsvWriter;
@@ -49,3 +54,6 @@ pub use error::MeasureError;
 pub use plot::{line_plot, line_plot_with, PlotOptions, Series};
 pub use stats::{middle_mean_std, middle_window, window_mean_std, DEFAULT_MIDDLE_FRACTION};
 pub use vtk::{dvec3_to_arrays, write_mesh_vtp, write_particles_vtu, DataArray, DataValues, Pvd, PvdEntry};
+
+pub use frames::FrameWriter;
+pub use tool_forces::{ToolForceRecorder, ToolSpec, ToolSummary};

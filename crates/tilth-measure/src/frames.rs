@@ -1,0 +1,80 @@
+//! VTK frames of a running world for ParaView: spheres (`.vtu`, with velocity,
+//! displacement, contact-force magnitude, material/layer, broken-bond count and id),
+//! walls and tools (`.vtp`), and a `.pvd` collection so the whole series opens at once.
+
+use crate::{write_mesh_vtp, write_particles_vtu, DataArray, MeasureError, Pvd};
+use std::path::{Path, PathBuf};
+use tilth_engine::World;
+
+/// Writes frames every `interval` of simulated time into `dir` (e.g. `run/vtk`), and
+/// `frames.pvd` beside it.
+pub struct FrameWriter {
+    dir: PathBuf,
+    pvd: Pvd,
+    interval: f64,
+    next: f64,
+    count: usize,
+}
+
+impl FrameWriter {
+    pub fn create(run_dir: impl AsRef<Path>, interval: f64) -> Result<Self, MeasureError> {
+        let dir = run_dir.as_ref().join("vtk");
+        std::fs::create_dir_all(&dir).map_err(|e| MeasureError::io(&dir, e))?;
+        if !(interval > 0.0) {
+            return Err(MeasureError::Invalid(format!("frame interval must be positive, got {interval} s")));
+        }
+        Ok(Self {
+            dir,
+            pvd: Pvd::new(run_dir.as_ref().join("frames.pvd")),
+            interval,
+            next: f64::NEG_INFINITY,
+            count: 0,
+        })
+    }
+
+    pub fn frames(&self) -> usize {
+        self.count
+    }
+
+    /// Writes a frame if its time has come (or `force`).
+    pub fn sample(&mut self, w: &World, force: bool) -> Result<bool, MeasureError> {
+        if !force && w.time + 1e-12 * self.interval < self.next {
+            return Ok(false);
+        }
+        self.next = w.time + self.interval;
+        let k = self.count;
+        let s = &w.spheres;
+        let pts: Vec<[f64; 3]> = s.position.iter().map(|p| p.to_array()).collect();
+        let disp: Vec<[f64; 3]> =
+            s.position.iter().zip(&s.initial_position).map(|(p, q)| (*p - *q).to_array()).collect();
+        let data = vec![
+            DataArray::vectors_from_dvec3("velocity", &s.velocity),
+            DataArray::vectors("displacement", disp),
+            DataArray::scalars("contact_force", w.contact_force_magnitudes()),
+            DataArray::ints("material", s.material.iter().map(|&m| m as i32).collect()),
+            DataArray::ints("broken_bonds", w.broken_bonds_per_sphere().iter().map(|&n| n as i32).collect()),
+            DataArray::ints("id", s.id.iter().map(|&i| i as i32).collect()),
+        ];
+        let name = format!("spheres_{k:05}.vtu");
+        write_particles_vtu(self.dir.join(&name), &pts, &s.radius, &data)?;
+        self.pvd.add(w.time, format!("vtk/{name}"), 0);
+        // all finite walls in one polydata, each triangle tagged with its wall index
+        let (mut verts, mut tris, mut tag) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..w.walls.len() {
+            if let Some((v, t)) = w.wall_triangles(i) {
+                let base = verts.len() as u32;
+                verts.extend(v.iter().map(|p| p.to_array()));
+                tris.extend(t.iter().map(|t| t.map(|x| x + base)));
+                tag.extend(std::iter::repeat(i as i32).take(t.len()));
+            }
+        }
+        if !tris.is_empty() {
+            let name = format!("walls_{k:05}.vtp");
+            write_mesh_vtp(self.dir.join(&name), &verts, &tris, &[DataArray::ints("wall", tag)])?;
+            self.pvd.add(w.time, format!("vtk/{name}"), 1);
+        }
+        self.pvd.write()?;
+        self.count += 1;
+        Ok(true)
+    }
+}
