@@ -16,6 +16,8 @@ pub struct BenchResult {
     /// Mean coordination number: (2 × sphere–sphere + sphere–wall contacts + 2 × intact
     /// bonds not already touching, counted as contacts) / particles, at the end.
     pub contacts_per_particle: f64,
+    /// Pairs in the Verlet list per particle (touching or within the skin).
+    pub listed_pairs_per_particle: f64,
     pub wall_s: f64,
     pub particle_steps_per_s: f64,
     /// Wall time per step per active interaction (contact or intact bond).
@@ -64,6 +66,7 @@ pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
         steps: TIMED_STEPS,
         threads,
         contacts_per_particle: (2 * pairs + walls) as f64 / n as f64,
+        listed_pairs_per_particle: world.neighbour_pairs() as f64 / n as f64,
         wall_s,
         particle_steps_per_s: n as f64 * TIMED_STEPS as f64 / wall_s,
         ns_per_contact: wall_s * 1e9 / (TIMED_STEPS as f64 * interactions.max(1.0)),
