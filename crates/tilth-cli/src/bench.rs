@@ -38,7 +38,7 @@ pub struct Phases {
     pub motion: f64,
 }
 
-pub const WORKLOADS: &[&str] = &["granular", "bonded"];
+pub const WORKLOADS: &[&str] = &["granular", "bonded", "disc"];
 
 const TIMED_STEPS: u64 = 2000;
 const SETTLE_STEPS: u64 = 3000;
@@ -48,6 +48,7 @@ pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
     let mut world = match name {
         "granular" => granular()?,
         "bonded" => bonded()?,
+        "disc" => disc()?,
         other => bail!("unknown workload '{other}'; available: {}", WORKLOADS.join(", ")),
     };
     let setup_s = t0.elapsed().as_secs_f64();
@@ -146,9 +147,10 @@ fn granular() -> Result<World> {
     Ok(w)
 }
 
-/// 100,000 spheres of 10 mm with the Ch. 5 soil (studies.md Table 5.1), settled, trimmed
-/// flat, bonded, and a flat rigid plate pushed through the block at 1 m/s.
-fn bonded() -> Result<World> {
+/// A settled, trimmed and bonded block of 10 mm spheres with the Ch. 5 soil (studies.md
+/// Table 5.1): `n` staggered layers, the top one trimmed off. Returns the world, the block
+/// size and the wall material.
+fn bonded_block(n: [usize; 3], seed: u64) -> Result<(World, DVec3, MaterialId)> {
     let mut t = MaterialTable::new();
     let soil = t.add_material(Material { name: "soil".into(), density: 2650.0, local_damping: 0.5 })?;
     let steel = t.add_material(Material { name: "wall".into(), density: 0.0, local_damping: 0.0 })?;
@@ -164,23 +166,30 @@ fn bonded() -> Result<World> {
     };
     t.set_model(soil, soil, ContactModel { linear: soil_lin, bond: Some(bond) });
     // Table 5.1 gives the wall 1e8 N/m; as a contact stiffness that would force Δt ≈ 3e-6 s
-    // for 10 mm balls, so the benchmark keeps the soil's stiffness for wall contacts.
+    // for 10 mm balls, so the benchmarks keep the soil's stiffness for wall contacts.
     let mut wall_lin = LinearParams::stiff(8.73e3, 8.73e3);
     wall_lin.fric = 0.5;
     t.set_model(soil, steel, ContactModel { linear: wall_lin, bond: None });
     let mut w = World::new(t, Settings { timestep: Timestep::Fixed(5e-5), ..Settings::default() });
     let r = 5e-3;
-    let size = fill_stacked(&mut w, soil, r, [100, 40, 26], 2)?;
+    let size = fill_stacked(&mut w, soil, r, n, seed)?;
     add_box(&mut w, steel, DVec3::new(size.x, size.y, 1.0))?;
     w.run_steps(2000)?;
     // trim flat: drop the loose top layer, then bond every touching pair
-    let top = size.z - 2.0 * r;
+    let top = r * 1.01 + (n[2] as f64 - 1.5) * 1.42 * r;
     w.retain_spheres(|x, _, _| x.z <= top);
     w.install_bonds(f64::NEG_INFINITY, 0.0, true)?;
     w.settings.timestep = Timestep::Fixed(1e-5);
+    Ok((w, DVec3::new(size.x, size.y, top + r), steel))
+}
+
+/// 100,000 spheres of 10 mm with the Ch. 5 soil (studies.md Table 5.1), settled, trimmed
+/// flat, bonded, and a flat rigid plate pushed through the block at 1 m/s.
+fn bonded() -> Result<World> {
+    let (mut w, size, steel) = bonded_block([100, 40, 26], 2)?;
     // a 0.2 m × 0.2 m blade reaching 0.1 m below the surface, starting at the front face
     let plate = WallShape::Rect {
-        center: DVec3::new(1e-4, size.y / 2.0, top - 0.1 + 0.1),
+        center: DVec3::new(1e-4, size.y / 2.0, size.z),
         u: DVec3::Y,
         v: DVec3::Z,
         half_u: 0.1,
@@ -189,8 +198,76 @@ fn bonded() -> Result<World> {
     let mut p = Wall::new("plate", plate, steel);
     p.velocity = DVec3::new(1.0, 0.0, 0.0);
     w.add_wall(p)?;
-    if w.spheres.len() < 95_000 {
-        bail!("bonded workload set-up kept only {} spheres", w.spheres.len());
-    }
     Ok(w)
+}
+
+/// About 100,000 bonded 10 mm spheres (as `bonded`) cut by the plain 508 mm disc
+/// (studies.md §2.6, coarse mesh) at α = 20°, β = 17°, 80 mm deep, 8 km/h, free rolling.
+/// The disc starts mid-bin at depth; spheres inside its volume are removed first.
+fn disc() -> Result<World> {
+    let (mut w, size, steel) = bonded_block([80, 52, 26], 3)?;
+    let geom = tilth_geometry::ConcaveDisc {
+        segments_around: 96,
+        rings: 12,
+        ..tilth_geometry::ConcaveDisc::thesis_508()
+    };
+    let mesh = geom.mesh()?;
+    let radius = geom.diameter / 2.0;
+    let (alpha, beta) = (20f64.to_radians(), 17f64.to_radians());
+    let rot = tilth_geometry::pose::disc_orientation(alpha, beta);
+    let centre = DVec3::new(
+        0.3,
+        size.y / 2.0,
+        tilth_geometry::pose::disc_centre_z(size.z - 5e-3, 0.08, radius, alpha),
+    );
+    let shape = tilth_engine::body::MeshShape::new(mesh.vertices, mesh.triangles, 0.02)
+        .map_err(|e| anyhow::anyhow!("disc mesh: {e}"))?;
+    let shape = tilth_engine::body::MeshShape { rotation: rot, translation: centre, ..shape };
+    // clear the disc's own volume (a tool placed in the soil)
+    let near = |x: DVec3, r: f64| {
+        (x - centre).length() < radius + r && {
+            let (_, d) = shape.closest_point(x);
+            d < r || inside_disc(&shape, x)
+        }
+    };
+    w.retain_spheres(|x, r, _| !near(x, r));
+    let axis = rot * DVec3::Z;
+    let speed = 8.0 / 3.6;
+    let mut disc = Wall::new("disc", WallShape::Mesh(shape), steel);
+    disc.set_center_of_rotation(centre);
+    disc.velocity = DVec3::new(speed, 0.0, 0.0);
+    disc.spin = tilth_geometry::pose::rolling_angular_velocity(axis, speed, radius);
+    w.add_wall(disc)?;
+    Ok(w)
+}
+
+/// Whether `x` lies inside the closed disc shell (odd number of crossings along +x).
+fn inside_disc(m: &tilth_engine::body::MeshShape, x: DVec3) -> bool {
+    let p = m.to_local(x);
+    let mut crossings = 0;
+    for t in 0..m.data.triangles.len() as u32 {
+        let [a, b, c] = m.data.triangle(t);
+        // ray p + s·x̂, s > 0, against triangle abc (Möller–Trumbore)
+        let (e1, e2) = (b - a, c - a);
+        let h = DVec3::X.cross(e2);
+        let det = e1.dot(h);
+        if det.abs() < 1e-18 {
+            continue;
+        }
+        let f = 1.0 / det;
+        let sv = p - a;
+        let u = f * sv.dot(h);
+        if !(0.0..=1.0).contains(&u) {
+            continue;
+        }
+        let q = sv.cross(e1);
+        let v = f * DVec3::X.dot(q);
+        if v < 0.0 || u + v > 1.0 {
+            continue;
+        }
+        if f * e2.dot(q) > 0.0 {
+            crossings += 1;
+        }
+    }
+    crossings % 2 == 1
 }

@@ -129,21 +129,28 @@ impl Bonds {
     }
 
     /// Keeps the bonds whose ends both survive; `new_slot[old]` is the new slot or `u32::MAX`.
+    /// The kept bonds are re-sorted by their (lower, higher) slot, the order in which the
+    /// neighbour list meets their pairs, so the pair kernel reads bond data in sequence.
     pub(crate) fn remap(&mut self, new_slot: &[u32], bodies: usize) {
-        let keep: Vec<usize> = (0..self.len())
-            .filter(|&k| {
-                new_slot[self.end1[k] as usize] != u32::MAX && new_slot[self.end2[k] as usize] != u32::MAX
+        let slot = |e: u32| new_slot[e as usize];
+        let mut keep: Vec<(u32, u32, usize)> = (0..self.len())
+            .filter(|&k| slot(self.end1[k]) != u32::MAX && slot(self.end2[k]) != u32::MAX)
+            .map(|k| {
+                let (a, b) = (slot(self.end1[k]), slot(self.end2[k]));
+                (a.min(b), a.max(b), k)
             })
             .collect();
-        fn pick<T: Copy>(v: &mut Vec<T>, keep: &[usize]) {
-            *v = keep.iter().map(|&k| v[k]).collect();
+        keep.sort_unstable();
+        let order: Vec<usize> = keep.into_iter().map(|(_, _, k)| k).collect();
+        fn pick<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+            *v = order.iter().map(|&k| v[k]).collect();
         }
-        pick(&mut self.end1, &keep);
-        pick(&mut self.end2, &keep);
-        pick(&mut self.model, &keep);
-        pick(&mut self.status, &keep);
-        pick(&mut self.load, &keep);
-        pick(&mut self.fresh, &keep);
+        pick(&mut self.end1, &order);
+        pick(&mut self.end2, &order);
+        pick(&mut self.model, &order);
+        pick(&mut self.status, &order);
+        pick(&mut self.load, &order);
+        pick(&mut self.fresh, &order);
         for e in self.end1.iter_mut().chain(self.end2.iter_mut()) {
             *e = new_slot[*e as usize];
         }
