@@ -6,6 +6,7 @@ use crate::scenario::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
+use tilth_engine::body::MeshShape;
 use tilth_engine::{
     box_planes, BondParams, BondStiffness, ContactModel, DVec3, LinMode, LinearParams, LinearStiffness,
     Material, MaterialTable, Settings, SphereInit, Timestep, Wall, WallShape, World,
@@ -134,6 +135,21 @@ pub fn build_world(s: &Scenario) -> Result<World, SceneError> {
                 .map_err(engine_err(format!("{}:{}: wall '{}'", s.source_path, w.line, w.name)))?;
         }
     }
+    for t in &s.tools {
+        let index = world
+            .add_wall(tool_wall(s, t)?)
+            .map_err(engine_err(format!("{}:{}: tool '{}'", s.source_path, t.line, t.name)))?;
+        if index != t.wall_index {
+            return Err(s.error_at(
+                t.line,
+                "tool",
+                format!(
+                    "tool '{}' became wall {index}, but the scenario expects wall {}",
+                    t.name, t.wall_index
+                ),
+            ));
+        }
+    }
     let mut placed: Vec<(DVec3, f64)> = Vec::new();
     for (gi, g) in s.spheres.iter().enumerate() {
         let mut rng = ChaCha8Rng::seed_from_u64(s.simulation.seed);
@@ -154,6 +170,30 @@ pub fn build_world(s: &Scenario) -> Result<World, SceneError> {
         placed.extend(new);
     }
     Ok(world)
+}
+
+/// The engine wall of a tool at its start pose and at rest: a `WallShape::Mesh` named after
+/// the tool, posed by `rotation`/`translation`, centre of rotation `center` (a disc's axle).
+/// `run_stage` gives it `velocity` and `spin` from the tool's stage on.
+pub fn tool_wall(s: &Scenario, t: &ToolDef) -> Result<Wall, SceneError> {
+    let mat = s
+        .materials
+        .iter()
+        .position(|m| m.name == t.material)
+        .ok_or_else(|| s.error_at(t.line, "tool", format!("no material named '{}'", t.material)))?;
+    let mut shape = MeshShape::new(t.mesh.vertices.clone(), t.mesh.triangles.clone(), t.mesh_cell)
+        .map_err(|e| s.error_at(t.line, "tool", format!("tool '{}': {e}", t.name)))?;
+    shape.rotation = t.rotation_quat();
+    shape.translation = v3(t.translation);
+    let mut wall = Wall::new(t.name.clone(), WallShape::Mesh(shape), mat as tilth_engine::MaterialId);
+    wall.set_center_of_rotation(v3(t.center));
+    Ok(wall)
+}
+
+/// The axle direction of tool `name` (a disc's concave-face normal; a mesh or plate's
+/// `axis`), for the axle torque `M · â`. `None` for an unknown tool or one without an axis.
+pub fn tool_axis(s: &Scenario, name: &str) -> Option<DVec3> {
+    s.tool(name).and_then(|t| t.axis_vec())
 }
 
 /// Spheres `(centre, radius)` of one generator, avoiding the `existing` ones.

@@ -14,9 +14,10 @@ pub mod resolve;
 pub mod scenario;
 pub mod schema;
 pub mod stage;
+pub mod tool;
 pub mod units;
 
-pub use build::build_world;
+pub use build::{build_world, tool_axis, tool_wall};
 pub use error::{Located, SceneError};
 pub use resolve::parse;
 pub use scenario::*;

@@ -62,20 +62,25 @@ fn from_toml(e: serde_path_to_error::Error<toml::de::Error>, text: &str, file: &
     SceneError::Scenario(Box::new(Located { file: file.to_string(), line, column, key, value, message }))
 }
 
-struct Ctx<'a> {
-    file: &'a str,
-    text: &'a str,
+pub(crate) struct Ctx<'a> {
+    pub(crate) file: &'a str,
+    pub(crate) text: &'a str,
 }
 
-type R<T> = Result<T, SceneError>;
+pub(crate) type R<T> = Result<T, SceneError>;
 
 impl Ctx<'_> {
-    fn line(&self, span: &Range<usize>) -> usize {
+    pub(crate) fn line(&self, span: &Range<usize>) -> usize {
         line_col(self.text, span.start).0
     }
 
     /// Error at `span`, showing the value written there.
-    fn at(&self, span: Range<usize>, key: impl Into<String>, message: impl Into<String>) -> SceneError {
+    pub(crate) fn at(
+        &self,
+        span: Range<usize>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> SceneError {
         let (line, column) = line_col(self.text, span.start);
         SceneError::Scenario(Box::new(Located {
             file: self.file.to_string(),
@@ -88,7 +93,12 @@ impl Ctx<'_> {
     }
 
     /// Error at the start of `span`, without a value (the whole table or key is meant).
-    fn near(&self, span: Range<usize>, key: impl Into<String>, message: impl Into<String>) -> SceneError {
+    pub(crate) fn near(
+        &self,
+        span: Range<usize>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> SceneError {
         let (line, column) = line_col(self.text, span.start);
         SceneError::Scenario(Box::new(Located {
             file: self.file.to_string(),
@@ -119,8 +129,11 @@ impl Ctx<'_> {
         let walls = self.walls(&raw.wall, &names)?;
         let spheres = self.spheres(&raw.spheres, &materials)?;
         self.pairs_have_models(&raw.spheres, &raw.wall, &contacts)?;
+        let mut tools = self.tools(&raw.tool, &names, &walls, &spheres)?;
+        self.tools_have_models(&raw.spheres, &raw.tool, &contacts)?;
         let has_bond_model = contacts.iter().any(|c| c.bond.is_some());
-        let stages = self.stages(&raw.stage, &names, &walls, has_bond_model)?;
+        let stages = self.stages(&raw.stage, &names, &walls, &tools, has_bond_model)?;
+        self.tool_stages(&raw.tool, &mut tools, &stages)?;
         let output = Output { interval: raw.output.and_then(|o| o.interval).map(|q| q.si) };
         let s = Scenario {
             source_path: self.file.to_string(),
@@ -129,6 +142,7 @@ impl Ctx<'_> {
             materials,
             contacts,
             walls,
+            tools,
             spheres,
             stages,
             output,
@@ -215,7 +229,7 @@ impl Ctx<'_> {
         Ok(out)
     }
 
-    fn unknown_material(&self, name: &Spanned<String>, key: String, names: &[&str]) -> SceneError {
+    pub(crate) fn unknown_material(&self, name: &Spanned<String>, key: String, names: &[&str]) -> SceneError {
         let defined = if names.is_empty() {
             "no [[material]] is defined".to_string()
         } else {
@@ -744,6 +758,7 @@ impl Ctx<'_> {
         raw: &[RawStage],
         names: &[&str],
         walls: &[WallDef],
+        tools: &[ToolDef],
         has_bond_model: bool,
     ) -> R<Vec<Stage>> {
         if raw.is_empty() {
@@ -882,6 +897,17 @@ impl Ctx<'_> {
             let mut wall_velocity = Vec::new();
             for (k, wv) in st.wall_velocity.iter().flatten().enumerate() {
                 let w = wv.wall.get_ref();
+                if let Some(t) = tools.iter().find(|t| &t.name == w) {
+                    return Err(self.at(
+                        wv.wall.span(),
+                        format!("stage[{i}].wall_velocity[{k}].wall"),
+                        format!(
+                            "'{w}' is a [[tool]] (line {}); a tool moves with its own speed and rolling \
+                             from the stage named by its 'stage' key, not by wall_velocity",
+                            t.line
+                        ),
+                    ));
+                }
                 if !wall_names.contains(w) {
                     let defined = if walls.is_empty() {
                         "no [[wall]] is defined".to_string()

@@ -15,6 +15,8 @@ pub struct Scenario {
     pub materials: Vec<MaterialDef>,
     pub contacts: Vec<ContactDef>,
     pub walls: Vec<WallDef>,
+    /// Moving tools (`[[tool]]`); each is one engine wall after the `walls`.
+    pub tools: Vec<ToolDef>,
     pub spheres: Vec<SphereGen>,
     pub stages: Vec<Stage>,
     pub output: Output,
@@ -148,6 +150,176 @@ impl WallDef {
             }
             _ => vec![self.name.clone()],
         }
+    }
+}
+
+/// A tool's geometry as resolved (SI). The mesh itself is in [`ToolDef::mesh`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum ToolShapeDef {
+    ConcaveDisc(DiscGeometryDef),
+    NotchedDisc {
+        #[serde(flatten)]
+        disc: DiscGeometryDef,
+        notches: usize,
+        notch_chord: f64,
+        notch_depth: f64,
+        /// `"chord"` or `"rim"`: what `notch_depth` is measured from.
+        notch_depth_from: String,
+        /// `"arc"`, `"v"` or `"trapezoid"`.
+        notch_profile: String,
+        /// Trapezoid only.
+        notch_bottom_width: Option<f64>,
+        /// Angle of the first notch's centre line from the disc frame's +x [rad].
+        notch_phase: f64,
+        /// Distance of a notch's deepest point from the axis [m].
+        notch_min_radius: f64,
+    },
+    Mesh {
+        /// As written in the scenario.
+        file: String,
+        /// Where it was read from (relative to the scenario file's folder).
+        path: String,
+        /// File units → m.
+        scale: f64,
+    },
+    Plate {
+        /// Full sides along u and v [m] (u horizontal in the plate, v = n × u).
+        size: [f64; 2],
+        thickness: f64,
+        /// Plate normal in the tool's own frame (before `rotation`).
+        normal: [f64; 3],
+    },
+}
+
+/// A concave disc (studies.md §2.6) in SI.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DiscGeometryDef {
+    pub diameter: f64,
+    /// The sphere radius used (given, or solved from `concavity`).
+    pub sphere_radius: f64,
+    pub thickness: f64,
+    pub flat_centre_diameter: f64,
+    /// The concavity asked for, if any.
+    pub concavity: Option<f64>,
+    /// Depth from the flat centre to the rim plane that the geometry has.
+    pub depth_of_dish: f64,
+    pub segments: usize,
+    pub rings: usize,
+}
+
+/// What a disc's working depth is measured to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DepthReference {
+    /// The lowest point of the concave face's rim circle (studies.md §1.5).
+    Rim,
+    /// The lowest vertex of the disc mesh (for a tilted disc the rim's back edge, lower by
+    /// the rim band height × sin α).
+    LowestPoint,
+}
+
+/// How a disc is placed (studies.md §1.5), in SI and radians.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct DiscPoseDef {
+    /// Tilt α as written.
+    pub tilt_angle: f64,
+    /// Disc angle β as written.
+    pub disc_angle: f64,
+    pub tilt_sign: f64,
+    pub disc_angle_sign: f64,
+    /// Working depth D below `soil_surface` of the point `depth_reference` names.
+    pub depth: f64,
+    /// `"rim"`: the lowest point of the concave face's rim circle (studies.md §1.5,
+    /// z_centre = z_s − D + R cos α); `"lowest_point"`: the lowest vertex of the mesh.
+    pub depth_reference: DepthReference,
+    pub soil_surface: f64,
+    /// x, y of the rim-circle centre at the start.
+    pub start: [f64; 2],
+}
+
+/// A tool's spin rule.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum RollingDef {
+    /// |ω| = V/R about the disc axis, lowest rim point moving backward (PHYSICS.md §7.3).
+    Free,
+    /// V·cos β/R, same sense.
+    FreeCos,
+    None,
+    /// A given angular velocity about the tool axis [rad/s], signed.
+    Fixed {
+        omega: f64,
+    },
+}
+
+/// A resolved `[[tool]]`: one engine wall `WallShape::Mesh`, named `name`, at index
+/// `wall_index` of `World::walls`. It rests at its start pose until stage `stage_index`
+/// begins, then moves with `velocity` and `spin` (about `center`, which moves with it).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ToolDef {
+    pub name: String,
+    pub material: String,
+    pub shape: ToolShapeDef,
+    /// Disc placement (discs only).
+    pub disc: Option<DiscPoseDef>,
+    /// Pose of the mesh: world = rotation · local + translation; rotation as a unit
+    /// quaternion [x, y, z, w].
+    pub rotation: [f64; 4],
+    pub translation: [f64; 3],
+    /// Centre of rotation at the start (a disc's axle: the rim-circle centre) [m].
+    pub center: [f64; 3],
+    /// Index of the tool's wall in `World::walls`.
+    pub wall_index: usize,
+    /// Travel speed V [m/s] along `travel_direction`.
+    pub speed: f64,
+    /// Unit travel direction (+x).
+    pub travel_direction: [f64; 3],
+    /// Translation velocity once moving [m/s].
+    pub velocity: [f64; 3],
+    /// Unit axle direction in the world (a disc: its concave-face normal); constant during
+    /// the run since the spin is about it. `None` for a mesh or plate without `axis`.
+    pub axis: Option<[f64; 3]>,
+    /// Rim radius R of a disc [m].
+    pub radius: Option<f64>,
+    pub rolling: RollingDef,
+    /// Signed angular speed about `axis` [rad/s] (0 without spin).
+    pub angular_speed: f64,
+    /// Spin vector once moving [rad/s].
+    pub spin: [f64; 3],
+    /// `"at_depth"`: placed at its start pose before the run.
+    pub enter: String,
+    /// The stage at whose start the tool begins to move (index into `stages`).
+    pub stage: String,
+    pub stage_index: usize,
+    /// Triangle-grid cell for contact detection [m].
+    pub mesh_cell: f64,
+    pub vertices: usize,
+    pub triangles: usize,
+    /// Warnings from loading a mesh file (open boundaries, dropped degenerate triangles, …).
+    pub mesh_warnings: Vec<String>,
+    /// The triangles in the tool's own frame [m] (not serialized).
+    #[serde(skip)]
+    pub mesh: std::sync::Arc<tilth_geometry::TriMesh>,
+    #[serde(skip)]
+    pub line: usize,
+}
+
+impl ToolDef {
+    /// The axle direction as a vector (see [`ToolDef::axis`]).
+    pub fn axis_vec(&self) -> Option<glam::DVec3> {
+        self.axis.map(glam::DVec3::from_array)
+    }
+
+    /// The tool's world rotation.
+    pub fn rotation_quat(&self) -> glam::DQuat {
+        glam::DQuat::from_array(self.rotation)
+    }
+
+    /// Mesh vertices in the world at the start pose.
+    pub fn world_vertices(&self) -> Vec<glam::DVec3> {
+        let (q, t) = (self.rotation_quat(), glam::DVec3::from_array(self.translation));
+        self.mesh.vertices.iter().map(|v| q * *v + t).collect()
     }
 }
 
@@ -301,6 +473,10 @@ impl Scenario {
 
     pub fn material_index(&self, name: &str) -> Option<usize> {
         self.materials.iter().position(|m| m.name == name)
+    }
+
+    pub fn tool(&self, name: &str) -> Option<&ToolDef> {
+        self.tools.iter().find(|t| t.name == name)
     }
 
     pub fn has_contact(&self, a: &str, b: &str) -> bool {

@@ -19,6 +19,8 @@ pub struct RawScenario {
     #[serde(default)]
     pub wall: Vec<RawWall>,
     #[serde(default)]
+    pub tool: Vec<RawTool>,
+    #[serde(default)]
     pub spheres: Vec<RawSpheres>,
     #[serde(default)]
     pub stage: Vec<RawStage>,
@@ -159,6 +161,166 @@ pub struct RawWall {
     pub v: Option<Spanned<Direction>>,
     pub size: Option<Spanned<Size2>>,
     pub velocity: Option<Vec3Q<Speed>>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum RawToolType {
+    #[serde(rename = "concave_disc")]
+    ConcaveDisc,
+    #[serde(rename = "notched_disc")]
+    NotchedDisc,
+    #[serde(rename = "mesh")]
+    Mesh,
+    #[serde(rename = "plate")]
+    Plate,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum RawNotchProfile {
+    #[serde(rename = "arc")]
+    Arc,
+    #[serde(rename = "v")]
+    V,
+    #[serde(rename = "trapezoid")]
+    Trapezoid,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum RawNotchDepthFrom {
+    #[serde(rename = "chord")]
+    Chord,
+    #[serde(rename = "rim")]
+    Rim,
+}
+
+/// What a disc's working depth is measured to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum RawDepthReference {
+    /// The lowest point of the concave face's rim circle (studies.md §1.5).
+    #[serde(rename = "rim")]
+    Rim,
+    /// The lowest vertex of the disc mesh (the rim's back edge included).
+    #[serde(rename = "lowest_point")]
+    LowestPoint,
+}
+
+/// `{ axis = [0, 0, 1], angle = "30 deg" }`: a rotation of the tool's own frame.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRotation {
+    pub axis: Direction,
+    pub angle: AngleQ,
+}
+
+/// How a tool spins: `"free"`, `"free_cos"`, `"none"` or an angular velocity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RawRolling {
+    Free,
+    FreeCos,
+    None,
+    /// Signed, about the tool's axis [rad/s].
+    Fixed(f64),
+}
+
+const ROLLING_ALLOWED: &str = "\"free\" (|ω| = V/R), \"free_cos\" (V·cos β/R), \"none\" or";
+
+struct RollingVisitor;
+
+impl<'de> Visitor<'de> for RollingVisitor {
+    type Value = RawRolling;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "{ROLLING_ALLOWED} {}", expectation::<AngularVelocity>())
+    }
+
+    fn visit_str<E: de::Error>(self, s: &str) -> Result<RawRolling, E> {
+        match s.trim() {
+            "free" => return Ok(RawRolling::Free),
+            "free_cos" => return Ok(RawRolling::FreeCos),
+            "none" => return Ok(RawRolling::None),
+            _ => {}
+        }
+        match parse_quantity::<AngularVelocity>(s) {
+            Ok(w) => Ok(RawRolling::Fixed(w)),
+            Err(_) => Err(E::custom(format!(
+                "expected {ROLLING_ALLOWED} {}, got \"{s}\"",
+                expectation::<AngularVelocity>()
+            ))),
+        }
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<RawRolling, E> {
+        Err(E::custom(format!(
+            "expected {ROLLING_ALLOWED} {}, got {v} (a plain number: write it with a unit, as a string)",
+            expectation::<AngularVelocity>()
+        )))
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<RawRolling, E> {
+        self.visit_f64(v as f64)
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<RawRolling, E> {
+        self.visit_f64(v as f64)
+    }
+}
+
+impl<'de> Deserialize<'de> for RawRolling {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(RollingVisitor)
+    }
+}
+
+/// A `[[tool]]`: a moving rigid tool (disc, mesh file or plate). Which keys apply depends on
+/// `type`; `resolve` checks that.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTool {
+    pub name: Spanned<String>,
+    pub material: Spanned<String>,
+    #[serde(rename = "type")]
+    pub kind: Spanned<RawToolType>,
+    // concave_disc / notched_disc geometry
+    pub diameter: Option<Spanned<PositiveLength>>,
+    pub sphere_radius: Option<Spanned<PositiveLength>>,
+    pub thickness: Option<Spanned<PositiveLength>>,
+    pub flat_centre_diameter: Option<Spanned<NonNegativeLength>>,
+    pub concavity: Option<Spanned<PositiveLength>>,
+    pub segments: Option<Spanned<u32>>,
+    pub rings: Option<Spanned<u32>>,
+    // notched_disc only
+    pub notches: Option<Spanned<u32>>,
+    pub notch_chord: Option<Spanned<PositiveLength>>,
+    pub notch_depth: Option<Spanned<PositiveLength>>,
+    pub notch_profile: Option<Spanned<RawNotchProfile>>,
+    pub notch_bottom_width: Option<Spanned<PositiveLength>>,
+    pub notch_depth_from: Option<Spanned<RawNotchDepthFrom>>,
+    pub notch_phase: Option<Spanned<AngleQ>>,
+    // mesh only
+    pub file: Option<Spanned<String>>,
+    pub scale: Option<Spanned<PositiveNum>>,
+    // plate only (and thickness)
+    pub size: Option<Spanned<Size2>>,
+    pub normal: Option<Spanned<Direction>>,
+    // disc pose
+    pub tilt_angle: Option<Spanned<AngleQ>>,
+    pub disc_angle: Option<Spanned<AngleQ>>,
+    pub depth: Option<Spanned<LengthQ>>,
+    pub depth_reference: Option<Spanned<RawDepthReference>>,
+    pub soil_surface: Option<Spanned<LengthQ>>,
+    pub start: Option<Spanned<Vec2Q<Length>>>,
+    pub tilt_sign: Option<Spanned<Sign>>,
+    pub disc_angle_sign: Option<Spanned<Sign>>,
+    // mesh / plate pose
+    pub position: Option<Spanned<Vec3Q<Length>>>,
+    pub rotation: Option<Spanned<RawRotation>>,
+    pub axis: Option<Spanned<Direction>>,
+    // motion
+    pub speed: Option<Spanned<NonNegativeSpeed>>,
+    pub rolling: Option<Spanned<RawRolling>>,
+    pub enter: Option<Spanned<String>>,
+    pub stage: Option<Spanned<String>>,
+    pub mesh_cell: Option<Spanned<PositiveLength>>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]

@@ -58,7 +58,8 @@ fn next_sample_after(t: f64, interval: f64) -> f64 {
 }
 
 /// Runs stage `index` of `s` on `world`: first its actions (delete_above, install_bonds,
-/// wall velocities, damping), then steps until its duration or step count is reached, or
+/// wall velocities, tool motion — at rest before a tool's stage, moving from it on —,
+/// damping), then steps until its duration or step count is reached, or
 /// the ratio-average falls below `until_ratio_average`. `progress` gets the stage's state
 /// and the world every ~0.5 % of the stage (at least every 200 steps), whenever the
 /// simulated time passes a multiple of `sample_interval(s)`, and once at the end.
@@ -106,6 +107,21 @@ pub fn run_stage(
                 format!("the world has no wall '{}'", wv.wall),
             ));
         }
+    }
+    // tools rest at their start pose until their stage, then move
+    for t in &s.tools {
+        let k = t.wall_index;
+        if world.walls.get(k).map(|w| w.name.as_str()) != Some(t.name.as_str()) {
+            return Err(s.error_at(
+                t.line,
+                "tool",
+                format!("the world's wall {k} is not tool '{}'; build the world with build_world", t.name),
+            ));
+        }
+        let moving = index >= t.stage_index;
+        let (v, w) = if moving { (t.velocity, t.spin) } else { ([0.0; 3], [0.0; 3]) };
+        world.set_wall_velocity(k, DVec3::from_array(v));
+        world.walls[k].spin = DVec3::from_array(w);
     }
     for (k, d) in st.damp.iter().enumerate() {
         let key = format!("stage[{index}].damp[{k}].damp");

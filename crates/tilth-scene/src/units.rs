@@ -222,6 +222,9 @@ pub type PositivePressure = Quantity<Pressure, Positive>;
 pub type NonNegativePressure = Quantity<Pressure, NonNegative>;
 pub type NonNegativeStiffnessPerArea = Quantity<StiffnessPerArea, NonNegative>;
 pub type NonNegativeAngle = Quantity<Angle, NonNegative>;
+pub type AngleQ = Quantity<Angle>;
+pub type NonNegativeSpeed = Quantity<Speed, NonNegative>;
+pub type AngularVelocityQ = Quantity<AngularVelocity>;
 
 /// The `got …` part of a message for a non-string TOML value.
 fn plain_number_hint(v: &dyn fmt::Display) -> String {
@@ -508,6 +511,105 @@ impl<'de> Visitor<'de> for Size2Visitor {
 impl<'de> Deserialize<'de> for Size2 {
     fn deserialize<De: Deserializer<'de>>(d: De) -> Result<Self, De::Error> {
         d.deserialize_any(Size2Visitor)
+    }
+}
+
+/// Two quantities `["0.15 m", "0.55 m"]` (a point in the x–y plane), in SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vec2Q<D> {
+    pub si: [f64; 2],
+    _m: PhantomData<D>,
+}
+
+struct Vec2Visitor<D>(PhantomData<D>);
+
+impl<'de, D: Dimension> Visitor<'de> for Vec2Visitor<D> {
+    type Value = Vec2Q<D>;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "two components [x, y], each {}", expectation::<D>())
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut v = [0.0; 2];
+        let mut n = 0;
+        while let Some(q) = seq.next_element::<Quantity<D>>()? {
+            if n < 2 {
+                v[n] = q.si;
+            }
+            n += 1;
+        }
+        if n != 2 {
+            return Err(de::Error::custom(format!(
+                "expected two components [x, y], each {}, got {n} component(s)",
+                expectation::<D>()
+            )));
+        }
+        Ok(Vec2Q { si: v, _m: PhantomData })
+    }
+
+    fn visit_str<E: de::Error>(self, s: &str) -> Result<Self::Value, E> {
+        Err(E::custom(format!(
+            "expected two components [x, y], each {}, such as [\"0 m\", \"{}\"], got \"{s}\"",
+            expectation::<D>(),
+            D::EXAMPLE
+        )))
+    }
+}
+
+impl<'de, D: Dimension> Deserialize<'de> for Vec2Q<D> {
+    fn deserialize<De: Deserializer<'de>>(d: De) -> Result<Self, De::Error> {
+        d.deserialize_any(Vec2Visitor(PhantomData))
+    }
+}
+
+/// The sense of a rotation: the integer 1 or −1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Sign(pub i8);
+
+impl Sign {
+    pub fn value(self) -> f64 {
+        self.0 as f64
+    }
+}
+
+struct SignVisitor;
+
+impl<'de> Visitor<'de> for SignVisitor {
+    type Value = Sign;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("1 or -1")
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Sign, E> {
+        match v {
+            1 => Ok(Sign(1)),
+            -1 => Ok(Sign(-1)),
+            _ => Err(E::custom(format!("must be 1 or -1 (the sense of the rotation), got {v}"))),
+        }
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Sign, E> {
+        if v == 1 {
+            Ok(Sign(1))
+        } else {
+            Err(E::custom(format!("must be 1 or -1 (the sense of the rotation), got {v}")))
+        }
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<Sign, E> {
+        Err(E::custom(format!("must be the integer 1 or -1 (the sense of the rotation), got {v}")))
+    }
+
+    fn visit_str<E: de::Error>(self, s: &str) -> Result<Sign, E> {
+        Err(E::custom(format!("must be the integer 1 or -1 (no quotes), got \"{s}\"")))
+    }
+}
+
+impl<'de> Deserialize<'de> for Sign {
+    fn deserialize<De: Deserializer<'de>>(d: De) -> Result<Self, De::Error> {
+        d.deserialize_any(SignVisitor)
     }
 }
 

@@ -1,0 +1,439 @@
+//! `[[tool]]`: disc placement and rolling (studies.md §1.5, PHYSICS.md §7.3), mesh files,
+//! plates, validation messages, and tools resting until their stage.
+
+mod common;
+use common::{edit, error_of};
+use tilth_engine::{DVec3, WallShape, World};
+use tilth_geometry::{ConcaveDisc, TriMesh};
+use tilth_scene::{build_world, parse, run_stage, tool_axis, RollingDef, Scenario, ToolDef};
+
+/// The base scenario with `tool` (a `[[tool]]` table) added before the spheres and a
+/// second stage "cut".
+fn with_tool(tool: &str) -> String {
+    let s = edit("[[spheres]]", &format!("{tool}\n[[spheres]]"));
+    format!("{s}\n[[stage]]\nname = \"cut\"\nsteps = 5\n")
+}
+
+/// A 508 mm disc outside the bin (x < 0), clear of the spheres.
+fn disc(extra: &str) -> String {
+    with_tool(&format!(
+        "[[tool]]\nname = \"disc\"\nmaterial = \"steel\"\ntype = \"concave_disc\"\n\
+         soil_surface = \"160 mm\"\ndepth = \"80 mm\"\nstart = [\"-0.4 m\", \"0.05 m\"]\n\
+         speed = \"8 km/h\"\n{extra}\n"
+    ))
+}
+
+fn angles(alpha: f64, beta: f64, extra: &str) -> String {
+    disc(&format!("tilt_angle = \"{alpha} deg\"\ndisc_angle = \"{beta} deg\"\n{extra}"))
+}
+
+fn parsed(text: &str) -> Scenario {
+    parse(text, "test.toml").unwrap_or_else(|e| panic!("{e}\n{text}"))
+}
+
+fn mesh_of(world: &World, t: &ToolDef) -> tilth_engine::body::MeshShape {
+    let w = &world.walls[t.wall_index];
+    assert_eq!(w.name, t.name);
+    match &w.shape {
+        WallShape::Mesh(m) => m.clone(),
+        other => panic!("tool wall is not a mesh: {other:?}"),
+    }
+}
+
+const V: f64 = 8.0 / 3.6;
+const R: f64 = 0.254;
+
+/// Rim band height of the thesis disc (concave rim to back rim along the axis).
+fn band() -> f64 {
+    let mut d = ConcaveDisc::thesis_508();
+    d.segments_around = 128;
+    d.rings = 16;
+    d.profile().unwrap().rim_band_height()
+}
+
+fn check_disc_pose(alpha_deg: f64, beta_deg: f64, sa: f64, sb: f64) {
+    let extra = format!("tilt_sign = {sa}\ndisc_angle_sign = {sb}\n");
+    let s = parsed(&angles(alpha_deg, beta_deg, &extra));
+    let t = &s.tools[0];
+    let world = build_world(&s).unwrap();
+    // the bin's five planes come first
+    assert_eq!(t.wall_index, 5);
+    let m = mesh_of(&world, t);
+    let (a, b) = ((sa * alpha_deg).to_radians(), (sb * beta_deg).to_radians());
+    let z_s = 0.16;
+    let d = 0.08;
+
+    // concave-face normal = rotation · +z = (sin β cos α, cos β cos α, sin α)
+    let n = m.rotation * DVec3::Z;
+    let expected = DVec3::new(b.sin() * a.cos(), b.cos() * a.cos(), a.sin());
+    assert!((n - expected).length() < 1e-12, "α {alpha_deg} β {beta_deg}: n = {n}, expected {expected}");
+    assert!((t.axis_vec().unwrap() - expected).length() < 1e-12);
+    assert!((tool_axis(&s, "disc").unwrap() - expected).length() < 1e-12);
+
+    // centre (axle) = rim-circle centre at z_s − D + R cos α
+    let c = world.walls[t.wall_index].center_of_rotation;
+    let zc = z_s - d + R * a.cos();
+    assert!((c - DVec3::new(-0.4, 0.05, zc)).length() < 1e-12, "centre {c}");
+    assert!((m.translation - c).length() < 1e-15);
+
+    // the concave face's rim vertices (local r = R, z = 0): the lowest lies D below z_s,
+    // up to the polygon's sagitta R (1 − cos π/N)
+    let sag = R * (1.0 - (std::f64::consts::PI / 128.0).cos());
+    let rim_low = m
+        .data
+        .vertices
+        .iter()
+        .filter(|v| ((v.x * v.x + v.y * v.y).sqrt() - R).abs() < 1e-9 && v.z.abs() < 1e-12)
+        .map(|v| m.to_world(*v).z)
+        .fold(f64::INFINITY, f64::min);
+    let below = z_s - rim_low;
+    assert!(below <= d + 1e-12 && below >= d - sag - 1e-12, "lowest rim vertex {below} m below z_s");
+    // the whole mesh: the back edge of the rim is lower by band · sin α when the concave face
+    // looks up (α > 0); with α < 0 the concave rim is the lowest point
+    let low = m.world_vertices().iter().map(|v| v.z).fold(f64::INFINITY, f64::min);
+    let extra_depth = band() * a.sin().max(0.0);
+    let below_all = z_s - low;
+    assert!(
+        (below_all - (d + extra_depth)).abs() <= sag + 1e-9,
+        "lowest vertex {below_all} m below z_s, expected {} ± {sag}",
+        d + extra_depth
+    );
+
+    // free rolling: |ω| = V/R about the axis, in the sense that moves the lowest rim point
+    // backward relative to the centre (PHYSICS.md §7.3): there it moves at speed V along the
+    // rim's tangent t̂ = n × ĥ = (cos β, −sin β, 0), so relative to the ground its x-velocity
+    // is V (1 − cos β) (zero only for β = 0) and its lateral one V sin β
+    let w = DVec3::from_array(t.spin);
+    assert!((w.length() - V / R).abs() < 1e-12);
+    assert!((w.length() - 8.749).abs() < 5e-4, "|ω| = {}", w.length());
+    assert!(w.cross(n).length() < 1e-12, "spin along the axis");
+    assert!((t.angular_speed.abs() - V / R).abs() < 1e-12);
+    let h = (DVec3::Z - n * n.z).normalize();
+    let p_low = c - h * R;
+    let v = DVec3::from_array(t.velocity);
+    assert_eq!(v, DVec3::new(V, 0.0, 0.0));
+    let rel = w.cross(p_low - c);
+    let tangent = DVec3::new(b.cos(), -b.sin(), 0.0);
+    assert!((rel + tangent * V).length() < 1e-12, "relative to the centre: {rel}, expected −V t̂");
+    assert!(rel.x < 0.0, "backward");
+    let ground = v + rel;
+    assert!((ground.x - V * (1.0 - b.cos())).abs() < 1e-12, "ground velocity {ground}");
+    assert!((ground.y - V * b.sin()).abs() < 1e-12, "ground velocity {ground}");
+    assert!(ground.z.abs() < 1e-12);
+    // the same point through the engine wall's velocity field
+    let mut wall = world.walls[t.wall_index].clone();
+    wall.velocity = v;
+    wall.spin = w;
+    assert!((wall.velocity_at(p_low) - ground).length() < 1e-12);
+    println!(
+        "α = {alpha_deg}·{sa}, β = {beta_deg}·{sb}: n = {n:.6}, |ω| = {:.6} rad/s, rim vertex {:.6} m and \
+         lowest vertex {:.6} m below z_s, lowest rim point ground speed x {:.2e}",
+        w.length(),
+        below,
+        below_all,
+        ground.x
+    );
+}
+
+#[test]
+fn disc_pose_and_free_rolling() {
+    check_disc_pose(20.0, 17.0, 1.0, 1.0);
+    check_disc_pose(10.0, 25.0, 1.0, 1.0);
+    check_disc_pose(30.0, 5.0, 1.0, 1.0);
+    check_disc_pose(20.0, 17.0, -1.0, -1.0);
+    check_disc_pose(25.0, 10.0, -1.0, 1.0);
+    check_disc_pose(15.0, 20.0, 1.0, -1.0);
+}
+
+/// With β = 0 the lowest rim point is at rest relative to the ground (PHYSICS.md §7.4
+/// test 1, here tilted by α); with `free_cos` the ground velocity along the rim's tangent
+/// vanishes for any β (only the lateral slip V sin β is left).
+#[test]
+fn rolling_without_slip_along_the_rim() {
+    for (alpha, beta, rolling) in [(0.0, 0.0, "free"), (20.0, 0.0, "free"), (20.0, 17.0, "free_cos")] {
+        let s = parsed(&angles(alpha, beta, &format!("rolling = \"{rolling}\"")));
+        let t = &s.tools[0];
+        let (n, c) = (t.axis_vec().unwrap(), DVec3::from_array(t.center));
+        let h = (DVec3::Z - n * n.z).normalize();
+        let ground = DVec3::from_array(t.velocity) + DVec3::from_array(t.spin).cross(-h * R);
+        let b = beta.to_radians();
+        let tangent = DVec3::new(b.cos(), -b.sin(), 0.0);
+        assert!(ground.dot(tangent).abs() < 1e-12, "α {alpha} β {beta} {rolling}: {ground}");
+        if beta == 0.0 {
+            assert!(ground.length() < 1e-12, "{ground}");
+            // the top of the rim moves at 2V
+            let top = DVec3::from_array(t.velocity) + DVec3::from_array(t.spin).cross(h * R);
+            assert!((top - DVec3::new(2.0 * V, 0.0, 0.0)).length() < 1e-12, "{top}");
+        }
+        assert!(c.z > 0.0);
+    }
+}
+
+#[test]
+fn depth_to_the_lowest_point() {
+    let s = parsed(&angles(20.0, 17.0, "depth_reference = \"lowest_point\""));
+    let world = build_world(&s).unwrap();
+    let m = mesh_of(&world, &s.tools[0]);
+    let low = m.world_vertices().iter().map(|v| v.z).fold(f64::INFINITY, f64::min);
+    assert!((0.16 - low - 0.08).abs() < 1e-12, "{}", 0.16 - low);
+}
+
+#[test]
+fn rolling_choices() {
+    let beta = 17f64.to_radians();
+    let free = parsed(&angles(20.0, 17.0, ""));
+    let cos = parsed(&angles(20.0, 17.0, "rolling = \"free_cos\""));
+    let w_free = DVec3::from_array(free.tools[0].spin);
+    let w_cos = DVec3::from_array(cos.tools[0].spin);
+    assert_eq!(cos.tools[0].rolling, RollingDef::FreeCos);
+    assert!((w_cos.length() - V * beta.cos() / R).abs() < 1e-12);
+    assert!((w_cos - w_free * beta.cos()).length() < 1e-12, "same sense");
+    println!("free {:.6} rad/s, free_cos {:.6} rad/s", w_free.length(), w_cos.length());
+
+    let fixed = parsed(&angles(20.0, 17.0, "rolling = \"-3 rad/s\""));
+    let t = &fixed.tools[0];
+    assert_eq!(t.rolling, RollingDef::Fixed { omega: -3.0 });
+    assert!((DVec3::from_array(t.spin) - t.axis_vec().unwrap() * -3.0).length() < 1e-12);
+    assert!((t.angular_speed + 3.0).abs() < 1e-12);
+    let rpm = parsed(&angles(20.0, 17.0, "rolling = \"60 rpm\""));
+    assert!((rpm.tools[0].angular_speed - 2.0 * std::f64::consts::PI).abs() < 1e-12);
+
+    let none = parsed(&angles(20.0, 17.0, "rolling = \"none\""));
+    assert_eq!(none.tools[0].spin, [0.0; 3]);
+}
+
+#[test]
+fn disc_geometry_keys() {
+    let s = parsed(&angles(20.0, 17.0, "concavity = \"38 mm\"\nsegments = 64\nrings = 8"));
+    let t = &s.tools[0];
+    let tilth_scene::ToolShapeDef::ConcaveDisc(g) = &t.shape else { panic!("{:?}", t.shape) };
+    assert!((g.depth_of_dish - 0.038).abs() < 1e-12);
+    assert!(g.sphere_radius > 0.8 && g.sphere_radius < 0.83, "{}", g.sphere_radius);
+    assert_eq!((g.segments, g.rings), (64, 8));
+    assert_eq!(t.mesh_cell, 0.02, "default: 2 × the largest sphere diameter");
+    // default geometry: the thesis disc, 40.9 mm deep
+    let s = parsed(&angles(20.0, 17.0, ""));
+    let tilth_scene::ToolShapeDef::ConcaveDisc(g) = &s.tools[0].shape else { panic!() };
+    assert!((g.depth_of_dish - 0.0409).abs() < 1e-4, "{}", g.depth_of_dish);
+    assert_eq!(
+        (g.diameter, g.sphere_radius, g.thickness, g.flat_centre_diameter),
+        (0.508, 0.76, 0.0065, 0.13)
+    );
+
+    let s = parsed(
+        &angles(20.0, 17.0, "mesh_cell = \"15 mm\"")
+            .replace("type = \"concave_disc\"", "type = \"notched_disc\""),
+    );
+    let t = &s.tools[0];
+    let tilth_scene::ToolShapeDef::NotchedDisc { notches, notch_chord, notch_min_radius, .. } = &t.shape
+    else {
+        panic!("{:?}", t.shape)
+    };
+    assert_eq!((*notches, *notch_chord), (10, 0.079));
+    assert!(*notch_min_radius < R - 0.029);
+    assert_eq!(t.mesh_cell, 0.015);
+    build_world(&s).unwrap();
+}
+
+#[test]
+fn resolved_json_has_tools_without_the_mesh() {
+    let s = parsed(&angles(20.0, 17.0, ""));
+    let j = serde_json::to_value(&s).unwrap();
+    let t = &j["tools"][0];
+    assert_eq!(t["name"], "disc");
+    assert_eq!(t["wall_index"], 5);
+    assert_eq!(t["shape"]["type"], "concave_disc");
+    assert_eq!(t["rolling"]["kind"], "free");
+    assert_eq!(t["stage"], "cut");
+    assert!(t.get("mesh").is_none());
+    assert!(t["triangles"].as_u64().unwrap() > 1000);
+    assert!(serde_json::to_string(&s).unwrap().len() < 20_000);
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("tilth-scene-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(d.join("tools")).unwrap();
+    d
+}
+
+#[test]
+fn mesh_tool_from_an_stl_in_millimetres() {
+    let dir = temp_dir("mesh");
+    // a 200 × 100 × 10 mm blade, written in millimetres
+    let blade: TriMesh = tilth_geometry::plate(DVec3::ZERO, DVec3::Y, DVec3::Z, 200.0, 100.0, 10.0).unwrap();
+    tilth_geometry::write_stl_binary(dir.join("tools/blade.stl"), &blade).unwrap();
+    let text = with_tool(
+        "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"mesh\"\nfile = \"tools/blade.stl\"\n\
+         scale = 0.001\nposition = [\"-0.2 m\", \"0.05 m\", \"0.1 m\"]\n\
+         rotation = { axis = [0, 0, 1], angle = \"90 deg\" }\nspeed = \"1 m/s\"\nstage = \"settle\"\n",
+    );
+    let path = dir.join("scenario.toml");
+    std::fs::write(&path, &text).unwrap();
+    let s = tilth_scene::load(&path).unwrap();
+    let t = &s.tools[0];
+    assert_eq!((t.vertices, t.triangles), (8, 12));
+    assert_eq!(t.rolling, RollingDef::None);
+    assert_eq!(t.spin, [0.0; 3]);
+    assert!(t.axis.is_none() && t.radius.is_none());
+    let world = build_world(&s).unwrap();
+    let m = mesh_of(&world, t);
+    let (lo, hi) = m
+        .world_vertices()
+        .iter()
+        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(l, h), v| {
+            (l.min(*v), h.max(*v))
+        });
+    // local y (200 mm) turned onto −x, local x (10 mm) onto +y
+    let size = hi - lo;
+    assert!((size - DVec3::new(0.2, 0.01, 0.1)).length() < 1e-6, "{size}");
+    assert!((0.5 * (lo + hi) - DVec3::new(-0.2, 0.05, 0.1)).length() < 1e-6);
+    assert_eq!(world.walls[t.wall_index].center_of_rotation, DVec3::new(-0.2, 0.05, 0.1));
+
+    // a missing file: the path as written and where it was looked for
+    std::fs::write(&path, text.replace("tools/blade.stl", "tools/missing.stl")).unwrap();
+    let e = tilth_scene::load(&path).unwrap_err().to_string();
+    let resolved = dir.join("tools/missing.stl").display().to_string();
+    assert!(
+        e.contains(":39: tool[0].file = \"tools/missing.stl\": mesh file 'tools/missing.stl' not found"),
+        "{e}"
+    );
+    assert!(e.contains(&format!("{resolved} does not exist")), "{e}");
+    println!("{e}");
+
+    // a broken file: the geometry error passes through with the file name
+    std::fs::write(dir.join("tools/empty.stl"), b"").unwrap();
+    std::fs::write(&path, text.replace("tools/blade.stl", "tools/empty.stl")).unwrap();
+    let e = tilth_scene::load(&path).unwrap_err().to_string();
+    assert!(e.contains("cannot use the mesh:") && e.contains("empty.stl: the file is empty"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn plate_tool() {
+    let s = parsed(&with_tool(
+        "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"plate\"\nsize = [\"80 mm\", \"100 mm\"]\n\
+         thickness = \"10 mm\"\nnormal = [1, 0, 0]\nposition = [\"-0.1 m\", \"0.05 m\", \"0.09 m\"]\n\
+         axis = [0, 1, 0]\nrolling = \"2 rad/s\"\n",
+    ));
+    let t = &s.tools[0];
+    assert_eq!(t.spin, [0.0, 2.0, 0.0]);
+    let world = build_world(&s).unwrap();
+    let m = mesh_of(&world, t);
+    let (lo, hi) = m
+        .world_vertices()
+        .iter()
+        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(l, h), v| {
+            (l.min(*v), h.max(*v))
+        });
+    assert!((hi - lo - DVec3::new(0.01, 0.08, 0.1)).length() < 1e-12, "{}", hi - lo);
+}
+
+#[test]
+fn tool_errors_name_the_key_and_the_allowed_values() {
+    let e = error_of(&angles(20.0, 17.0, "").replace("\"concave_disc\"", "\"disk\""));
+    assert_eq!(
+        e,
+        "test.toml:38: tool[0].type = \"disk\": unknown value \"disk\"; allowed: \"concave_disc\", \
+         \"notched_disc\", \"mesh\", \"plate\""
+    );
+    let e = error_of(&with_tool(
+        "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"mesh\"\nfile = \"b.stl\"\n\
+         diameter = \"508 mm\"\nposition = [\"0 m\", \"0 m\", \"0 m\"]\n",
+    ));
+    assert!(
+        e.starts_with(
+            "test.toml:40: tool[0].diameter = \"508 mm\": 'diameter' does not apply to a tool of type \"mesh\", \
+             which takes: file, scale, position, rotation, axis"
+        ),
+        "{e}"
+    );
+    let e = error_of(&angles(20.0, 17.0, "file = \"disc.stl\""));
+    assert!(e.contains("'file' does not apply to a tool of type \"concave_disc\""), "{e}");
+    let e = error_of(&angles(95.0, 17.0, ""));
+    assert_eq!(
+        e,
+        "test.toml:43: tool[0].tilt_angle = \"95 deg\": the tilt angle α (between the rim plane and the vertical) \
+         must lie strictly between -90 deg and 90 deg"
+    );
+    let e = error_of(&angles(20.0, -90.0, ""));
+    assert!(e.contains("tool[0].disc_angle = \"-90 deg\": the disc angle β"), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "").replace("\"80 mm\"", "\"-80 mm\""));
+    assert!(
+        e.starts_with("test.toml:40: tool[0].depth = \"-80 mm\": the working depth must not be negative"),
+        "{e}"
+    );
+    let e = error_of(&angles(20.0, 17.0, "").replace("\"80 mm\"", "\"80 cm\""));
+    assert!(e.contains("the whole disc would be below the soil surface"), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "enter = \"ramp\""));
+    assert!(e.contains("tool[0].enter = \"ramp\": unknown entry mode; allowed: \"at_depth\""), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "stage = \"cutting\""));
+    assert!(e.contains("tool[0].stage = \"cutting\": no stage named 'cutting'; stages: settle, cut"), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "rolling = \"fast\""));
+    assert!(e.contains("tool[0].rolling = \"fast\": expected \"free\" (|ω| = V/R), \"free_cos\""), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "tilt_sign = 2"));
+    assert!(e.contains("tool[0].tilt_sign = 2: must be 1 or -1"), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "").replace("start = [\"-0.4 m\", \"0.05 m\"]\n", ""));
+    assert!(e.contains("tool[0]: a tool of type \"concave_disc\" needs 'start'"), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "sphere_radius = \"100 mm\""));
+    assert!(e.contains("tool[0].sphere_radius = \"100 mm\": invalid concave disc: sphere_radius"), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "").replace("name = \"disc\"", "name = \"bin.xmin\""));
+    assert!(e.contains("already taken by wall 'bin'"), "{e}");
+    // a tool material that meets the spheres without a contact model
+    let text = angles(20.0, 17.0, "").replace(
+        "[[material]]\nname = \"steel\"",
+        "[[material]]\nname = \"steel\"\n\n[[material]]\nname = \"iron\"",
+    );
+    let e = error_of(&text.replace(
+        "material = \"steel\"\ntype = \"concave_disc\"",
+        "material = \"iron\"\ntype = \"concave_disc\"",
+    ));
+    assert!(
+        e.contains("tool[0].material = \"iron\": materials 'soil' and 'iron' meet (spheres[0] and tool 'disc') but no [[contact]]"),
+        "{e}"
+    );
+    let e = error_of(&with_tool(
+        "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"plate\"\nsize = [\"8 mm\", \"10 mm\"]\n\
+         thickness = \"1 mm\"\nposition = [\"0 m\", \"0 m\", \"0 m\"]\nrolling = \"free\"\n",
+    ));
+    assert!(e.contains("free rolling needs a disc radius"), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "").replace("[[stage]]\nname = \"cut\"", "[[stage]]\nname = \"cut\"\nwall_velocity = [{ wall = \"disc\", velocity = [\"1 m/s\", \"0 m/s\", \"0 m/s\"] }]"));
+    assert!(e.contains("'disc' is a [[tool]]"), "{e}");
+}
+
+#[test]
+fn tools_rest_until_their_stage() {
+    let s = parsed(&angles(20.0, 17.0, ""));
+    let t = s.tools[0].clone();
+    assert_eq!((t.stage.as_str(), t.stage_index), ("cut", 1));
+    let mut world = build_world(&s).unwrap();
+    let k = t.wall_index;
+    let x0 = mesh_of(&world, &t).translation;
+    let q0 = mesh_of(&world, &t).rotation;
+    run_stage(&mut world, &s, 0, &mut |_, _| {}).unwrap();
+    assert_eq!(world.walls[k].velocity, DVec3::ZERO);
+    assert_eq!(world.walls[k].spin, DVec3::ZERO);
+    assert_eq!(mesh_of(&world, &t).translation, x0, "at rest during 'settle'");
+    assert_eq!(mesh_of(&world, &t).rotation, q0);
+    let steps0 = world.steps;
+    run_stage(&mut world, &s, 1, &mut |_, _| {}).unwrap();
+    let dt = 1e-4;
+    let n = (world.steps - steps0) as f64;
+    assert_eq!(n, 5.0);
+    assert_eq!(world.walls[k].velocity, DVec3::new(V, 0.0, 0.0));
+    assert_eq!(world.walls[k].spin, DVec3::from_array(t.spin));
+    let moved = mesh_of(&world, &t).translation - x0;
+    assert!((moved - DVec3::new(V * n * dt, 0.0, 0.0)).length() < 1e-12, "moved {moved}");
+    assert!((world.walls[k].center_of_rotation - (DVec3::from_array(t.center) + moved)).length() < 1e-15);
+    // turned by |ω| n Δt about its axis, which stays put
+    let turned = mesh_of(&world, &t).rotation * q0.inverse();
+    let (axis, angle) = turned.to_axis_angle();
+    assert!((angle - V / R * n * dt).abs() < 1e-12, "{angle}");
+    assert!((axis - DVec3::from_array(t.spin).normalize()).length() < 1e-9);
+
+    // stage = "settle": moving from the first stage
+    let s = parsed(&angles(20.0, 17.0, "stage = \"settle\""));
+    let mut world = build_world(&s).unwrap();
+    run_stage(&mut world, &s, 0, &mut |_, _| {}).unwrap();
+    assert_eq!(world.walls[k].velocity, DVec3::new(V, 0.0, 0.0));
+}
