@@ -32,6 +32,19 @@ impl FrameWriter {
         })
     }
 
+    /// Continues the series of a resumed run: the collection is read back and numbering
+    /// goes on after its last frame.
+    pub fn resume(run_dir: impl AsRef<Path>, interval: f64) -> Result<Self, MeasureError> {
+        let mut f = Self::create(&run_dir, interval)?;
+        f.pvd = Pvd::load(run_dir.as_ref().join("frames.pvd"))?;
+        let spheres: Vec<_> = f.pvd.entries().iter().filter(|e| e.part == 0).collect();
+        f.count = spheres.len();
+        if let Some(last) = spheres.last() {
+            f.next = last.time + interval;
+        }
+        Ok(f)
+    }
+
     pub fn frames(&self) -> usize {
         self.count
     }

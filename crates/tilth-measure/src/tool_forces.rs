@@ -23,6 +23,8 @@ pub struct ToolSpec {
     pub travel: DVec3,
     /// Unit axle direction (for the torque); zero for tools without an axle.
     pub axis: DVec3,
+    /// Centre of rotation at the start of the pass: travel is measured from here.
+    pub origin: DVec3,
 }
 
 /// One sample of one tool.
@@ -79,7 +81,6 @@ pub struct ToolForceRecorder {
     tools: Vec<ToolSpec>,
     interval: f64,
     next: f64,
-    start: Vec<DVec3>,
     series: Vec<Vec<ToolSample>>,
     csv: CsvWriter,
 }
@@ -101,14 +102,45 @@ impl ToolForceRecorder {
         }
         let csv = CsvWriter::create(path, &header)?;
         let n = tools.len();
-        Ok(Self {
-            tools,
-            interval,
-            next: f64::NEG_INFINITY,
-            start: Vec::new(),
-            series: vec![Vec::new(); n],
-            csv,
-        })
+        Ok(Self { tools, interval, next: f64::NEG_INFINITY, series: vec![Vec::new(); n], csv })
+    }
+
+    /// Continues a recording after a restart: reads the rows already in `path` (so the
+    /// steady-state figures cover the whole pass) and appends from there.
+    pub fn resume(path: impl AsRef<Path>, tools: Vec<ToolSpec>, interval: f64) -> Result<Self, MeasureError> {
+        let fresh = Self::create(path.as_ref().with_extension("csv.probe"), tools, interval)?;
+        let _ = std::fs::remove_file(path.as_ref().with_extension("csv.probe"));
+        let header = fresh.header();
+        let (csv, rows) = CsvWriter::append(path, &header)?;
+        let mut r = Self { csv, ..fresh };
+        for row in &rows {
+            for k in 0..r.tools.len() {
+                let c = &row[1 + 6 * k..7 + 6 * k];
+                r.series[k].push(ToolSample {
+                    time: row[0],
+                    travel: c[0],
+                    draft: c[1],
+                    lateral: c[2],
+                    vertical: c[3],
+                    torque: c[4],
+                    power: c[5],
+                });
+            }
+        }
+        if let Some(last) = rows.last() {
+            r.next = last[0] + interval;
+        }
+        Ok(r)
+    }
+
+    fn header(&self) -> Vec<String> {
+        let mut header = vec!["time_s".to_string()];
+        for t in &self.tools {
+            for q in ["travel_m", "draft_N", "lateral_N", "vertical_N", "torque_Nm", "power_W"] {
+                header.push(format!("{}_{q}", t.name));
+            }
+        }
+        header
     }
 
     pub fn tools(&self) -> &[ToolSpec] {
@@ -125,14 +157,11 @@ impl ToolForceRecorder {
         if self.next <= world.time {
             self.next = world.time + self.interval;
         }
-        if self.start.is_empty() {
-            self.start = self.tools.iter().map(|t| world.walls[t.wall].center_of_rotation).collect();
-        }
         let mut row = vec![world.time];
         for (k, t) in self.tools.iter().enumerate() {
             let w = &world.walls[t.wall];
             let [draft, lateral, vertical, torque, power] = components(w, t.travel, t.axis);
-            let travel = (w.center_of_rotation - self.start[k]).dot(t.travel);
+            let travel = (w.center_of_rotation - t.origin).dot(t.travel);
             let s = ToolSample { time: world.time, travel, draft, lateral, vertical, torque, power };
             row.extend_from_slice(&[travel, draft, lateral, vertical, torque, power]);
             self.series[k].push(s);

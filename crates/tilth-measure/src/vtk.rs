@@ -213,6 +213,36 @@ impl Pvd {
         &self.entries
     }
 
+    /// Reads back a collection written by [`Pvd::write`] (to continue a resumed run); a
+    /// missing file gives an empty collection.
+    pub fn load(path: impl Into<PathBuf>) -> Result<Self, MeasureError> {
+        let path = path.into();
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Pvd::new(path)),
+            Err(e) => return Err(MeasureError::io(&path, e)),
+        };
+        let attr = |line: &str, key: &str| -> Option<String> {
+            let start = line.find(&format!("{key}=\""))? + key.len() + 2;
+            let end = line[start..].find('"')? + start;
+            Some(line[start..end].to_string())
+        };
+        let mut entries = Vec::new();
+        for line in text.lines().filter(|l| l.trim_start().starts_with("<DataSet")) {
+            let bad = || MeasureError::Invalid(format!("{}: unreadable entry {line:?}", path.display()));
+            let time = attr(line, "timestep").and_then(|t| t.parse().ok()).ok_or_else(bad)?;
+            let part = attr(line, "part").and_then(|t| t.parse().ok()).ok_or_else(bad)?;
+            let file = attr(line, "file")
+                .ok_or_else(bad)?
+                .replace("&lt;", "<")
+                .replace("&gt;", ">")
+                .replace("&quot;", "\"")
+                .replace("&amp;", "&");
+            entries.push(PvdEntry { time, file, part });
+        }
+        Ok(Pvd { path, entries })
+    }
+
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -409,5 +439,23 @@ impl<'a> Doc<'a> {
             }
             w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
         })
+    }
+}
+
+#[cfg(test)]
+mod pvd_load_tests {
+    use super::*;
+
+    #[test]
+    fn pvd_reads_back_what_it_wrote() {
+        let dir = std::env::temp_dir().join(format!("tilth-pvd-load-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut p = Pvd::new(dir.join("a.pvd"));
+        p.add(0.0, "vtk/s_0.vtu", 0);
+        p.add(1.5e-3, "vtk/w_&0.vtp", 1);
+        p.write().unwrap();
+        let q = Pvd::load(dir.join("a.pvd")).unwrap();
+        assert_eq!(q.entries(), p.entries());
+        assert!(Pvd::load(dir.join("missing.pvd")).unwrap().entries().is_empty());
     }
 }
