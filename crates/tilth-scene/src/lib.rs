@@ -21,7 +21,9 @@ pub use build::{build_world, tool_axis, tool_wall};
 pub use error::{Located, SceneError};
 pub use resolve::parse;
 pub use scenario::*;
-pub use stage::{run_stage, sample_interval, StageProgress, StageReport};
+pub use stage::{
+    frame_interval, run_stage, run_stage_with, sample_interval, StageProgress, StageReport, StageResume,
+};
 
 /// Reads, parses and validates a scenario file.
 pub fn load(path: &std::path::Path) -> Result<Scenario, SceneError> {

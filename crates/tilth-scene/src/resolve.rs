@@ -134,7 +134,32 @@ impl Ctx<'_> {
         let has_bond_model = contacts.iter().any(|c| c.bond.is_some());
         let stages = self.stages(&raw.stage, &names, &walls, &tools, has_bond_model)?;
         self.tool_stages(&raw.tool, &mut tools, &stages)?;
-        let output = Output { interval: raw.output.and_then(|o| o.interval).map(|q| q.si) };
+        let output = match raw.output {
+            None => {
+                Output { interval: None, force_interval: 1e-3, frame_interval: None, checkpoint_every: 600.0 }
+            }
+            Some(o) => Output {
+                interval: o.interval.map(|q| q.si),
+                force_interval: o.force_interval.map_or(1e-3, |q| q.si),
+                frame_interval: o.frame_interval.map(|q| q.si),
+                checkpoint_every: o.checkpoint_every.map_or(600.0, |q| q.si),
+            },
+        };
+        if output.force_interval > 1.0 / 65.0 {
+            let line = self
+                .text
+                .lines()
+                .position(|l| l.trim_start().starts_with("force_interval"))
+                .map_or(1, |n| n + 1);
+            return Err(self.at_line(
+                line,
+                "output.force_interval",
+                format!(
+                    "{} s is too coarse: tool forces are sampled at 65 Hz or faster (at most 0.0153 s),                      like the lab dynamometer",
+                    output.force_interval
+                ),
+            ));
+        }
         let s = Scenario {
             source_path: self.file.to_string(),
             text: self.text.to_string(),

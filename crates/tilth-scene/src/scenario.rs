@@ -422,8 +422,15 @@ pub struct Stage {
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Output {
-    /// Sampling interval [s]; `None`: 1/200 of the run's planned duration.
+    /// Sampling interval of history.csv [s]; `None`: 1/200 of the run's planned duration.
     pub interval: Option<f64>,
+    /// Sampling interval of the tool forces in forces.csv [s] (default 1 ms, at most 1/65 s).
+    pub force_interval: f64,
+    /// Simulated time between VTK frames [s]; `None`: 1/50 of the run's planned duration.
+    pub frame_interval: Option<f64>,
+    /// Wall-clock time between checkpoints [s] (default 10 min; also at each stage end and
+    /// on Ctrl-C).
+    pub checkpoint_every: f64,
 }
 
 impl Scenario {

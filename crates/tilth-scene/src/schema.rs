@@ -387,4 +387,7 @@ pub struct RawDamp {
 #[serde(deny_unknown_fields)]
 pub struct RawOutput {
     pub interval: Option<PositiveTime>,
+    pub force_interval: Option<PositiveTime>,
+    pub frame_interval: Option<PositiveTime>,
+    pub checkpoint_every: Option<PositiveTime>,
 }

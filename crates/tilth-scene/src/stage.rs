@@ -40,12 +40,29 @@ pub struct StageReport {
     pub ratio_average: Option<f64>,
     pub bonds_installed: usize,
     pub spheres_deleted: usize,
+    /// Stopped early by the caller (Ctrl-C); a checkpoint lets it continue.
+    pub interrupted: bool,
 }
 
 /// Sampling interval of the time series [s]: `[output] interval`, or 1/200 of the run's
 /// planned duration.
 pub fn sample_interval(s: &Scenario) -> f64 {
     s.output.interval.unwrap_or_else(|| s.planned_duration() / 200.0)
+}
+
+/// Interval between VTK frames [s]: `[output] frame_interval`, or 1/50 of the planned run.
+pub fn frame_interval(s: &Scenario) -> f64 {
+    s.output.frame_interval.unwrap_or_else(|| s.planned_duration() / 50.0)
+}
+
+/// The finest of the sampling intervals the probes need: the stage runner calls back at
+/// every multiple of it.
+fn callback_interval(s: &Scenario) -> f64 {
+    let mut i = sample_interval(s).min(frame_interval(s));
+    if !s.tools.is_empty() {
+        i = i.min(s.output.force_interval);
+    }
+    i
 }
 
 /// The first multiple of `interval` after `t` (a little tolerance absorbs rounding).
@@ -69,6 +86,31 @@ pub fn run_stage(
     index: usize,
     progress: &mut dyn FnMut(&StageProgress, &World),
 ) -> Result<StageReport, SceneError> {
+    run_stage_with(world, s, index, None, &mut |p, w| {
+        progress(p, w);
+        true
+    })
+}
+
+/// Where an interrupted stage had got to (from a checkpoint).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StageResume {
+    /// World time and step count when the stage began.
+    pub start_time: f64,
+    pub start_steps: u64,
+}
+
+/// `run_stage` with two more controls: `resume` continues a stage that a checkpoint
+/// interrupted (its start actions are not repeated and the world is not re-prepared, so
+/// the continuation is bit-identical), and `control` may return `false` to stop the stage
+/// early (Ctrl-C); the report then says `interrupted`.
+pub fn run_stage_with(
+    world: &mut World,
+    s: &Scenario,
+    index: usize,
+    resume: Option<StageResume>,
+    control: &mut dyn FnMut(&StageProgress, &World) -> bool,
+) -> Result<StageReport, SceneError> {
     let Some(st) = s.stages.get(index) else {
         return Err(s.error_at(
             1,
@@ -79,6 +121,93 @@ pub fn run_stage(
     let context = format!("{}: stage '{}' ({} of {})", s.source_path, st.name, index + 1, s.stages.len());
     let engine = |source| SceneError::Engine { context: context.clone(), source };
 
+    let (spheres_deleted, bonds_installed) = match resume {
+        None => stage_actions(world, s, index, &engine)?,
+        Some(_) => (0, 0),
+    };
+
+    let (t0, steps0) = match resume {
+        None => (world.time, world.steps),
+        Some(r) => (r.start_time, r.start_steps),
+    };
+    let planned_steps = match st.end {
+        StageEnd::Steps(n) => n,
+        StageEnd::Duration(d) => (d / world.dt).ceil().max(1.0) as u64,
+    };
+    let report_every = (planned_steps / 200).clamp(1, 200);
+    let interval = callback_interval(s);
+    let mut next_sample = next_sample_after(world.time, interval);
+    let mut ratio_average = None;
+    let mut stopped_by_ratio = false;
+    let mut interrupted = false;
+    let snapshot = |world: &World, ratio: Option<f64>| StageProgress {
+        stage: index,
+        stage_name: st.name.clone(),
+        sim_time: world.time,
+        stage_time: world.time - t0,
+        stage_end: match st.end {
+            StageEnd::Duration(d) => d,
+            StageEnd::Steps(n) => n as f64 * world.dt,
+        },
+        steps: world.steps - steps0,
+        ratio_average: ratio,
+    };
+    loop {
+        let done = world.steps - steps0;
+        let finished = match st.end {
+            StageEnd::Steps(n) => done >= n,
+            StageEnd::Duration(d) => world.time - t0 + 0.5 * world.dt >= d,
+        };
+        if finished {
+            break;
+        }
+        let check = (done + 1) % RATIO_EVERY == 0;
+        world.track_equilibrium = check;
+        let result = world.step();
+        world.track_equilibrium = false;
+        result.map_err(engine)?;
+        if check {
+            let r = world.equilibrium_ratios().average;
+            ratio_average = Some(r);
+            if let Some(limit) = st.until_ratio_average {
+                if r < limit {
+                    stopped_by_ratio = true;
+                    break;
+                }
+            }
+        }
+        let sample_due = interval > 0.0 && world.time >= next_sample - 1e-9 * interval;
+        if sample_due {
+            next_sample = next_sample_after(world.time, interval);
+        }
+        if ((done + 1) % report_every == 0 || sample_due) && !control(&snapshot(world, ratio_average), world)
+        {
+            interrupted = true;
+            break;
+        }
+    }
+    control(&snapshot(world, ratio_average), world);
+    Ok(StageReport {
+        name: st.name.clone(),
+        steps: world.steps - steps0,
+        sim_time: world.time,
+        stopped_by_ratio,
+        ratio_average,
+        bonds_installed,
+        spheres_deleted,
+        interrupted,
+    })
+}
+
+/// The start-of-stage actions (trim, bonds, wall and tool velocities, damping), then a
+/// fresh `prepare`. Returns (spheres deleted, bonds installed).
+fn stage_actions(
+    world: &mut World,
+    s: &Scenario,
+    index: usize,
+    engine: &dyn Fn(tilth_engine::EngineError) -> SceneError,
+) -> Result<(usize, usize), SceneError> {
+    let st = &s.stages[index];
     let spheres_deleted = match st.delete_above {
         Some(h) => world.retain_spheres(|p, _, _| p.z <= h),
         None => 0,
@@ -147,69 +276,5 @@ pub fn run_stage(
         ));
     }
 
-    let t0 = world.time;
-    let steps0 = world.steps;
-    let planned_steps = match st.end {
-        StageEnd::Steps(n) => n,
-        StageEnd::Duration(d) => (d / world.dt).ceil().max(1.0) as u64,
-    };
-    let report_every = (planned_steps / 200).clamp(1, 200);
-    let interval = sample_interval(s);
-    let mut next_sample = next_sample_after(world.time, interval);
-    let mut ratio_average = None;
-    let mut stopped_by_ratio = false;
-    let snapshot = |world: &World, ratio: Option<f64>| StageProgress {
-        stage: index,
-        stage_name: st.name.clone(),
-        sim_time: world.time,
-        stage_time: world.time - t0,
-        stage_end: match st.end {
-            StageEnd::Duration(d) => d,
-            StageEnd::Steps(n) => n as f64 * world.dt,
-        },
-        steps: world.steps - steps0,
-        ratio_average: ratio,
-    };
-    loop {
-        let done = world.steps - steps0;
-        let finished = match st.end {
-            StageEnd::Steps(n) => done >= n,
-            StageEnd::Duration(d) => world.time - t0 + 0.5 * world.dt >= d,
-        };
-        if finished {
-            break;
-        }
-        let check = (done + 1) % RATIO_EVERY == 0;
-        world.track_equilibrium = check;
-        let result = world.step();
-        world.track_equilibrium = false;
-        result.map_err(engine)?;
-        if check {
-            let r = world.equilibrium_ratios().average;
-            ratio_average = Some(r);
-            if let Some(limit) = st.until_ratio_average {
-                if r < limit {
-                    stopped_by_ratio = true;
-                    break;
-                }
-            }
-        }
-        let sample_due = interval > 0.0 && world.time >= next_sample - 1e-9 * interval;
-        if sample_due {
-            next_sample = next_sample_after(world.time, interval);
-        }
-        if (done + 1) % report_every == 0 || sample_due {
-            progress(&snapshot(world, ratio_average), world);
-        }
-    }
-    progress(&snapshot(world, ratio_average), world);
-    Ok(StageReport {
-        name: st.name.clone(),
-        steps: world.steps - steps0,
-        sim_time: world.time,
-        stopped_by_ratio,
-        ratio_average,
-        bonds_installed,
-        spheres_deleted,
-    })
+    Ok((spheres_deleted, bonds_installed))
 }

@@ -45,7 +45,7 @@ dimension!(
 dimension!(
     /// Time [s].
     Time, "a time", "1e-5 s", shown = 3,
-    [("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("µs", 1e-6), ("μs", 1e-6)]
+    [("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("µs", 1e-6), ("μs", 1e-6), ("min", 60.0), ("h", 3600.0)]
 );
 dimension!(
     /// Speed [m/s].
