@@ -1,6 +1,7 @@
 //! `tilth`: the command line over the tilth crates.
 
 mod bench;
+mod checkpoint;
 mod run;
 
 use anyhow::{Context, Result};
@@ -18,7 +19,13 @@ struct Cli {
 enum Command {
     /// Run a scenario and write a run directory (summary.json, history.csv, log.txt, …).
     Run {
-        scenario: PathBuf,
+        /// The scenario file (not with --resume).
+        #[arg(required_unless_present = "resume")]
+        scenario: Option<PathBuf>,
+        /// Continue a run from its checkpoint (e.g. runs/quickstart/checkpoint.tcp); the
+        /// result is bit-identical to an uninterrupted run.
+        #[arg(long, conflicts_with = "scenario")]
+        resume: Option<PathBuf>,
         /// Run directory (default: runs/<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -28,6 +35,10 @@ enum Command {
         /// No progress bar or log lines on the terminal.
         #[arg(long)]
         quiet: bool,
+        /// Stop once this much time [s] is simulated, writing a checkpoint (to run long jobs
+        /// in pieces, e.g. under a cluster's wall-time limit).
+        #[arg(long, value_name = "SECONDS")]
+        stop_at: Option<f64>,
     },
     /// Validate a scenario (and build its world) without running it.
     Check { scenario: PathBuf },
@@ -57,10 +68,15 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scenario, out, threads, quiet } => {
+        Command::Run { scenario, resume, out, threads, quiet, stop_at } => {
             let pool = thread_pool(threads)?;
             let n = pool.current_num_threads();
-            pool.install(|| run::run(&scenario, out, n, quiet))?;
+            let start = match (scenario, resume) {
+                (_, Some(c)) => run::Start::Resume(c),
+                (Some(s), None) => run::Start::Scenario(s),
+                (None, None) => anyhow::bail!("give a scenario file, or --resume CHECKPOINT"),
+            };
+            pool.install(|| run::run(start, out, n, quiet, stop_at))?;
         }
         Command::Check { scenario } => run::check(&scenario)?,
         Command::Bench { workloads, threads, json } => {

@@ -1,17 +1,23 @@
 //! `tilth run` and `tilth check`: a scenario in, a run directory out.
 //!
 //! Run directory: `scenario.toml` (as given), `resolved_scenario.json` (SI, defaults
-//! filled), `log.txt`, `history.csv` (time series), `bond_breaks.csv`, `summary.json`.
+//! filled), `log.txt`, `history.csv` (time series), `forces.csv` and `plots/forces_*.png`
+//! (tools), `frames.pvd` + `vtk/` (ParaView), `bond_breaks.csv`, `checkpoint.tcp`, and
+//! `summary.json`.
 
-use anyhow::{anyhow, Context, Result};
+use crate::checkpoint;
+use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
-use std::fs::{self, File};
+use std::fs::{self, File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
-use tilth_engine::{Failure, World};
-use tilth_scene::{StageProgress, StageReport};
+use tilth_engine::{DVec3, Failure, World};
+use tilth_measure::{FrameWriter, ToolForceRecorder, ToolSpec, ToolSummary};
+use tilth_scene::{Scenario, StageProgress, StageReport, StageResume};
 
 /// Lines to `log.txt` and, unless quiet, to stderr.
 struct Log {
@@ -20,6 +26,11 @@ struct Log {
 }
 
 impl Log {
+    fn open(path: &Path, quiet: bool, append: bool) -> Result<Self> {
+        let f = OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(path)?;
+        Ok(Self { file: BufWriter::new(f), quiet })
+    }
+
     fn line(&mut self, msg: &str) -> Result<()> {
         writeln!(self.file, "{msg}")?;
         self.file.flush()?;
@@ -38,18 +49,42 @@ struct History {
 }
 
 impl History {
+    fn header(world: &World) -> String {
+        let mut h = String::from(
+            "time_s,stage,step,kinetic_energy_J,ratio_average,contacts,wall_contacts,bonds_intact,bonds_broken",
+        );
+        for w in &world.walls {
+            h.push_str(&format!(",{0}_fx_N,{0}_fy_N,{0}_fz_N", w.name));
+        }
+        h
+    }
+
     fn create(path: &Path, world: &World, interval: f64) -> Result<Self> {
         let mut out = BufWriter::new(File::create(path)?);
-        write!(out, "time_s,stage,step,kinetic_energy_J,ratio_average,contacts,wall_contacts,bonds_intact,bonds_broken")?;
-        for w in &world.walls {
-            write!(out, ",{0}_fx_N,{0}_fy_N,{0}_fz_N", w.name)?;
-        }
-        writeln!(out)?;
+        writeln!(out, "{}", Self::header(world))?;
         Ok(Self { out, interval, next: 0.0 })
     }
 
+    /// Continues `path` after a restart (rows after the checkpoint time are dropped).
+    fn resume(path: &Path, world: &World, interval: f64, next: f64) -> Result<Self> {
+        let text = fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let mut keep = String::new();
+        for (k, line) in text.lines().enumerate() {
+            let t: f64 = line.split(',').next().and_then(|x| x.parse().ok()).unwrap_or(f64::NAN);
+            if k == 0
+                || (t <= world.time && line.split(',').count() == Self::header(world).split(',').count())
+            {
+                keep.push_str(line);
+                keep.push('\n');
+            }
+        }
+        fs::write(path, keep)?;
+        let out = BufWriter::new(OpenOptions::new().append(true).open(path)?);
+        Ok(Self { out, interval, next })
+    }
+
     fn sample(&mut self, w: &World, stage: &str, ratio: Option<f64>, force: bool) -> Result<()> {
-        if !force && w.time + 1e-15 < self.next {
+        if !force && w.time + 1e-12 < self.next {
             return Ok(());
         }
         self.next = w.time + self.interval;
@@ -105,10 +140,15 @@ struct Summary {
     wall_contacts: usize,
     bonds: BondSummary,
     stages: Vec<StageReport>,
+    /// Steady-state tool forces over the middle half of each tool's travel.
+    tools: Vec<ToolSummary>,
     final_walls: Vec<WallSummary>,
     neighbour_rebuilds: u64,
+    vtk_frames: usize,
+    /// Resumed from a checkpoint (wall time and speed then cover the resumed part only).
+    resumed: bool,
     /// FNV-1a hash of the final state (positions, velocities, contacts, bonds): equal
-    /// for any thread count.
+    /// for any thread count and across checkpoint restarts.
     state_hash: String,
 }
 
@@ -122,10 +162,11 @@ pub fn check(path: &Path) -> Result<()> {
     let mut world = tilth_scene::build_world(&sc).map_err(scene_error)?;
     world.prepare()?;
     println!(
-        "{}: ok — {} spheres, {} walls, {} materials, {} stages; timestep {:.3e} s, planned {:.4} s simulated",
+        "{}: ok — {} spheres, {} walls ({} tools), {} materials, {} stages; timestep {:.3e} s, planned {:.4} s simulated",
         path.display(),
         world.spheres.len(),
         world.walls.len(),
+        sc.tools.len(),
         world.materials.len(),
         sc.stages.len(),
         world.dt,
@@ -134,74 +175,240 @@ pub fn check(path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// `tilth run`.
-pub fn run(path: &Path, out: Option<PathBuf>, threads: usize, quiet: bool) -> Result<PathBuf> {
-    let sc = tilth_scene::load(path).map_err(scene_error)?;
-    let dir = out.unwrap_or_else(|| PathBuf::from("runs").join(&sc.simulation.name));
-    fs::create_dir_all(&dir).with_context(|| format!("cannot create the run directory {}", dir.display()))?;
-    fs::write(dir.join("scenario.toml"), &sc.text)?;
-    fs::write(dir.join("resolved_scenario.json"), serde_json::to_string_pretty(&sc)?)?;
-    let mut log = Log { file: BufWriter::new(File::create(dir.join("log.txt"))?), quiet };
-    log.line(&format!(
-        "tilth {} — scenario {} → {}",
-        env!("CARGO_PKG_VERSION"),
-        path.display(),
-        dir.display()
-    ))?;
+fn tool_specs(sc: &Scenario) -> Vec<ToolSpec> {
+    sc.tools
+        .iter()
+        .map(|t| ToolSpec {
+            name: t.name.clone(),
+            wall: t.wall_index,
+            travel: DVec3::from_array(t.travel_direction),
+            axis: t.axis.map_or(DVec3::ZERO, DVec3::from_array),
+            origin: DVec3::from_array(t.center),
+        })
+        .collect()
+}
 
+/// Where a run starts: fresh, or from a checkpoint.
+pub enum Start {
+    Scenario(PathBuf),
+    Resume(PathBuf),
+}
+
+/// `tilth run`.
+pub fn run(
+    start: Start,
+    out: Option<PathBuf>,
+    threads: usize,
+    quiet: bool,
+    stop_at: Option<f64>,
+) -> Result<PathBuf> {
     let started = Instant::now();
-    let mut world = tilth_scene::build_world(&sc).map_err(scene_error)?;
-    world.prepare()?;
-    let crit = tilth_engine::integrate::critical_timestep(&world);
-    log.line(&format!(
-        "{} spheres, {} walls, {} threads, seed {}; timestep {:.4e} s ({}; critical √(m/k) estimate {:.4e} s)",
-        world.spheres.len(),
-        world.walls.len(),
-        threads,
-        sc.simulation.seed,
-        world.dt,
-        match sc.simulation.timestep {
-            tilth_scene::TimestepDef::Auto { safety } => format!("auto, safety factor {safety}"),
-            tilth_scene::TimestepDef::Fixed { .. } => "fixed".to_string(),
-        },
-        crit.dt
-    ))?;
-    let mut history = History::create(&dir.join("history.csv"), &world, tilth_scene::sample_interval(&sc))?;
+    // the scenario, the world, and where to begin
+    let (sc, mut world, dir, first_stage, resume, next_history) = match &start {
+        Start::Scenario(path) => {
+            let sc = tilth_scene::load(path).map_err(scene_error)?;
+            let dir = out.unwrap_or_else(|| PathBuf::from("runs").join(&sc.simulation.name));
+            fs::create_dir_all(&dir)
+                .with_context(|| format!("cannot create the run directory {}", dir.display()))?;
+            fs::write(dir.join("scenario.toml"), &sc.text)?;
+            fs::write(dir.join("resolved_scenario.json"), serde_json::to_string_pretty(&sc)?)?;
+            let mut world = tilth_scene::build_world(&sc).map_err(scene_error)?;
+            world.prepare()?;
+            (sc, world, dir, 0, None, 0.0)
+        }
+        Start::Resume(ckpt) => {
+            let (h, state) = checkpoint::read(ckpt)?;
+            let sc = tilth_scene::parse(&h.scenario_text, &h.scenario_path).map_err(scene_error)?;
+            let dir =
+                out.unwrap_or_else(|| ckpt.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf));
+            let mut world = tilth_scene::build_world(&sc).map_err(scene_error)?;
+            world.restore_state(&state).with_context(|| format!("cannot resume from {}", ckpt.display()))?;
+            let resume = h
+                .stage_started
+                .then_some(StageResume { start_time: h.stage_start_time, start_steps: h.stage_start_steps });
+            (sc, world, dir, h.stage, resume, h.next_history_sample)
+        }
+    };
+    let resumed = matches!(start, Start::Resume(_));
+    fs::create_dir_all(&dir)?;
+    let mut log = Log::open(&dir.join("log.txt"), quiet, resumed)?;
+    if let Start::Resume(ckpt) = &start {
+        log.line(&format!(
+            "resumed from {} at t = {:.6} s (stage {} of {}{})",
+            ckpt.display(),
+            world.time,
+            first_stage + 1,
+            sc.stages.len(),
+            resume
+                .map_or(", from its start".to_string(), |r| format!(", begun at t = {:.6} s", r.start_time))
+        ))?;
+    } else {
+        let crit = tilth_engine::integrate::critical_timestep(&world);
+        log.line(&format!(
+            "tilth {} — scenario {} → {}",
+            env!("CARGO_PKG_VERSION"),
+            sc.source_path,
+            dir.display()
+        ))?;
+        log.line(&format!(
+            "{} spheres, {} walls, {} tools, {} threads, seed {}; timestep {:.4e} s ({}; critical √(m/k) estimate {:.4e} s)",
+            world.spheres.len(),
+            world.walls.len(),
+            sc.tools.len(),
+            threads,
+            sc.simulation.seed,
+            world.dt,
+            match sc.simulation.timestep {
+                tilth_scene::TimestepDef::Auto { safety } => format!("auto, safety factor {safety}"),
+                tilth_scene::TimestepDef::Fixed { .. } => "fixed".to_string(),
+            },
+            crit.dt
+        ))?;
+    }
+
+    // probes
+    let hist_interval = tilth_scene::sample_interval(&sc);
+    if resumed && !dir.join("scenario.toml").exists() {
+        // resuming into a new directory: its outputs start there
+        fs::create_dir_all(&dir)?;
+        fs::write(dir.join("scenario.toml"), &sc.text)?;
+        fs::write(dir.join("resolved_scenario.json"), serde_json::to_string_pretty(&sc)?)?;
+    }
+    let mut history = if resumed && dir.join("history.csv").exists() {
+        History::resume(&dir.join("history.csv"), &world, hist_interval, next_history)?
+    } else {
+        History::create(&dir.join("history.csv"), &world, hist_interval)?
+    };
+    let specs = tool_specs(&sc);
+    let mut forces = match (specs.is_empty(), resumed) {
+        (true, _) => None,
+        (false, false) => {
+            Some(ToolForceRecorder::create(dir.join("forces.csv"), specs, sc.output.force_interval)?)
+        }
+        (false, true) if dir.join("forces.csv").exists() => {
+            Some(ToolForceRecorder::resume(dir.join("forces.csv"), specs, sc.output.force_interval)?)
+        }
+        (false, true) => {
+            Some(ToolForceRecorder::create(dir.join("forces.csv"), specs, sc.output.force_interval)?)
+        }
+    };
+    let frame_interval = tilth_scene::frame_interval(&sc);
+    let mut frames = if resumed {
+        FrameWriter::resume(&dir, frame_interval)?
+    } else {
+        FrameWriter::create(&dir, frame_interval)?
+    };
+
+    // Ctrl-C asks the stage to stop; the run then checkpoints and exits cleanly
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    let ckpt_path = dir.join("checkpoint.tcp");
+    let write_checkpoint =
+        |w: &World, stage: usize, start: StageResume, started: bool, next_history: f64| -> Result<()> {
+            let header = checkpoint::Header {
+                tilth_version: env!("CARGO_PKG_VERSION").to_string(),
+                scenario_text: sc.text.clone(),
+                scenario_path: sc.source_path.clone(),
+                stage,
+                stage_started: started,
+                stage_start_time: start.start_time,
+                stage_start_steps: start.start_steps,
+                next_history_sample: next_history,
+                threads_note: format!(
+                    "written with {threads} threads; any thread count continues identically"
+                ),
+            };
+            checkpoint::write(&ckpt_path, &header, &w.save_state())
+        };
+
     let mut reports = Vec::new();
-    for (k, stage) in sc.stages.iter().enumerate() {
+    let mut last_checkpoint = Instant::now();
+    let n_stages = sc.stages.len();
+    for k in first_stage..n_stages {
+        let stage = &sc.stages[k];
         let bar = progress_bar(quiet, &stage.name);
         let t0 = Instant::now();
         let steps0 = world.steps;
         let n = world.spheres.len() as f64;
+        let stage_resume = if k == first_stage { resume } else { None };
         let mut last_ratio = None;
-        let mut hist_err = None;
-        let report = tilth_scene::run_stage(&mut world, &sc, k, &mut |p: &StageProgress, w: &World| {
-            last_ratio = p.ratio_average.or(last_ratio);
-            if let Err(e) = history.sample(w, &p.stage_name, last_ratio, false) {
-                hist_err.get_or_insert(e);
-            }
-            update_bar(&bar, p, t0, w.steps - steps0, n);
-        });
+        let mut probe_err: Option<anyhow::Error> = None;
+        let mut stage_start = stage_resume;
+        let report = tilth_scene::run_stage_with(
+            &mut world,
+            &sc,
+            k,
+            stage_resume,
+            &mut |p: &StageProgress, w: &World| {
+                let start = *stage_start.get_or_insert(StageResume {
+                    start_time: w.time - p.stage_time,
+                    start_steps: w.steps - p.steps,
+                });
+                last_ratio = p.ratio_average.or(last_ratio);
+                let mut go = || -> Result<()> {
+                    history.sample(w, &p.stage_name, last_ratio, false)?;
+                    if let Some(f) = forces.as_mut() {
+                        f.sample(w)?;
+                    }
+                    frames.sample(w, false)?;
+                    if last_checkpoint.elapsed().as_secs_f64() >= sc.output.checkpoint_every {
+                        history.out.flush()?;
+                        if let Some(f) = forces.as_mut() {
+                            f.flush()?;
+                        }
+                        write_checkpoint(w, k, start, true, history.next)?;
+                        last_checkpoint = Instant::now();
+                    }
+                    Ok(())
+                };
+                if let Err(e) = go() {
+                    probe_err.get_or_insert(e);
+                    return false;
+                }
+                update_bar(&bar, p, t0, w.steps - steps0, n);
+                !stop.load(Ordering::SeqCst) && stop_at.is_none_or(|t| w.time < t)
+            },
+        );
         bar.finish_and_clear();
         let report = match report {
             Ok(r) => r,
             Err(e) => {
                 log.line(&format!("stage '{}' failed: {e}", stage.name))?;
-                return Err(anyhow!("stage '{}' failed: {e}", stage.name));
+                bail!("stage '{}' failed: {e}", stage.name);
             }
         };
-        if let Some(e) = hist_err {
-            return Err(e.context("writing history.csv"));
+        if let Some(e) = probe_err {
+            return Err(e.context("writing the run's outputs"));
+        }
+        history.out.flush()?;
+        if let Some(f) = forces.as_mut() {
+            f.flush()?;
+        }
+        if report.interrupted {
+            let start = stage_start.expect("the stage reported progress");
+            write_checkpoint(&world, k, start, true, history.next)?;
+            log.line(&format!(
+                "stopped at t = {:.6} s in stage '{}': checkpoint written; continue with\n  tilth run --resume {}",
+                world.time,
+                stage.name,
+                ckpt_path.display()
+            ))?;
+            return Ok(dir);
         }
         history.sample(&world, &stage.name, report.ratio_average, true)?;
+        frames.sample(&world, true)?;
         let secs = t0.elapsed().as_secs_f64();
         log.line(&format!(
-            "stage '{}': {} steps to t = {:.5} s in {:.1} s ({:.3e} particle-steps/s){}{}{}",
+            "stage '{}': {} steps to t = {:.5} s in {:.1} s ({:.3e} particle-steps/s, Δt {:.3e} s){}{}{}",
             report.name,
             report.steps,
             report.sim_time,
             secs,
             world.spheres.len() as f64 * report.steps as f64 / secs.max(1e-9),
+            world.dt,
             report.ratio_average.map_or(String::new(), |r| format!(", ratio-average {r:.3e}")),
             if report.bonds_installed > 0 {
                 format!(", {} bonds installed", report.bonds_installed)
@@ -215,9 +422,43 @@ pub fn run(path: &Path, out: Option<PathBuf>, threads: usize, quiet: bool) -> Re
             },
         ))?;
         reports.push(report);
+        // a stage boundary is a clean restart point: the next stage begins fresh
+        if k + 1 < n_stages {
+            let next = StageResume { start_time: world.time, start_steps: world.steps };
+            write_checkpoint(&world, k + 1, next, false, history.next)?;
+            last_checkpoint = Instant::now();
+        }
     }
     history.out.flush()?;
     write_bond_breaks(&dir.join("bond_breaks.csv"), &world)?;
+    let mut tools = Vec::new();
+    if let Some(f) = forces.as_mut() {
+        f.flush()?;
+        tools = f.summary(tilth_measure::DEFAULT_MIDDLE_FRACTION);
+        let plots = dir.join("plots");
+        fs::create_dir_all(&plots)?;
+        match f.plot(&plots) {
+            Ok(files) => log.line(&format!(
+                "force plots: {}",
+                files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+            ))?,
+            Err(e) => log.line(&format!("warning: no force plot ({e})"))?,
+        }
+        for t in &tools {
+            let show = |s: &Option<tilth_measure::tool_forces::Steady>| {
+                s.map_or("n/a".to_string(), |s| format!("{:.2} ± {:.2}", s.mean, s.std))
+            };
+            log.line(&format!(
+                "tool '{}': steady over travel {:.3}–{:.3} m: draft {} N, lateral {} N, vertical {} N",
+                t.name,
+                t.window_m.0,
+                t.window_m.1,
+                show(&t.draft_n),
+                show(&t.lateral_n),
+                show(&t.vertical_n)
+            ))?;
+        }
+    }
     let wall_time = started.elapsed().as_secs_f64();
     let (contacts, wall_contacts) = world.active_contacts();
     let total_steps: u64 = reports.iter().map(|r| r.steps).sum();
@@ -243,6 +484,7 @@ pub fn run(path: &Path, out: Option<PathBuf>, threads: usize, quiet: bool) -> Re
             broken_shear: world.bonds.broken_shear(),
         },
         stages: reports,
+        tools,
         final_walls: world
             .walls
             .iter()
@@ -253,6 +495,8 @@ pub fn run(path: &Path, out: Option<PathBuf>, threads: usize, quiet: bool) -> Re
             })
             .collect(),
         neighbour_rebuilds: world.rebuilds(),
+        vtk_frames: frames.frames(),
+        resumed,
         state_hash: format!("{:016x}", world.state_hash()),
     };
     fs::write(dir.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;

@@ -157,3 +157,76 @@ fn check_reports_file_line_key_value_and_what_is_allowed() {
     assert!(err.contains("spheres[0].radius") && err.contains("5 kg") && err.contains("mm"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// A run stopped part-way (checkpoint written) and resumed — with another thread count —
+/// ends in the same state as an uninterrupted run; so does one stopped at a stage boundary.
+#[test]
+fn resumed_run_ends_bit_identical_to_an_uninterrupted_one() {
+    let dir = temp_dir("resume");
+    let whole = run_small(&dir, "2");
+    let scenario = dir.join("small.toml");
+    for (name, stop) in [("mid-settle", "0.123"), ("mid-push", "0.33")] {
+        let out = dir.join(name);
+        let st = tilth()
+            .args([
+                "run",
+                scenario.to_str().unwrap(),
+                "--quiet",
+                "--threads",
+                "2",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(["--stop-at", stop])
+            .output()
+            .unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        assert!(out.join("checkpoint.tcp").is_file());
+        assert!(!out.join("summary.json").exists(), "a stopped run has no summary yet");
+        let st = tilth()
+            .args([
+                "run",
+                "--resume",
+                out.join("checkpoint.tcp").to_str().unwrap(),
+                "--quiet",
+                "--threads",
+                "1",
+            ])
+            .output()
+            .unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        let resumed: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(resumed["state_hash"], whole["state_hash"], "{name}");
+        assert_eq!(resumed["resumed"], serde_json::Value::Bool(true));
+        // the history continues without gaps or duplicates
+        let hist = std::fs::read_to_string(out.join("history.csv")).unwrap();
+        let times: Vec<f64> =
+            hist.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+        assert!(times.windows(2).all(|w| w[1] >= w[0]), "{name}: history times go back");
+    }
+    // the finished run's last checkpoint is the boundary before its last stage
+    let boundary = dir.join("run-2").join("checkpoint.tcp");
+    let out = dir.join("from-boundary");
+    let st = tilth()
+        .args(["run", "--resume", boundary.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let resumed: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(resumed["state_hash"], whole["state_hash"], "from the stage boundary");
+    // a damaged checkpoint is refused with a clear message
+    let ck = dir.join("mid-push").join("checkpoint.tcp");
+    let mut bytes = std::fs::read(&ck).unwrap();
+    let n = bytes.len();
+    bytes[n / 2] ^= 0x55;
+    std::fs::write(&ck, &bytes).unwrap();
+    let st = tilth().args(["run", "--resume", ck.to_str().unwrap(), "--quiet"]).output().unwrap();
+    assert!(!st.status.success());
+    assert!(
+        String::from_utf8_lossy(&st.stderr).contains("damaged"),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+}
