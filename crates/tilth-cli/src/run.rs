@@ -162,7 +162,7 @@ pub fn check(path: &Path) -> Result<()> {
     let mut world = tilth_scene::build_world(&sc).map_err(scene_error)?;
     world.prepare()?;
     println!(
-        "{}: ok — {} spheres, {} walls ({} tools), {} materials, {} stages; timestep {:.3e} s, planned {:.4} s simulated",
+        "{}: ok — {} spheres, {} walls ({} tool(s)), {} materials, {} stages; timestep {:.3e} s, planned {:.4} s simulated",
         path.display(),
         world.spheres.len(),
         world.walls.len(),
@@ -251,7 +251,7 @@ pub fn run(
             dir.display()
         ))?;
         log.line(&format!(
-            "{} spheres, {} walls, {} tools, {} threads, seed {}; timestep {:.4e} s ({}; critical √(m/k) estimate {:.4e} s)",
+            "{} spheres, {} walls, {} tool(s), {} threads, seed {}; timestep {:.4e} s ({}; critical √(m/k) estimate {:.4e} s)",
             world.spheres.len(),
             world.walls.len(),
             sc.tools.len(),

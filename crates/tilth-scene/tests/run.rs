@@ -179,12 +179,12 @@ fn stage_index_out_of_range() {
     assert_eq!(e, "x.toml:1: stage: there is no stage 3: the scenario has 1 stage(s)");
 }
 
-/// The shipped quickstart loads, builds and runs a few hundred steps of every stage.
+/// The shipped blade scenario loads, builds and runs a few hundred steps of every stage.
 #[test]
-fn quickstart_runs_a_few_hundred_steps_per_stage() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/quickstart.toml");
+fn blade_block_runs_a_few_hundred_steps_per_stage() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/blade_block.toml");
     let mut s = tilth_scene::load(std::path::Path::new(path)).unwrap();
-    assert_eq!(s.simulation.name, "quickstart");
+    assert_eq!(s.simulation.name, "blade_block");
     assert_eq!(s.stages.len(), 3);
     assert_eq!(sample_interval(&s), 1e-3);
     for st in &mut s.stages {
@@ -205,4 +205,26 @@ fn quickstart_runs_a_few_hundred_steps_per_stage() {
     assert_eq!(plate.velocity, glam::DVec3::new(1.0, 0.0, 0.0));
     let tilth_engine::WallShape::Rect { center, .. } = plate.shape else { panic!() };
     assert!(center.x > -0.01 + 300.0 * 1e-5, "the plate moved: {center:?}");
+}
+
+/// The shipped quickstart (disc through a coarse bonded bin) loads, builds, and its disc
+/// rests while the soil settles and rolls forward in the cut stage.
+#[test]
+fn quickstart_disc_rests_then_rolls() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/quickstart.toml");
+    let mut s = tilth_scene::load(std::path::Path::new(path)).unwrap();
+    assert_eq!(s.simulation.name, "quickstart");
+    assert_eq!(s.tools.len(), 1);
+    for st in &mut s.stages {
+        st.end = StageEnd::Steps(100);
+        st.until_ratio_average = None;
+    }
+    let mut w = build_world(&s).unwrap();
+    let disc = s.tools[0].wall_index;
+    run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    assert_eq!(w.walls[disc].velocity, glam::DVec3::ZERO);
+    run_stage(&mut w, &s, 1, &mut |_, _| {}).unwrap();
+    run_stage(&mut w, &s, 2, &mut |_, _| {}).unwrap();
+    assert!((w.walls[disc].velocity.x - 8.0 / 3.6).abs() < 1e-12);
+    assert!((w.walls[disc].spin.length() - 8.0 / 3.6 / 0.254).abs() < 1e-9);
 }
