@@ -43,23 +43,31 @@ fn busy_world() -> World {
     w
 }
 
+/// Settles the busy world, bonds it and sets a plate moving through it.
+fn bond_and_push(w: &mut World) {
+    w.run_steps(1500).unwrap();
+    w.install_bonds(f64::NEG_INFINITY, 1e-4, true).unwrap();
+    let mut wall = plate(w);
+    wall.velocity = DVec3::new(2.0, 0.0, 0.0);
+    w.add_wall(wall).unwrap();
+}
+
+fn plate(w: &World) -> Wall {
+    let shape = WallShape::Rect {
+        center: DVec3::new(0.01, 0.06, 0.03),
+        u: DVec3::Y,
+        v: DVec3::Z,
+        half_u: 0.03,
+        half_v: 0.03,
+    };
+    Wall::new("plate", shape, w.materials.id("wall").unwrap())
+}
+
 fn run_busy(threads: usize) -> (u64, usize, u64) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let mut w = busy_world();
-        w.run_steps(1500).unwrap();
-        w.install_bonds(f64::NEG_INFINITY, 1e-4, true).unwrap();
-        let plate = WallShape::Rect {
-            center: DVec3::new(0.01, 0.06, 0.03),
-            u: DVec3::Y,
-            v: DVec3::Z,
-            half_u: 0.03,
-            half_v: 0.03,
-        };
-        let wm = w.materials.id("wall").unwrap();
-        let mut wall = Wall::new("plate", plate, wm);
-        wall.velocity = DVec3::new(2.0, 0.0, 0.0);
-        w.add_wall(wall).unwrap();
+        bond_and_push(&mut w);
         w.run_steps(1000).unwrap();
         (w.state_hash(), w.bond_breaks.len(), w.rebuilds())
     })
@@ -154,30 +162,15 @@ fn mixed_sizes_list_only_near_pairs() {
 /// uninterrupted run), including bonds, breakage, walls and the rebuild schedule.
 #[test]
 fn restored_state_continues_bit_identically() {
-    let setup = |w: &mut World| {
-        w.run_steps(1500).unwrap();
-        w.install_bonds(f64::NEG_INFINITY, 1e-4, true).unwrap();
-        let plate = WallShape::Rect {
-            center: DVec3::new(0.01, 0.06, 0.03),
-            u: DVec3::Y,
-            v: DVec3::Z,
-            half_u: 0.03,
-            half_v: 0.03,
-        };
-        let mut wall = Wall::new("plate", plate, w.materials.id("wall").unwrap());
-        wall.velocity = DVec3::new(2.0, 0.0, 0.0);
-        w.add_wall(wall).unwrap();
-        w.run_steps(300).unwrap();
-    };
     let mut a = busy_world();
-    setup(&mut a);
+    bond_and_push(&mut a);
+    a.run_steps(300).unwrap();
     let saved = a.save_state();
     a.run_steps(700).unwrap();
 
     // a fresh world with the same definition (materials, walls), then the saved state
     let mut b = busy_world();
-    let plate = WallShape::Rect { center: DVec3::ZERO, u: DVec3::Y, v: DVec3::Z, half_u: 0.03, half_v: 0.03 };
-    b.add_wall(Wall::new("plate", plate.clone(), b.materials.id("wall").unwrap())).unwrap();
+    b.add_wall(plate(&b)).unwrap();
     b.restore_state(&saved).unwrap();
     b.run_steps(700).unwrap();
     assert!(a.bond_breaks.len() > 0);
@@ -186,7 +179,7 @@ fn restored_state_continues_bit_identically() {
 
     // damaged or foreign states are refused, and the world is left as it was
     let mut c = busy_world();
-    c.add_wall(Wall::new("plate", plate, c.materials.id("wall").unwrap())).unwrap();
+    c.add_wall(plate(&c)).unwrap();
     let before = c.state_hash();
     assert!(c.restore_state(&saved[..saved.len() / 2]).is_err());
     let mut wrong = saved.clone();
