@@ -421,6 +421,22 @@ pub fn run(
                 String::new()
             },
         ))?;
+        if let Some(rho) = report.particle_density {
+            log.line(&format!("stage '{}': particle density set to {rho:.2} kg/m³ (Eq. 6.2)", report.name))?;
+        }
+        if let Some(b) = &report.bin {
+            log.line(&format!(
+                "stage '{}': bin: {} spheres, V_d {:.5} m³, packing fraction {:.4}, bulk density {:.1} kg/m³, \
+                 coordination {:.3}, bonds per particle {:.3}",
+                report.name,
+                b.spheres,
+                b.domain_volume,
+                b.packing_fraction,
+                b.bulk_density,
+                b.coordination,
+                b.bonds_per_particle
+            ))?;
+        }
         reports.push(report);
         // a stage boundary is a clean restart point: the next stage begins fresh
         if k + 1 < n_stages {

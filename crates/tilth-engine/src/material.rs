@@ -238,6 +238,19 @@ impl MaterialTable {
         self.materials.is_empty()
     }
 
+    /// Changes a material's particle density. Spheres already made keep their mass; use
+    /// `World::set_density` to re-derive it.
+    pub fn set_density(&mut self, id: MaterialId, density: f64) -> Result<(), EngineError> {
+        if !(density > 0.0 && density.is_finite()) {
+            return Err(EngineError::Invalid(format!(
+                "material '{}': density {density} kg/m³ must be positive and finite",
+                self.materials[id as usize].name
+            )));
+        }
+        self.materials[id as usize].density = density;
+        Ok(())
+    }
+
     /// Index of the pair's model, if one was given.
     #[inline]
     pub fn model_index(&self, a: MaterialId, b: MaterialId) -> Option<u16> {

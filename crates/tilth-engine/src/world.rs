@@ -171,6 +171,42 @@ impl World {
         Ok(())
     }
 
+    /// Changes a material's particle density and re-derives the mass and inertia of its
+    /// spheres (e.g. Eq. 6.2: a particle density from a target bulk density).
+    pub fn set_density(&mut self, material: MaterialId, density: f64) -> Result<(), EngineError> {
+        if material as usize >= self.materials.len() {
+            return Err(EngineError::Invalid(format!("unknown material index {material}")));
+        }
+        self.materials.set_density(material, density)?;
+        self.spheres.set_density(material, density);
+        self.prepared = false;
+        Ok(())
+    }
+
+    /// Gives the sphere in `slot` another material: mass and inertia follow from that
+    /// material's density; the pair models are re-chosen at the next `prepare` (bonds
+    /// already installed keep their model).
+    pub fn set_sphere_material(&mut self, slot: usize, material: MaterialId) -> Result<(), EngineError> {
+        if material as usize >= self.materials.len() {
+            return Err(EngineError::Invalid(format!("unknown material index {material}")));
+        }
+        if slot >= self.spheres.len() {
+            return Err(EngineError::Invalid(format!(
+                "no sphere slot {slot}: the world has {} spheres",
+                self.spheres.len()
+            )));
+        }
+        let density = self.materials.get(material).density;
+        let s = &mut self.spheres;
+        let r = s.radius[slot];
+        let m = density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        s.material[slot] = material;
+        s.mass[slot] = m;
+        s.inertia[slot] = 0.4 * m * r * r;
+        self.prepared = false;
+        Ok(())
+    }
+
     /// Sets a wall's prescribed translation velocity.
     pub fn set_wall_velocity(&mut self, wall: usize, velocity: DVec3) {
         self.walls[wall].velocity = velocity;

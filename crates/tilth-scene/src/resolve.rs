@@ -132,7 +132,11 @@ impl Ctx<'_> {
         let mut tools = self.tools(&raw.tool, &names, &walls, &spheres)?;
         self.tools_have_models(&raw.spheres, &raw.tool, &contacts)?;
         let has_bond_model = contacts.iter().any(|c| c.bond.is_some());
-        let stages = self.stages(&raw.stage, &names, &walls, &tools, has_bond_model)?;
+        let stages = self.stages(&raw.stage, &names, &materials, &walls, &tools, has_bond_model)?;
+        let bin = stages
+            .iter()
+            .find_map(|st| st.bulk_density.as_ref().map(|b| b.area.clone()))
+            .unwrap_or_else(|| default_bin_area(&walls));
         self.tool_stages(&raw.tool, &mut tools, &stages)?;
         let output = match raw.output {
             None => {
@@ -170,6 +174,7 @@ impl Ctx<'_> {
             tools,
             spheres,
             stages,
+            bin,
             output,
         };
         if s.output.interval.is_none() && !(s.planned_duration() > 0.0) {
@@ -782,6 +787,7 @@ impl Ctx<'_> {
         &self,
         raw: &[RawStage],
         names: &[&str],
+        materials: &[MaterialDef],
         walls: &[WallDef],
         tools: &[ToolDef],
         has_bond_model: bool,
@@ -798,6 +804,7 @@ impl Ctx<'_> {
             walls.iter().flat_map(|w| std::iter::once(w.name.clone()).chain(w.engine_names())).collect();
         let mut out: Vec<Stage> = Vec::new();
         let mut seen = HashSet::new();
+        let mut last_trim: Option<f64> = None;
         for (i, st) in raw.iter().enumerate() {
             let key = |k: &str| format!("stage[{i}].{k}");
             let name = match &st.name {
@@ -965,11 +972,18 @@ impl Ctx<'_> {
                     line: self.line(&d.damp.span()),
                 });
             }
+            if let Some(h) = st.delete_above {
+                last_trim = Some(h.si);
+            }
+            let layers = self.layers(i, st, names, materials)?;
+            let bulk_density = self.bulk_density(i, st, names, materials, walls, last_trim)?;
             out.push(Stage {
                 name,
                 end,
                 until_ratio_average: st.until_ratio_average.as_ref().map(|u| u.get_ref().value),
                 delete_above: st.delete_above.map(|q| q.si),
+                layers,
+                bulk_density,
                 install_bonds,
                 reset_linear_force,
                 wall_velocity,
@@ -978,5 +992,174 @@ impl Ctx<'_> {
             });
         }
         Ok(out)
+    }
+}
+
+/// The bin for V_d when no `bulk_density` names one: the only `box` wall, else the spheres.
+fn default_bin_area(walls: &[WallDef]) -> BinAreaDef {
+    let boxes: Vec<&WallDef> = walls.iter().filter(|w| matches!(w.shape, WallShapeDef::Box { .. })).collect();
+    match boxes.as_slice() {
+        [w] => match &w.shape {
+            WallShapeDef::Box { min, max, .. } => {
+                BinAreaDef::Box { wall: w.name.clone(), min: *min, max: *max }
+            }
+            _ => BinAreaDef::Spheres,
+        },
+        _ => BinAreaDef::Spheres,
+    }
+}
+
+impl Ctx<'_> {
+    fn material_with_density(
+        &self,
+        name: &Spanned<String>,
+        key: String,
+        names: &[&str],
+        materials: &[MaterialDef],
+    ) -> R<String> {
+        let Some(m) = materials.iter().find(|m| &m.name == name.get_ref()) else {
+            return Err(self.unknown_material(name, key, names));
+        };
+        if m.density.is_none() {
+            return Err(self.at(
+                name.span(),
+                key,
+                format!(
+                    "material '{}' (line {}) has no density; spheres need one: add density = \"2650 kg/m3\" (or similar) to it",
+                    m.name, m.line
+                ),
+            ));
+        }
+        Ok(m.name.clone())
+    }
+
+    fn layers(&self, i: usize, st: &RawStage, names: &[&str], materials: &[MaterialDef]) -> R<Vec<LayerDef>> {
+        let Some(raw) = &st.layers else { return Ok(Vec::new()) };
+        if raw.get_ref().is_empty() {
+            return Err(self.near(
+                raw.span(),
+                format!("stage[{i}].layers"),
+                "give at least one layer: [{ material = \"topsoil\", above = \"100 mm\" }, …]",
+            ));
+        }
+        let mut out: Vec<LayerDef> = Vec::new();
+        for (k, l) in raw.get_ref().iter().enumerate() {
+            let material = self.material_with_density(
+                &l.material,
+                format!("stage[{i}].layers[{k}].material"),
+                names,
+                materials,
+            )?;
+            let above = l.above.get_ref().si;
+            if let Some(prev) = out.last() {
+                if !(above < prev.above) {
+                    return Err(self.at(
+                        l.above.span(),
+                        format!("stage[{i}].layers[{k}].above"),
+                        format!(
+                            "layer heights must be strictly descending (highest first): {} m follows {} m",
+                            above, prev.above
+                        ),
+                    ));
+                }
+            }
+            out.push(LayerDef { material, above });
+        }
+        Ok(out)
+    }
+
+    fn bulk_density(
+        &self,
+        i: usize,
+        st: &RawStage,
+        names: &[&str],
+        materials: &[MaterialDef],
+        walls: &[WallDef],
+        last_trim: Option<f64>,
+    ) -> R<Option<BulkDensityDef>> {
+        let Some(raw) = &st.bulk_density else { return Ok(None) };
+        let key = |k: &str| format!("stage[{i}].bulk_density.{k}");
+        let b = raw.get_ref();
+        let mats: Vec<String> = match (&b.material, &b.materials) {
+            (Some(m), None) => vec![self.material_with_density(m, key("material"), names, materials)?],
+            (None, Some(ms)) => {
+                if ms.get_ref().is_empty() {
+                    return Err(self.at(ms.span(), key("materials"), "give at least one material"));
+                }
+                let mut v: Vec<String> = Vec::new();
+                for (k, m) in ms.get_ref().iter().enumerate() {
+                    let name = self.material_with_density(m, format!("stage[{i}].bulk_density.materials[{k}]"), names, materials)?;
+                    if v.contains(&name) {
+                        return Err(self.at(m.span(), format!("stage[{i}].bulk_density.materials[{k}]"), format!("material '{name}' is listed twice")));
+                    }
+                    v.push(name);
+                }
+                v
+            }
+            (Some(_), Some(ms)) => {
+                return Err(self.at(ms.span(), key("materials"), "give either material or materials, not both"))
+            }
+            (None, None) => {
+                return Err(self.near(
+                    raw.span(),
+                    format!("stage[{i}].bulk_density"),
+                    "name the soil: { material = \"soil\", target = \"1458 kg/m3\" } (or materials = [\"topsoil\", \"subsoil\"])",
+                ))
+            }
+        };
+        let area = match &b.wall {
+            None => default_bin_area(walls),
+            Some(w) => match walls.iter().find(|x| &x.name == w.get_ref()) {
+                Some(WallDef { name, shape: WallShapeDef::Box { min, max, .. }, .. }) => {
+                    BinAreaDef::Box { wall: name.clone(), min: *min, max: *max }
+                }
+                Some(x) => {
+                    return Err(self.at(
+                        w.span(),
+                        key("wall"),
+                        format!(
+                            "wall '{}' (line {}) is not a box; V_d needs a box's plan area and floor",
+                            x.name, x.line
+                        ),
+                    ))
+                }
+                None => {
+                    let boxes: Vec<&str> = walls
+                        .iter()
+                        .filter(|x| matches!(x.shape, WallShapeDef::Box { .. }))
+                        .map(|x| x.name.as_str())
+                        .collect();
+                    return Err(self.at(
+                        w.span(),
+                        key("wall"),
+                        format!(
+                            "no box wall named '{}'; box walls: {}",
+                            w.get_ref(),
+                            if boxes.is_empty() { "none".to_string() } else { boxes.join(", ") }
+                        ),
+                    ));
+                }
+            },
+        };
+        let Some(height) = last_trim else {
+            return Err(self.near(
+                raw.span(),
+                format!("stage[{i}].bulk_density"),
+                "V_d needs the trim height: give delete_above in this stage or an earlier one",
+            ));
+        };
+        if let BinAreaDef::Box { wall, min, .. } = &area {
+            if !(height > min[2]) {
+                return Err(self.near(
+                    raw.span(),
+                    format!("stage[{i}].bulk_density"),
+                    format!(
+                        "the trim height {height} m is not above the floor of box '{wall}' ({} m)",
+                        min[2]
+                    ),
+                ));
+            }
+        }
+        Ok(Some(BulkDensityDef { materials: mats, target: b.target.get_ref().si, area, height }))
     }
 }

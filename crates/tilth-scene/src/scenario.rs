@@ -19,6 +19,9 @@ pub struct Scenario {
     pub tools: Vec<ToolDef>,
     pub spheres: Vec<SphereGen>,
     pub stages: Vec<Stage>,
+    /// Plan area and floor of the soil domain V_d (bulk density, bin report): the box of
+    /// the first `bulk_density`, else the only box wall, else the spheres' extent.
+    pub bin: BinAreaDef,
     pub output: Output,
 }
 
@@ -406,12 +409,45 @@ pub struct DampChange {
     pub line: usize,
 }
 
+/// One depth layer: spheres whose centre is above `above` [m] (and below the layers
+/// listed before it) take `material`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LayerDef {
+    pub material: String,
+    pub above: f64,
+}
+
+/// The bin's plan area and floor for the soil-domain volume V_d.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "from", rename_all = "snake_case")]
+pub enum BinAreaDef {
+    /// The inside of a `box` wall: x–y extent and floor from `min`/`max`.
+    Box { wall: String, min: [f64; 3], max: [f64; 3] },
+    /// The spheres' own x–y extent (centres ± radius) and lowest point.
+    Spheres,
+}
+
+/// Eq. 6.2: set the particle density of `materials` so that their spheres' mass over the
+/// soil domain V_d is `target`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BulkDensityDef {
+    pub materials: Vec<String>,
+    /// Target dry bulk density [kg/m³].
+    pub target: f64,
+    pub area: BinAreaDef,
+    /// The trim height (top of V_d) [m]: this stage's or the latest earlier `delete_above`.
+    pub height: f64,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Stage {
     pub name: String,
     pub end: StageEnd,
     pub until_ratio_average: Option<f64>,
     pub delete_above: Option<f64>,
+    /// Depth layers, highest first (empty: none).
+    pub layers: Vec<LayerDef>,
+    pub bulk_density: Option<BulkDensityDef>,
     pub install_bonds: Option<BondInstall>,
     pub reset_linear_force: bool,
     pub wall_velocity: Vec<WallVelocity>,

@@ -355,10 +355,30 @@ pub struct RawStage {
     pub steps: Option<Spanned<u64>>,
     pub until_ratio_average: Option<Spanned<PositiveNum>>,
     pub delete_above: Option<LengthQ>,
+    pub layers: Option<Spanned<Vec<RawLayer>>>,
+    pub bulk_density: Option<Spanned<RawBulkDensity>>,
     pub install_bonds: Option<Spanned<RawInstallBonds>>,
     pub reset_linear_force: Option<Spanned<bool>>,
     pub wall_velocity: Option<Vec<RawWallVelocity>>,
     pub damp: Option<Vec<RawDamp>>,
+}
+
+/// `{ material = "topsoil", above = "100 mm" }`: one depth layer.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLayer {
+    pub material: Spanned<String>,
+    pub above: Spanned<LengthQ>,
+}
+
+/// `{ material = "soil", target = "1458 kg/m3" }` (Eq. 6.2).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBulkDensity {
+    pub material: Option<Spanned<String>>,
+    pub materials: Option<Spanned<Vec<Spanned<String>>>>,
+    pub target: Spanned<PositiveDensity>,
+    pub wall: Option<Spanned<String>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -1,7 +1,7 @@
 //! Running the stages of a scenario on a world.
 
 use crate::error::SceneError;
-use crate::scenario::{Scenario, StageEnd};
+use crate::scenario::{BinAreaDef, Scenario, StageEnd};
 use serde::Serialize;
 use tilth_engine::{DVec3, World};
 
@@ -42,6 +42,77 @@ pub struct StageReport {
     pub spheres_deleted: usize,
     /// Stopped early by the caller (Ctrl-C); a checkpoint lets it continue.
     pub interrupted: bool,
+    /// Particle density set by `bulk_density` (Eq. 6.2) [kg/m³].
+    pub particle_density: Option<f64>,
+    /// The bin at the end of a stage that trimmed, layered, set the bulk density or bonded.
+    pub bin: Option<BinReport>,
+}
+
+/// The state of the soil bin (studies.md §1.4): counts and fractions over the soil domain
+/// V_d = plan area × (trim height − floor).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BinReport {
+    pub spheres: usize,
+    /// V_d [m³].
+    pub domain_volume: f64,
+    /// Σ sphere volume / V_d.
+    pub packing_fraction: f64,
+    /// Σ sphere mass / V_d [kg/m³].
+    pub bulk_density: f64,
+    /// Mean coordination number: 2 × active sphere–sphere contacts / N.
+    pub coordination: f64,
+    /// 2 × intact bonds / N.
+    pub bonds_per_particle: f64,
+}
+
+/// The soil-domain volume V_d [m³]: the plan area and floor of `area` (a box's inside, or
+/// the spheres' x–y extent, centres ± radius, and their lowest point) up to `top` (the trim
+/// height; `None`: the highest sphere top). `None` without spheres or with V_d ≤ 0.
+pub fn domain_volume(world: &World, area: &BinAreaDef, top: Option<f64>) -> Option<f64> {
+    let s = &world.spheres;
+    if s.is_empty() {
+        return None;
+    }
+    let (plan, floor) = match area {
+        BinAreaDef::Box { min, max, .. } => ((max[0] - min[0]) * (max[1] - min[1]), min[2]),
+        BinAreaDef::Spheres => {
+            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for k in 0..s.len() {
+                lo = lo.min(s.position[k] - DVec3::splat(s.radius[k]));
+                hi = hi.max(s.position[k] + DVec3::splat(s.radius[k]));
+            }
+            ((hi.x - lo.x) * (hi.y - lo.y), lo.z)
+        }
+    };
+    let top = top.unwrap_or_else(|| {
+        (0..s.len()).map(|k| s.position[k].z + s.radius[k]).fold(f64::NEG_INFINITY, f64::max)
+    });
+    let v = plan * (top - floor);
+    (v > 0.0 && v.is_finite()).then_some(v)
+}
+
+/// The bin report of `world` over V_d (see `domain_volume`). Coordination counts the
+/// sphere–sphere contacts active in the last step.
+pub fn bin_report(world: &World, area: &BinAreaDef, top: Option<f64>) -> Option<BinReport> {
+    let v = domain_volume(world, area, top)?;
+    let s = &world.spheres;
+    let n = s.len();
+    let solid: f64 = s.radius.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)).sum();
+    let mass: f64 = s.mass.iter().sum();
+    let (active, _) = world.active_contacts();
+    Some(BinReport {
+        spheres: n,
+        domain_volume: v,
+        packing_fraction: solid / v,
+        bulk_density: mass / v,
+        coordination: 2.0 * active as f64 / n as f64,
+        bonds_per_particle: 2.0 * world.bonds.intact() as f64 / n as f64,
+    })
+}
+
+/// The trim height in force at stage `index`: its own or the latest earlier `delete_above`.
+fn trim_height(s: &Scenario, index: usize) -> Option<f64> {
+    s.stages[..=index].iter().rev().find_map(|st| st.delete_above)
 }
 
 /// Sampling interval of the time series [s]: `[output] interval`, or 1/200 of the run's
@@ -121,9 +192,9 @@ pub fn run_stage_with(
     let context = format!("{}: stage '{}' ({} of {})", s.source_path, st.name, index + 1, s.stages.len());
     let engine = |source| SceneError::Engine { context: context.clone(), source };
 
-    let (spheres_deleted, bonds_installed) = match resume {
+    let (spheres_deleted, bonds_installed, particle_density) = match resume {
         None => stage_actions(world, s, index, &engine)?,
-        Some(_) => (0, 0),
+        Some(_) => (0, 0, None),
     };
 
     let (t0, steps0) = match resume {
@@ -187,6 +258,15 @@ pub fn run_stage_with(
         }
     }
     control(&snapshot(world, ratio_average), world);
+    let bin = if st.delete_above.is_some()
+        || st.install_bonds.is_some()
+        || !st.layers.is_empty()
+        || st.bulk_density.is_some()
+    {
+        bin_report(world, &s.bin, trim_height(s, index))
+    } else {
+        None
+    };
     Ok(StageReport {
         name: st.name.clone(),
         steps: world.steps - steps0,
@@ -196,21 +276,80 @@ pub fn run_stage_with(
         bonds_installed,
         spheres_deleted,
         interrupted,
+        particle_density,
+        bin,
     })
 }
 
-/// The start-of-stage actions (trim, bonds, wall and tool velocities, damping), then a
-/// fresh `prepare`. Returns (spheres deleted, bonds installed).
+/// The start-of-stage actions (trim, layers, bulk density, bonds, wall and tool
+/// velocities, damping), then a fresh `prepare`. Returns (spheres deleted, bonds
+/// installed, particle density set).
 fn stage_actions(
     world: &mut World,
     s: &Scenario,
     index: usize,
     engine: &dyn Fn(tilth_engine::EngineError) -> SceneError,
-) -> Result<(usize, usize), SceneError> {
+) -> Result<(usize, usize, Option<f64>), SceneError> {
     let st = &s.stages[index];
     let spheres_deleted = match st.delete_above {
         Some(h) => world.retain_spheres(|p, _, _| p.z <= h),
         None => 0,
+    };
+    if !st.layers.is_empty() {
+        let mut ids = Vec::with_capacity(st.layers.len());
+        for l in &st.layers {
+            let id = world.materials.id(&l.material).ok_or_else(|| {
+                s.error_at(
+                    st.line,
+                    format!("stage[{index}].layers"),
+                    format!("no material named '{}'", l.material),
+                )
+            })?;
+            ids.push((l.above, id));
+        }
+        for k in 0..world.spheres.len() {
+            let z = world.spheres.position[k].z;
+            if let Some(&(_, id)) = ids.iter().find(|(above, _)| z > *above) {
+                if world.spheres.material[k] != id {
+                    world.set_sphere_material(k, id).map_err(engine)?;
+                }
+            }
+        }
+    }
+    let particle_density = match &st.bulk_density {
+        None => None,
+        Some(b) => {
+            let key = format!("stage[{index}].bulk_density");
+            let mut ids = Vec::new();
+            for m in &b.materials {
+                ids.push(
+                    world.materials.id(m).ok_or_else(|| {
+                        s.error_at(st.line, key.clone(), format!("no material named '{m}'"))
+                    })?,
+                );
+            }
+            let v_d = domain_volume(world, &b.area, Some(b.height)).ok_or_else(|| {
+                s.error_at(st.line, key.clone(), "the soil domain is empty (no spheres, or V_d ≤ 0)")
+            })?;
+            let sp = &world.spheres;
+            let solid: f64 = (0..sp.len())
+                .filter(|&k| ids.contains(&sp.material[k]))
+                .map(|k| 4.0 / 3.0 * std::f64::consts::PI * sp.radius[k].powi(3))
+                .sum();
+            if !(solid > 0.0) {
+                return Err(s.error_at(
+                    st.line,
+                    key,
+                    format!("no spheres of {} are left to carry the bulk density", b.materials.join(", ")),
+                ));
+            }
+            // Eq. 6.2: ρ_p = ρ_b·V_d / (N_p·V_p)
+            let rho_p = b.target * v_d / solid;
+            for id in ids {
+                world.set_density(id, rho_p).map_err(engine)?;
+            }
+            Some(rho_p)
+        }
     };
     let bonds_installed = match st.install_bonds {
         Some(b) => world
@@ -276,5 +415,5 @@ fn stage_actions(
         ));
     }
 
-    Ok((spheres_deleted, bonds_installed))
+    Ok((spheres_deleted, bonds_installed, particle_density))
 }

@@ -1,0 +1,302 @@
+//! Soil-bin preparation: particle density from a target bulk density (Eq. 6.2), depth
+//! layers, the bin report, lateral zones of two sphere sizes.
+
+use tilth_scene::{build_world, parse, run_stage, BinAreaDef};
+
+const PI: f64 = std::f64::consts::PI;
+
+/// A 100 mm × 100 mm box with `n` 10 mm spheres on a jittered lattice.
+fn settle_bin(stages: &str, spheres: &str) -> String {
+    format!(
+        r#"[simulation]
+seed = 3
+timestep = "1e-4 s"
+
+[[material]]
+name = "soil"
+density = "2650 kg/m3"
+damp = 0.7
+
+[[material]]
+name = "steel"
+
+[[contact]]
+materials = ["soil", "soil"]
+model = "linear"
+kn = "1e4 N/m"
+ks = "1e4 N/m"
+fric = 0.5
+
+[[contact]]
+materials = ["soil", "steel"]
+model = "linear"
+kn = "1e5 N/m"
+ks = "5e4 N/m"
+fric = 0.3
+
+[[wall]]
+name = "bin"
+material = "steel"
+type = "box"
+min = ["0 m", "0 m", "0 m"]
+max = ["0.1 m", "0.1 m", "0.3 m"]
+open_top = true
+
+{spheres}
+
+{stages}
+"#
+    )
+}
+
+const LATTICE: &str = r#"[[spheres]]
+material = "soil"
+radius = "5 mm"
+arrangement = "lattice"
+jitter = 0.5
+min = ["0 m", "0 m", "0 m"]
+max = ["0.1 m", "0.1 m", "0.2 m"]
+count = 300"#;
+
+#[test]
+fn bulk_density_sets_the_particle_density_from_the_trimmed_bin() {
+    let text = settle_bin(
+        "[[stage]]\nname = \"settle\"\nduration = \"0.15 s\"\n\n[[stage]]\nname = \"trim\"\nsteps = 20\n\
+         delete_above = \"25 mm\"\nbulk_density = { material = \"soil\", target = \"1458 kg/m3\" }\n",
+        LATTICE,
+    );
+    let s = parse(&text, "bin.toml").unwrap();
+    assert!(matches!(&s.bin, BinAreaDef::Box { wall, .. } if wall == "bin"));
+    let mut w = build_world(&s).unwrap();
+    let r0 = run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    assert!(r0.bin.is_none(), "a plain settling stage has no bin report");
+    let r = run_stage(&mut w, &s, 1, &mut |_, _| {}).unwrap();
+    assert!(r.spheres_deleted > 0, "the trim removed spheres");
+    let n = w.spheres.len();
+    assert!(n > 100, "{n}");
+    // V_d = 0.1 m × 0.1 m × (0.025 m − 0 m)
+    let v_d = 0.1 * 0.1 * 0.025;
+    let solid = n as f64 * 4.0 / 3.0 * PI * 0.005f64.powi(3);
+    let rho_p = r.particle_density.unwrap();
+    assert!((rho_p - 1458.0 * v_d / solid).abs() < 1e-9 * rho_p, "{rho_p}");
+    assert_eq!(w.materials.get(w.materials.id("soil").unwrap()).density, rho_p);
+    let mass: f64 = w.spheres.mass.iter().sum();
+    let bulk = mass / v_d;
+    assert!((bulk - 1458.0).abs() < 0.01 * 1458.0, "bulk density {bulk}");
+    let b = r.bin.unwrap();
+    assert_eq!(b.spheres, n);
+    assert!((b.bulk_density - bulk).abs() < 1e-9 * bulk);
+    assert!((b.packing_fraction - solid / v_d).abs() < 1e-12);
+    assert!(b.packing_fraction > 0.4 && b.packing_fraction < 0.7, "{}", b.packing_fraction);
+    assert!(b.coordination > 0.5 && b.coordination < 8.0, "{}", b.coordination);
+    eprintln!(
+        "N {n}, rho_p {rho_p:.1}, bulk {bulk:.2}, packing {:.4}, coordination {:.3}",
+        b.packing_fraction, b.coordination
+    );
+}
+
+#[test]
+fn bulk_density_errors() {
+    let e = |stage: &str| match parse(&settle_bin(stage, LATTICE), "bin.toml") {
+        Ok(_) => panic!("accepted: {stage}"),
+        Err(e) => e.to_string(),
+    };
+    let m = e("[[stage]]\nsteps = 1\nbulk_density = { material = \"soil\", target = \"1458 kg/m3\" }\n");
+    assert!(m.starts_with("bin.toml:46: stage[0].bulk_density: V_d needs the trim height"), "{m}");
+    let m = e("[[stage]]\nsteps = 1\ndelete_above = \"4 cm\"\nbulk_density = { material = \"steel\", target = \"1458 kg/m3\" }\n");
+    assert!(m.contains("stage[0].bulk_density.material") && m.contains("has no density"), "{m}");
+    let m = e("[[stage]]\nsteps = 1\ndelete_above = \"4 cm\"\nbulk_density = { material = \"soil\", target = \"1458 kg\" }\n");
+    assert!(m.contains("stage[0].bulk_density.target") && m.contains("density"), "{m}");
+    let m = e("[[stage]]\nsteps = 1\ndelete_above = \"4 cm\"\nbulk_density = { material = \"soil\", target = \"1458 kg/m3\", wall = \"pit\" }\n");
+    assert!(m.contains("no box wall named 'pit'; box walls: bin"), "{m}");
+    let m = e("[[stage]]\nsteps = 1\nlayers = [{ material = \"soil\", above = \"10 mm\" }, { material = \"soil\", above = \"20 mm\" }]\n");
+    assert!(m.contains("stage[0].layers[1].above") && m.contains("strictly descending"), "{m}");
+    let m = e("[[stage]]\nsteps = 1\nlayers = [{ material = \"clay\", above = \"10 mm\" }]\n");
+    assert!(m.contains("stage[0].layers[0].material") && m.contains("no material named 'clay'"), "{m}");
+}
+
+/// A simple-cubic lattice of 4 × 4 × 4 touching 10 mm spheres in a 40 mm box, no gravity,
+/// contacts active from a 0.01 mm reference gap; two soil materials bonded with their own
+/// models and a cross-layer model.
+fn cubic(stage: &str) -> String {
+    let pb = |ten: &str| {
+        format!(
+            "model = \"linearpbond\"\nkn = \"1e4 N/m\"\nks = \"1e4 N/m\"\nrgap = \"0.01 mm\"\n\
+             pb_kn = \"1e8 Pa/m\"\npb_ks = \"1e8 Pa/m\"\npb_ten = \"{ten}\"\npb_coh = \"1e5 Pa\""
+        )
+    };
+    format!(
+        r#"[simulation]
+timestep = "1e-5 s"
+gravity = "0 m/s2"
+
+[[material]]
+name = "topsoil"
+density = "1800 kg/m3"
+
+[[material]]
+name = "subsoil"
+density = "2650 kg/m3"
+
+[[material]]
+name = "steel"
+
+[[contact]]
+materials = ["topsoil", "topsoil"]
+{}
+
+[[contact]]
+materials = ["subsoil", "subsoil"]
+{}
+
+[[contact]]
+materials = ["topsoil", "subsoil"]
+{}
+
+[[contact]]
+materials = ["topsoil", "steel"]
+model = "linear"
+kn = "1e5 N/m"
+ks = "1e5 N/m"
+
+[[contact]]
+materials = ["subsoil", "steel"]
+model = "linear"
+kn = "1e5 N/m"
+ks = "1e5 N/m"
+
+[[wall]]
+name = "bin"
+material = "steel"
+type = "box"
+min = ["0 m", "0 m", "0 m"]
+max = ["0.04 m", "0.04 m", "0.1 m"]
+open_top = true
+
+[[spheres]]
+material = "subsoil"
+radius = "5 mm"
+arrangement = "lattice"
+spacing = "10 mm"
+min = ["0 m", "0 m", "0 m"]
+max = ["0.04 m", "0.04 m", "0.04 m"]
+count = 64
+
+[[stage]]
+steps = 1
+{stage}
+"#,
+        pb("1e5 Pa"),
+        pb("2e5 Pa"),
+        pb("3e5 Pa")
+    )
+}
+
+#[test]
+fn layers_by_height_and_cross_layer_bonds() {
+    let text = cubic(
+        "delete_above = \"40 mm\"\nlayers = [{ material = \"topsoil\", above = \"22 mm\" }, { material = \"subsoil\", above = \"0 mm\" }]\n\
+         install_bonds = { gap = \"0.5 mm\" }",
+    );
+    let s = parse(&text, "cubic.toml").unwrap();
+    let mut w = build_world(&s).unwrap();
+    assert_eq!(w.spheres.len(), 64);
+    let r = run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    let (top, sub) = (w.materials.id("topsoil").unwrap(), w.materials.id("subsoil").unwrap());
+    for k in 0..w.spheres.len() {
+        let z = w.spheres.position[k].z;
+        let want = if z > 0.022 { top } else { sub };
+        assert_eq!(w.spheres.material[k], want, "sphere at z = {z}");
+        let m = w.materials.get(want).density * 4.0 / 3.0 * PI * 0.005f64.powi(3);
+        assert!((w.spheres.mass[k] - m).abs() < 1e-12 * m);
+    }
+    assert_eq!(w.spheres.material.iter().filter(|&&m| m == top).count(), 32);
+    // 3 × 16 × 3 = 144 lattice edges, 16 of them across the layer boundary
+    assert_eq!(r.bonds_installed, 144);
+    let cross = w.materials.model_index(top, sub).unwrap();
+    let mut n_cross = 0;
+    for b in 0..w.bonds.len() {
+        let (i, j) = (w.bonds.end1[b] as usize, w.bonds.end2[b] as usize);
+        let (mi, mj) = (w.spheres.material[i], w.spheres.material[j]);
+        assert_eq!(w.bonds.model[b], w.materials.model_index(mi, mj).unwrap());
+        if mi != mj {
+            assert_eq!(w.bonds.model[b], cross);
+            assert_eq!(w.materials.model(cross).bond.as_ref().unwrap().pb_ten, 3e5);
+            n_cross += 1;
+        }
+    }
+    assert_eq!(n_cross, 16);
+}
+
+#[test]
+fn bin_report_of_a_simple_cubic_lattice() {
+    let text = cubic("delete_above = \"40 mm\"\ninstall_bonds = { gap = \"0.5 mm\" }");
+    let s = parse(&text, "cubic.toml").unwrap();
+    let mut w = build_world(&s).unwrap();
+    let r = run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    let b = r.bin.unwrap();
+    assert_eq!(b.spheres, 64);
+    assert!((b.domain_volume - 0.04f64.powi(3)).abs() < 1e-15);
+    assert!((b.packing_fraction - PI / 6.0).abs() < 1e-9, "{}", b.packing_fraction);
+    let rho = 2650.0 * PI / 6.0;
+    assert!((b.bulk_density - rho).abs() < 1e-6 * rho, "{}", b.bulk_density);
+    // 144 contacts over 64 spheres: 2 × 144 / 64 = 4.5 (6 inside, fewer at the faces)
+    assert!((b.coordination - 4.5).abs() < 1e-12, "{}", b.coordination);
+    assert!((b.bonds_per_particle - 4.5).abs() < 1e-12, "{}", b.bonds_per_particle);
+    // the 8 interior spheres have 6 bonds each
+    let mut per = vec![0; w.spheres.len()];
+    for k in 0..w.bonds.len() {
+        per[w.bonds.end1[k] as usize] += 1;
+        per[w.bonds.end2[k] as usize] += 1;
+    }
+    let inside = |v: f64| v > 0.01 && v < 0.03;
+    let interior: Vec<usize> = (0..w.spheres.len())
+        .filter(|&k| {
+            let p = w.spheres.position[k];
+            inside(p.x) && inside(p.y) && inside(p.z)
+        })
+        .collect();
+    assert_eq!(interior.len(), 8);
+    assert!(interior.iter().all(|&k| per[k] == 6));
+}
+
+#[test]
+fn lateral_zones_of_two_sphere_sizes_settle() {
+    // studies.md §4.3 in miniature: a 40 mm strip of 10 mm spheres between two 60 mm strips
+    // of 20 mm spheres
+    let zone = |r: &str, y0: &str, y1: &str, count: u32| {
+        format!(
+            "[[spheres]]\nmaterial = \"soil\"\nradius = \"{r}\"\narrangement = \"lattice\"\njitter = 0.3\n\
+             min = [\"0 m\", \"{y0}\", \"0 m\"]\nmax = [\"0.2 m\", \"{y1}\", \"0.1 m\"]\ncount = {count}\n"
+        )
+    };
+    let spheres = format!(
+        "{}\n{}\n{}",
+        zone("10 mm", "0 m", "0.06 m", 60),
+        zone("5 mm", "0.06 m", "0.1 m", 250),
+        zone("10 mm", "0.1 m", "0.16 m", 60)
+    );
+    let text = settle_bin("[[stage]]\nname = \"settle\"\nduration = \"0.05 s\"\n", &spheres)
+        .replace("max = [\"0.1 m\", \"0.1 m\", \"0.3 m\"]", "max = [\"0.2 m\", \"0.16 m\", \"0.3 m\"]");
+    let s = parse(&text, "zones.toml").unwrap();
+    let mut w = build_world(&s).unwrap();
+    let n = w.spheres.len();
+    let big = w.spheres.radius.iter().filter(|&&r| r > 0.007).count();
+    assert!(big > 20 && n - big > 100, "{big} big of {n}");
+    run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    let sp = &w.spheres;
+    for k in 0..n {
+        let (p, r) = (sp.position[k], sp.radius[k]);
+        assert!(p.is_finite() && sp.velocity[k].length() < 1.0, "sphere {k} at {p:?}");
+        assert!(p.x > -0.1 * r && p.x < 0.2 + 0.1 * r && p.y > -0.1 * r && p.y < 0.16 + 0.1 * r, "{p:?}");
+        assert!(p.z > 0.9 * r && p.z < 0.11, "{p:?}");
+        // the small spheres stay in the centre strip (give or take a diameter)
+        if r < 0.007 {
+            assert!(p.y > 0.05 && p.y < 0.11, "{p:?}");
+        }
+    }
+    // only near pairs are listed: a few per sphere, not all pairs of the two sizes
+    let pairs = w.neighbour_pairs();
+    assert!(pairs < 10 * n, "{pairs} pairs for {n} spheres");
+    eprintln!("zones: {n} spheres ({big} of 20 mm), {pairs} listed pairs");
+}
