@@ -16,7 +16,7 @@ use crate::world::World;
 use glam::{DQuat, DVec3};
 
 /// Version of the state encoding; bump on any change.
-pub const STATE_VERSION: u32 = 1;
+pub const STATE_VERSION: u32 = 2;
 
 #[derive(Default)]
 struct Enc(Vec<u8>);
@@ -118,7 +118,9 @@ impl World {
         e.u8(self.prepared as u8);
         e.len(self.materials.len());
         for m in 0..self.materials.len() {
-            e.f(self.materials.get(m as u16).local_damping);
+            let mat = self.materials.get(m as u16);
+            e.f(mat.local_damping);
+            e.f(mat.density);
         }
         let s = &self.spheres;
         e.len(s.len());
@@ -253,8 +255,10 @@ impl World {
             return Err(mismatch("the material counts"));
         }
         let mut damping = Vec::new();
+        let mut density = Vec::new();
         for _ in 0..self.materials.len() {
             damping.push(d.f()?);
+            density.push(d.f()?);
         }
         let n = d.len(100)?;
         let mut s = crate::body::Spheres::default();
@@ -394,8 +398,13 @@ impl World {
             return Err(corrupt("pair bond index"));
         }
         // all checks passed: commit
-        for (m, a) in damping.iter().enumerate() {
+        for (m, (a, rho)) in damping.iter().zip(&density).enumerate() {
             self.materials.set_local_damping(m as u16, *a)?;
+            // densities may have been set from a bulk density (Eq. 6.2); wall-only
+            // materials carry none
+            if *rho > 0.0 {
+                self.materials.set_density(m as u16, *rho)?;
+            }
         }
         self.damping_of_material = damping;
         self.spheres = s;
