@@ -140,7 +140,7 @@ struct Summary {
     wall_contacts: usize,
     bonds: BondSummary,
     stages: Vec<StageReport>,
-    /// Steady-state tool forces over the middle half of each tool's travel.
+    /// Steady-state tool forces over `[output] steady_window` of each tool's travel.
     tools: Vec<ToolSummary>,
     final_walls: Vec<WallSummary>,
     neighbour_rebuilds: u64,
@@ -450,7 +450,7 @@ pub fn run(
     let mut tools = Vec::new();
     if let Some(f) = forces.as_mut() {
         f.flush()?;
-        tools = f.summary(tilth_measure::DEFAULT_MIDDLE_FRACTION);
+        tools = f.summary(sc.output.steady_window);
         let plots = dir.join("plots");
         fs::create_dir_all(&plots)?;
         match f.plot(&plots) {

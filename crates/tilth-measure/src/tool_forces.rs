@@ -178,15 +178,15 @@ impl ToolForceRecorder {
         self.csv.flush()
     }
 
-    /// Steady-state means and deviations over the middle `fraction` of each tool's travel
-    /// (default ½: from ¼ to ¾ of the distance covered).
-    pub fn summary(&self, fraction: f64) -> Vec<ToolSummary> {
+    /// Steady-state means and deviations over the part `window` = (from, to) of each tool's
+    /// travel, as fractions of the distance covered (default (¼, ¾): the middle half).
+    pub fn summary(&self, window: (f64, f64)) -> Vec<ToolSummary> {
         self.tools
             .iter()
             .zip(&self.series)
             .map(|(t, s)| {
                 let total = s.last().map_or(0.0, |x| x.travel);
-                let (lo, hi) = crate::middle_window(0.0, total, fraction);
+                let (lo, hi) = (window.0 * total, window.1 * total);
                 let x: Vec<f64> = s.iter().map(|x| x.travel).collect();
                 let stat = |f: fn(&ToolSample) -> f64| {
                     let y: Vec<f64> = s.iter().map(f).collect();

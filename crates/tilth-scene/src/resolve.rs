@@ -139,16 +139,34 @@ impl Ctx<'_> {
             .unwrap_or_else(|| default_bin_area(&walls));
         self.tool_stages(&raw.tool, &mut tools, &stages)?;
         let output = match raw.output {
-            None => {
-                Output { interval: None, force_interval: 1e-3, frame_interval: None, checkpoint_every: 600.0 }
-            }
+            None => Output {
+                interval: None,
+                force_interval: 1e-3,
+                frame_interval: None,
+                checkpoint_every: 600.0,
+                steady_window: (0.25, 0.75),
+            },
             Some(o) => Output {
                 interval: o.interval.map(|q| q.si),
                 force_interval: o.force_interval.map_or(1e-3, |q| q.si),
                 frame_interval: o.frame_interval.map(|q| q.si),
                 checkpoint_every: o.checkpoint_every.map_or(600.0, |q| q.si),
+                steady_window: o.steady_window.map_or((0.25, 0.75), |w| (w[0], w[1])),
             },
         };
+        let (a, b) = output.steady_window;
+        if !(0.0 <= a && a < b && b <= 1.0) {
+            let line = self
+                .text
+                .lines()
+                .position(|l| l.trim_start().starts_with("steady_window"))
+                .map_or(1, |n| n + 1);
+            return Err(self.at_line(
+                line,
+                "output.steady_window",
+                format!("[{a}, {b}]: expected two fractions of the travel with 0 ≤ from < to ≤ 1, e.g. [0.25, 0.75]"),
+            ));
+        }
         if output.force_interval > 1.0 / 65.0 {
             let line = self
                 .text

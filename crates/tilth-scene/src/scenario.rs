@@ -467,6 +467,9 @@ pub struct Output {
     /// Wall-clock time between checkpoints [s] (default 10 min; also at each stage end and
     /// on Ctrl-C).
     pub checkpoint_every: f64,
+    /// Part of each tool's travel the steady-state forces are averaged over, as fractions
+    /// (from, to) of the distance covered; default the middle half (0.25, 0.75).
+    pub steady_window: (f64, f64),
 }
 
 impl Scenario {

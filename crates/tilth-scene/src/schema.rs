@@ -410,4 +410,5 @@ pub struct RawOutput {
     pub force_interval: Option<PositiveTime>,
     pub frame_interval: Option<PositiveTime>,
     pub checkpoint_every: Option<PositiveTime>,
+    pub steady_window: Option<[f64; 2]>,
 }

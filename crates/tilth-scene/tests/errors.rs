@@ -244,3 +244,10 @@ fn load_reports_a_missing_file() {
     let e = tilth_scene::load(std::path::Path::new("/no/such/dir/scenario.toml")).unwrap_err();
     assert!(e.to_string().starts_with("cannot read scenario file /no/such/dir/scenario.toml:"), "{e}");
 }
+
+#[test]
+fn steady_window_must_be_ordered_fractions() {
+    let text = "[[material]]\nname = \"m\"\ndensity = \"1000 kg/m3\"\n[[contact]]\nmaterials = [\"m\", \"m\"]\nmodel = \"linear\"\nkn = \"1 N/m\"\nks = \"1 N/m\"\n[[stage]]\nname = \"s\"\nduration = \"1 s\"\n[output]\nsteady_window = [0.8, 0.2]\n";
+    let e = tilth_scene::parse(text, "w.toml").unwrap_err().to_string();
+    assert!(e.contains("w.toml:13") && e.contains("steady_window") && e.contains("0 ≤ from < to ≤ 1"), "{e}");
+}
