@@ -42,6 +42,12 @@ enum Command {
     },
     /// Validate a scenario (and build its world) without running it.
     Check { scenario: PathBuf },
+    /// Soil bins: `tilth bin build SCENARIO` runs the scenario's `bin = true` stages and
+    /// saves the bin under bins/ for every run that needs the same bin.
+    Bin {
+        #[command(subcommand)]
+        action: BinAction,
+    },
     /// Run fixed benchmark workloads; prints one JSON object per workload.
     Bench {
         /// Workload(s) to run (default: all): granular, bonded.
@@ -53,6 +59,18 @@ enum Command {
         /// Print compact JSON lines (default: pretty JSON).
         #[arg(long)]
         json: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum BinAction {
+    /// Build (or rebuild) the scenario's soil bin and save it.
+    Build {
+        scenario: PathBuf,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long)]
+        quiet: bool,
     },
 }
 
@@ -79,6 +97,12 @@ fn main() -> Result<()> {
             pool.install(|| run::run(start, out, n, quiet, stop_at))?;
         }
         Command::Check { scenario } => run::check(&scenario)?,
+        Command::Bin { action: BinAction::Build { scenario, threads, quiet } } => {
+            let pool = thread_pool(threads)?;
+            let n = pool.current_num_threads();
+            let path = pool.install(|| run::build_bin(&scenario, n, quiet))?;
+            println!("{}", path.display());
+        }
         Command::Bench { workloads, threads, json } => {
             let pool = thread_pool(threads)?;
             let names: Vec<String> = if workloads.is_empty() {

@@ -145,6 +145,8 @@ struct Summary {
     final_walls: Vec<WallSummary>,
     neighbour_rebuilds: u64,
     vtk_frames: usize,
+    /// The saved soil bin this run started from (its bin stages were skipped).
+    reused_bin: Option<String>,
     /// Resumed from a checkpoint (wall time and speed then cover the resumed part only).
     resumed: bool,
     /// FNV-1a hash of the final state (positions, velocities, contacts, bonds): equal
@@ -203,6 +205,7 @@ pub fn run(
     stop_at: Option<f64>,
 ) -> Result<PathBuf> {
     let started = Instant::now();
+    let mut reused_bin = None;
     // the scenario, the world, and where to begin
     let (sc, mut world, dir, first_stage, resume, next_history) = match &start {
         Start::Scenario(path) => {
@@ -214,7 +217,15 @@ pub fn run(
             fs::write(dir.join("resolved_scenario.json"), serde_json::to_string_pretty(&sc)?)?;
             let mut world = tilth_scene::build_world(&sc).map_err(scene_error)?;
             world.prepare()?;
-            (sc, world, dir, 0, None, 0.0)
+            let mut first = 0;
+            if let Some(bin) = bin_path(&sc) {
+                if bin.exists() {
+                    restore_bin(&mut world, &sc, &bin)?;
+                    first = sc.bin_stages();
+                    reused_bin = Some(bin.display().to_string());
+                }
+            }
+            (sc, world, dir, first, None, 0.0)
         }
         Start::Resume(ckpt) => {
             let (h, state) = checkpoint::read(ckpt)?;
@@ -243,6 +254,12 @@ pub fn run(
                 .map_or(", from its start".to_string(), |r| format!(", begun at t = {:.6} s", r.start_time))
         ))?;
     } else {
+        if let Some(bin) = &reused_bin {
+            log.line(&format!(
+                "reusing the saved soil bin {bin} ({} bin stage(s) skipped; delete the file to rebuild it)",
+                sc.bin_stages()
+            ))?;
+        }
         let crit = tilth_engine::integrate::critical_timestep(&world);
         log.line(&format!(
             "tilth {} — scenario {} → {}",
@@ -438,6 +455,12 @@ pub fn run(
             ))?;
         }
         reports.push(report);
+        if k + 1 == sc.bin_stages() && reused_bin.is_none() {
+            if let Some(bin) = bin_path(&sc) {
+                save_bin(&world, &sc, &bin, threads)?;
+                log.line(&format!("soil bin saved to {} for reuse", bin.display()))?;
+            }
+        }
         // a stage boundary is a clean restart point: the next stage begins fresh
         if k + 1 < n_stages {
             let next = StageResume { start_time: world.time, start_steps: world.steps };
@@ -512,6 +535,7 @@ pub fn run(
             .collect(),
         neighbour_rebuilds: world.rebuilds(),
         vtk_frames: frames.frames(),
+        reused_bin,
         resumed,
         state_hash: format!("{:016x}", world.state_hash()),
     };
@@ -525,6 +549,81 @@ pub fn run(
         dir.display()
     ))?;
     Ok(dir)
+}
+
+/// Where the soil bin of `sc` is saved: `bins/<hash>.tcp` (relative to the working
+/// directory), or `None` when the scenario has no `bin = true` stages.
+pub fn bin_path(sc: &Scenario) -> Option<PathBuf> {
+    sc.bin_hash().map(|h| PathBuf::from("bins").join(format!("{h}.tcp")))
+}
+
+fn tool_walls(sc: &Scenario) -> Vec<usize> {
+    sc.tools.iter().map(|t| t.wall_index).collect()
+}
+
+/// Saves the world after the bin stages (a checkpoint at the boundary to the first
+/// stage after them).
+pub fn save_bin(w: &World, sc: &Scenario, path: &Path, threads: usize) -> Result<()> {
+    if let Some(d) = path.parent() {
+        fs::create_dir_all(d)?;
+    }
+    let header = checkpoint::Header {
+        tilth_version: env!("CARGO_PKG_VERSION").to_string(),
+        scenario_text: sc.text.clone(),
+        scenario_path: sc.source_path.clone(),
+        stage: sc.bin_stages(),
+        stage_started: false,
+        stage_start_time: w.time,
+        stage_start_steps: w.steps,
+        next_history_sample: 0.0,
+        threads_note: format!("soil bin {} built with {threads} threads", sc.bin_hash().unwrap_or_default()),
+    };
+    checkpoint::write(path, &header, &w.save_state())
+}
+
+/// Loads a saved bin into a freshly built world; the tools keep the scenario's poses.
+fn restore_bin(w: &mut World, sc: &Scenario, path: &Path) -> Result<()> {
+    let (_, state) = checkpoint::read(path)?;
+    w.restore_state_keeping_walls(&state, &tool_walls(sc)).with_context(|| {
+        format!("the saved bin {} does not fit this scenario; delete it to rebuild", path.display())
+    })
+}
+
+/// `tilth bin build`: run the bin stages and save the bin (replacing a saved one).
+pub fn build_bin(path: &Path, threads: usize, quiet: bool) -> Result<PathBuf> {
+    let sc = tilth_scene::load(path).map_err(scene_error)?;
+    let Some(bin) = bin_path(&sc) else {
+        bail!("{}: no stage is marked bin = true, so there is no soil bin to build", path.display());
+    };
+    let mut world = tilth_scene::build_world(&sc).map_err(scene_error)?;
+    world.prepare()?;
+    let t0 = Instant::now();
+    for k in 0..sc.bin_stages() {
+        let bar = progress_bar(quiet, &sc.stages[k].name);
+        let steps0 = world.steps;
+        let n = world.spheres.len() as f64;
+        let tk = Instant::now();
+        let r = tilth_scene::run_stage(&mut world, &sc, k, &mut |p, w| {
+            update_bar(&bar, p, tk, w.steps - steps0, n)
+        })
+        .map_err(scene_error)?;
+        bar.finish_and_clear();
+        if !quiet {
+            eprintln!("stage '{}': {} steps to t = {:.5} s", r.name, r.steps, r.sim_time);
+            if let Some(b) = &r.bin {
+                eprintln!("  bin: {}", serde_json::to_string(b)?);
+            }
+        }
+    }
+    save_bin(&world, &sc, &bin, threads)?;
+    if !quiet {
+        eprintln!(
+            "soil bin saved to {} in {:.1} s; runs of scenarios with the same bin reuse it",
+            bin.display(),
+            t0.elapsed().as_secs_f64()
+        );
+    }
+    Ok(bin)
 }
 
 fn write_bond_breaks(path: &Path, w: &World) -> Result<()> {

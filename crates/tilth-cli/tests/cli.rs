@@ -230,3 +230,48 @@ fn resumed_run_ends_bit_identical_to_an_uninterrupted_one() {
         String::from_utf8_lossy(&st.stderr)
     );
 }
+
+/// A scenario whose first stages build the soil bin saves it under bins/; the next run of
+/// any scenario with the same bin reuses it (skipping those stages) and ends in the same
+/// state; a different bin (another seed) is built afresh.
+#[test]
+fn saved_soil_bins_are_reused_by_content() {
+    let dir = temp_dir("bins");
+    let binned = SMALL
+        .replace("name = \"settle\"\n", "name = \"settle\"\nbin = true\n")
+        .replace("name = \"bond\"\n", "name = \"bond\"\nbin = true\n");
+    std::fs::write(dir.join("binned.toml"), &binned).unwrap();
+    let run = |scenario: &str, out: &str| -> (serde_json::Value, String) {
+        let st = tilth().current_dir(&dir).args(["run", scenario, "--quiet", "--out", out]).output().unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        let summary =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(out).join("summary.json")).unwrap())
+                .unwrap();
+        (summary, std::fs::read_to_string(dir.join(out).join("log.txt")).unwrap())
+    };
+    let (first, log1) = run("binned.toml", "first");
+    assert!(log1.contains("soil bin saved to bins/"), "{log1}");
+    let bins: Vec<_> = std::fs::read_dir(dir.join("bins")).unwrap().collect();
+    assert_eq!(bins.len(), 1);
+    let (second, log2) = run("binned.toml", "second");
+    assert!(log2.contains("reusing the saved soil bin"), "{log2}");
+    assert_eq!(second["state_hash"], first["state_hash"]);
+    assert_eq!(second["stages"].as_array().unwrap().len(), 1, "only the push stage ran");
+    // a faster plate is not part of the bin: still reused
+    std::fs::write(
+        dir.join("faster.toml"),
+        binned.replace("[\"1 m/s\", \"0 m/s\", \"0 m/s\"]", "[\"2 m/s\", \"0 m/s\", \"0 m/s\"]"),
+    )
+    .unwrap();
+    let (_, log3) = run("faster.toml", "faster");
+    assert!(log3.contains("reusing the saved soil bin"), "{log3}");
+    // another seed is another bin
+    std::fs::write(dir.join("seed.toml"), binned.replace("seed = 7", "seed = 8")).unwrap();
+    let (_, log4) = run("seed.toml", "seed");
+    assert!(log4.contains("soil bin saved"), "{log4}");
+    assert_eq!(std::fs::read_dir(dir.join("bins")).unwrap().count(), 2);
+    // tilth bin build writes the bin and prints its path
+    let st = tilth().current_dir(&dir).args(["bin", "build", "binned.toml", "--quiet"]).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(String::from_utf8_lossy(&st.stdout).trim().starts_with("bins/"));
+}

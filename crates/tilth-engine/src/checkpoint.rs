@@ -231,6 +231,13 @@ impl World {
     /// scenario (same materials, models and walls). Refuses states of another version or
     /// that do not fit this world.
     pub fn restore_state(&mut self, bytes: &[u8]) -> Result<(), EngineError> {
+        self.restore_state_keeping_walls(bytes, &[])
+    }
+
+    /// `restore_state`, except that the walls listed in `keep` (indices) keep their own
+    /// pose and motion: a saved soil bin reused under other tools. Those walls must be
+    /// of the same kind; a kept mesh may have another triangle count.
+    pub fn restore_state_keeping_walls(&mut self, bytes: &[u8], keep: &[usize]) -> Result<(), EngineError> {
         let mut d = Dec { b: bytes, at: 0 };
         let version = d.u32()?;
         if version != STATE_VERSION {
@@ -286,8 +293,30 @@ impl World {
             return Err(mismatch("the wall counts"));
         }
         let mut walls = self.walls.clone();
-        for w in walls.iter_mut() {
+        for (wi, w) in walls.iter_mut().enumerate() {
             let tag = d.u8()?;
+            if keep.contains(&wi) {
+                // read past the saved pose and motion of a wall that keeps its own
+                let kind_fits = matches!(
+                    (&w.shape, tag),
+                    (WallShape::Plane { .. }, 0) | (WallShape::Rect { .. }, 1) | (WallShape::Mesh(_), 2)
+                );
+                if !kind_fits {
+                    return Err(mismatch(&format!("the kinds of wall '{}'", w.name)));
+                }
+                let skip = match tag {
+                    0 => 6,
+                    1 => 11,
+                    _ => {
+                        d.len(0)?;
+                        7
+                    }
+                };
+                for _ in 0..skip + 15 {
+                    d.f()?;
+                }
+                continue;
+            }
             match (&mut w.shape, tag) {
                 (WallShape::Plane { point, normal }, 0) => {
                     *point = d.v()?;
@@ -425,6 +454,16 @@ impl World {
         self.speed_limit = speed_limit;
         self.next_id = next_id;
         self.prepared = prepared;
+        if !keep.is_empty() {
+            // contacts with the kept walls belong to their old pose: drop them, and let the
+            // next step rebuild the lists against the walls as they are now
+            for k in 0..self.wall_contacts.len() {
+                if keep.contains(&(self.wall_contacts.wall[k] as usize)) {
+                    self.wall_contacts.history[k] = WallHistory::default();
+                }
+            }
+            self.prepared = false;
+        }
         Ok(())
     }
 }

@@ -1006,8 +1006,23 @@ impl Ctx<'_> {
                 reset_linear_force,
                 wall_velocity,
                 damp,
+                bin: st.bin.as_ref().is_some_and(|b| *b.get_ref()),
                 line,
             });
+        }
+        // the bin stages come first: the saved bin is the world after the last of them
+        if let Some(k) = out.iter().position(|s| !s.bin) {
+            if let Some(late) = out[k..].iter().find(|s| s.bin) {
+                return Err(self.at_line(
+                    late.line,
+                    "stage.bin",
+                    format!(
+                        "stage '{}' is marked bin = true after stage '{}', which is not: the stages that build \
+                         the soil bin must come first",
+                        late.name, out[k].name
+                    ),
+                ));
+            }
         }
         Ok(out)
     }

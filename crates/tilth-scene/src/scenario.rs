@@ -452,6 +452,9 @@ pub struct Stage {
     pub reset_linear_force: bool,
     pub wall_velocity: Vec<WallVelocity>,
     pub damp: Vec<DampChange>,
+    /// Builds the soil bin: the world after the last such stage is saved and reused by any
+    /// scenario with the same bin (see `bin_hash`).
+    pub bin: bool,
     #[serde(skip)]
     pub line: usize,
 }
@@ -473,6 +476,40 @@ pub struct Output {
 }
 
 impl Scenario {
+    /// Number of leading stages that build the soil bin (`bin = true`).
+    pub fn bin_stages(&self) -> usize {
+        self.stages.iter().take_while(|s| s.bin).count()
+    }
+
+    /// Identity of the soil bin this scenario builds: a hash of everything the bin stages
+    /// depend on (simulation settings, materials, contacts, walls, sphere generators, the
+    /// bin stages, and how many tools there are), not of the tools' geometry or motion or
+    /// of later stages. `None` without bin stages.
+    pub fn bin_hash(&self) -> Option<String> {
+        let n = self.bin_stages();
+        if n == 0 {
+            return None;
+        }
+        let sim = &self.simulation;
+        let key = serde_json::json!({
+            "format": 1,
+            "simulation": [sim.seed, serde_json::to_value(&sim.timestep).ok(), sim.gravity, sim.skin, sim.max_speed, sim.reorder_every],
+            "materials": &self.materials,
+            "contacts": &self.contacts,
+            "walls": &self.walls,
+            "spheres": &self.spheres,
+            "stages": &self.stages[..n],
+            "tools": self.tools.len(),
+        });
+        let text = key.to_string();
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in text.bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x100_0000_01b3);
+        }
+        Some(format!("{h:016x}"))
+    }
+
     /// An error at `line` of this scenario's file.
     pub fn error_at(&self, line: usize, key: impl Into<String>, message: impl Into<String>) -> SceneError {
         SceneError::Scenario(Box::new(Located {

@@ -361,6 +361,7 @@ pub struct RawStage {
     pub reset_linear_force: Option<Spanned<bool>>,
     pub wall_velocity: Option<Vec<RawWallVelocity>>,
     pub damp: Option<Vec<RawDamp>>,
+    pub bin: Option<Spanned<bool>>,
 }
 
 /// `{ material = "topsoil", above = "100 mm" }`: one depth layer.
