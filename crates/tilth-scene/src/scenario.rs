@@ -290,8 +290,12 @@ pub struct ToolDef {
     pub angular_speed: f64,
     /// Spin vector once moving [rad/s].
     pub spin: [f64; 3],
-    /// `"at_depth"`: placed at its start pose before the run.
+    /// `"at_depth"`: placed at its start pose before the run; `"ramp"`: a disc starts with
+    /// its lowest rim point at the soil surface and descends to the working depth over
+    /// `ramp_length` of travel.
     pub enter: String,
+    /// With `enter = "ramp"`: (travel length, drop) of the descent [m].
+    pub ramp: Option<(f64, f64)>,
     /// The stage at whose start the tool begins to move (index into `stages`).
     pub stage: String,
     pub stage_index: usize,

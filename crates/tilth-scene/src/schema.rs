@@ -319,6 +319,7 @@ pub struct RawTool {
     pub speed: Option<Spanned<NonNegativeSpeed>>,
     pub rolling: Option<Spanned<RawRolling>>,
     pub enter: Option<Spanned<String>>,
+    pub ramp_length: Option<Spanned<PositiveLength>>,
     pub stage: Option<Spanned<String>>,
     pub mesh_cell: Option<Spanned<PositiveLength>>,
 }

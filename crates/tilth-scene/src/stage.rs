@@ -237,6 +237,7 @@ pub fn run_stage_with(
         let result = world.step();
         world.track_equilibrium = false;
         result.map_err(engine)?;
+        end_ramps(world, s, index);
         if check {
             let r = world.equilibrium_ratios().average;
             ratio_average = Some(r);
@@ -279,6 +280,30 @@ pub fn run_stage_with(
         particle_density,
         bin,
     })
+}
+
+/// While a ramping tool is above its working depth: its velocity, descending by the drop
+/// over the ramp length of travel. `None` once it is down (or for tools that do not ramp).
+fn ramp_velocity(world: &World, t: &crate::scenario::ToolDef) -> Option<[f64; 3]> {
+    let (length, drop) = t.ramp?;
+    let target = t.center[2] - drop;
+    let z = world.walls[t.wall_index].center_of_rotation.z;
+    (z > target).then(|| {
+        let v = DVec3::from_array(t.velocity);
+        (v - DVec3::Z * (t.speed * drop / length)).to_array()
+    })
+}
+
+/// Levels off every ramping tool that has reached its working depth (within one step of
+/// descent: the overshoot is at most the vertical speed × Δt).
+fn end_ramps(world: &mut World, s: &Scenario, index: usize) {
+    for t in &s.tools {
+        if t.ramp.is_some() && index >= t.stage_index && world.walls[t.wall_index].velocity.z < 0.0 {
+            if ramp_velocity(world, t).is_none() {
+                world.set_wall_velocity(t.wall_index, DVec3::from_array(t.velocity));
+            }
+        }
+    }
 }
 
 /// The start-of-stage actions (trim, layers, bulk density, bonds, wall and tool
@@ -387,7 +412,11 @@ fn stage_actions(
             ));
         }
         let moving = index >= t.stage_index;
-        let (v, w) = if moving { (t.velocity, t.spin) } else { ([0.0; 3], [0.0; 3]) };
+        let (v, w) = if moving {
+            (ramp_velocity(world, t).unwrap_or(t.velocity), t.spin)
+        } else {
+            ([0.0; 3], [0.0; 3])
+        };
         world.set_wall_velocity(k, DVec3::from_array(v));
         world.walls[k].spin = DVec3::from_array(w);
     }

@@ -15,7 +15,7 @@ use tilth_geometry::{ConcaveDisc, NotchDepthFrom, NotchProfile, NotchedDisc, Tri
 
 /// Keys every tool takes.
 pub const COMMON_KEYS: &[&str] =
-    &["name", "material", "type", "speed", "rolling", "enter", "stage", "mesh_cell"];
+    &["name", "material", "type", "speed", "rolling", "enter", "ramp_length", "stage", "mesh_cell"];
 const DISC_KEYS: &[&str] = &[
     "diameter",
     "sphere_radius",
@@ -51,6 +51,8 @@ pub const DEFAULT_RINGS: u32 = 16;
 
 /// The only entry mode so far.
 pub const ENTER_AT_DEPTH: &str = "at_depth";
+/// Entry mode: descend to the working depth while travelling.
+pub const ENTER_RAMP: &str = "ramp";
 
 fn type_name(kind: RawToolType) -> &'static str {
     match kind {
@@ -182,17 +184,44 @@ impl Ctx<'_> {
                     }
                 }
             }
-            if let Some(e) = &t.enter {
-                if e.get_ref().trim() != ENTER_AT_DEPTH {
+            let ramping = match &t.enter {
+                None => false,
+                Some(e) if e.get_ref().trim() == ENTER_AT_DEPTH => false,
+                Some(e) if e.get_ref().trim() == ENTER_RAMP => true,
+                Some(e) => {
                     return Err(self.at(
                         e.span(),
                         key("enter"),
                         format!(
                             "unknown entry mode; allowed: \"{ENTER_AT_DEPTH}\" (the tool is placed at its start \
-                             pose — a disc at working depth at `start` — before the run), the only one for now"
+                             pose — a disc at working depth at `start` — before the run) or \"{ENTER_RAMP}\" (a \
+                             disc starts at the soil surface and descends to its depth over `ramp_length` of travel)"
                         ),
                     ));
                 }
+            };
+            if ramping && !matches!(kind, RawToolType::ConcaveDisc | RawToolType::NotchedDisc) {
+                let e = t.enter.as_ref().expect("ramping has an enter key");
+                return Err(self.at(
+                    e.span(),
+                    key("enter"),
+                    "\"ramp\" applies to discs only (their drop is the working depth)",
+                ));
+            }
+            if ramping && t.ramp_length.is_none() {
+                let e = t.enter.as_ref().expect("ramping has an enter key");
+                return Err(self.at(
+                    e.span(),
+                    key("ramp_length"),
+                    "enter = \"ramp\" needs ramp_length, e.g. \"300 mm\"",
+                ));
+            }
+            if let (false, Some(r)) = (ramping, &t.ramp_length) {
+                return Err(self.at(
+                    r.span(),
+                    key("ramp_length"),
+                    "ramp_length only applies with enter = \"ramp\"",
+                ));
             }
             let placed = match kind {
                 RawToolType::ConcaveDisc | RawToolType::NotchedDisc => self.disc(t, i)?,
@@ -248,6 +277,14 @@ impl Ctx<'_> {
                     ((hi - lo).length() / 20.0).max(1e-3)
                 }
             };
+            // a ramping disc starts raised by its working depth (lowest rim point at the surface)
+            let ramp = match (&t.ramp_length, &placed.disc) {
+                (Some(r), Some(d)) if ramping => Some((r.get_ref().si, d.depth)),
+                _ => None,
+            };
+            let lift = DVec3::new(0.0, 0.0, ramp.map_or(0.0, |r| r.1));
+            let placed =
+                Placed { translation: placed.translation + lift, center: placed.center + lift, ..placed };
             out.push(ToolDef {
                 name,
                 material: t.material.get_ref().clone(),
@@ -265,7 +302,8 @@ impl Ctx<'_> {
                 rolling,
                 angular_speed: placed.axis.map(|a| spin.dot(a)).unwrap_or(0.0),
                 spin: spin.to_array(),
-                enter: ENTER_AT_DEPTH.to_string(),
+                enter: if ramping { ENTER_RAMP } else { ENTER_AT_DEPTH }.to_string(),
+                ramp,
                 stage: String::new(),
                 stage_index: 0,
                 mesh_cell,

@@ -5,7 +5,7 @@ mod common;
 use common::{edit, error_of};
 use tilth_engine::{DVec3, WallShape, World};
 use tilth_geometry::{ConcaveDisc, TriMesh};
-use tilth_scene::{build_world, parse, run_stage, tool_axis, RollingDef, Scenario, ToolDef};
+use tilth_scene::{build_world, parse, run_stage, tool_axis, RollingDef, Scenario, StageEnd, ToolDef};
 
 /// The base scenario with `tool` (a `[[tool]]` table) added before the spheres and a
 /// second stage "cut".
@@ -436,4 +436,41 @@ fn tools_rest_until_their_stage() {
     let mut world = build_world(&s).unwrap();
     run_stage(&mut world, &s, 0, &mut |_, _| {}).unwrap();
     assert_eq!(world.walls[k].velocity, DVec3::new(V, 0.0, 0.0));
+}
+
+/// enter = "ramp": the disc starts with its rim's lowest point at the soil surface,
+/// descends by the working depth over `ramp_length` of travel, then runs level at depth.
+#[test]
+fn disc_ramps_in_to_its_working_depth() {
+    let mut s = parsed(&angles(20.0, 17.0, "enter = \"ramp\"\nramp_length = \"1 mm\""));
+    let t = s.tools[0].clone();
+    assert_eq!(t.ramp, Some((1e-3, 0.08)));
+    let at_depth = parsed(&angles(20.0, 17.0, "")).tools[0].center;
+    assert!((t.center[2] - (at_depth[2] + 0.08)).abs() < 1e-12, "starts raised by the depth");
+    // a cut stage long enough for the 1 mm ramp: 0.08 m down at V·0.08/0.001 m/s
+    s.stages[1].end = StageEnd::Steps(400);
+    let mut world = build_world(&s).unwrap();
+    let k = t.wall_index;
+    run_stage(&mut world, &s, 0, &mut |_, _| {}).unwrap();
+    let mut descending = None;
+    run_stage(&mut world, &s, 1, &mut |_, w| {
+        descending.get_or_insert(w.walls[k].velocity);
+    })
+    .unwrap();
+    let v0 = descending.unwrap();
+    assert!((v0.z + V * 0.08 / 1e-3).abs() < 1e-9 && (v0.x - V).abs() < 1e-12, "descending at {v0}");
+    // levelled off at depth: within one step of descent below the target
+    let z = world.walls[k].center_of_rotation.z;
+    let vz = V * 0.08 / 1e-3;
+    assert!(
+        z <= at_depth[2] + 1e-12 && z > at_depth[2] - vz * world.dt - 1e-12,
+        "z = {z}, target {}",
+        at_depth[2]
+    );
+    assert_eq!(world.walls[k].velocity, DVec3::new(V, 0.0, 0.0));
+    // ramp errors
+    let e = error_of(&angles(20.0, 17.0, "enter = \"ramp\""));
+    assert!(e.contains("needs ramp_length"), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "ramp_length = \"1 mm\""));
+    assert!(e.contains("only applies with enter = \"ramp\""), "{e}");
 }
