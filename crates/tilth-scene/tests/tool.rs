@@ -365,8 +365,8 @@ fn tool_errors_name_the_key_and_the_allowed_values() {
     );
     let e = error_of(&angles(20.0, 17.0, "").replace("\"80 mm\"", "\"80 cm\""));
     assert!(e.contains("the whole disc would be below the soil surface"), "{e}");
-    let e = error_of(&angles(20.0, 17.0, "enter = \"ramp\""));
-    assert!(e.contains("tool[0].enter = \"ramp\": unknown entry mode; allowed: \"at_depth\""), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "enter = \"plunge\""));
+    assert!(e.contains("tool[0].enter = \"plunge\": unknown entry mode; allowed: \"at_depth\""), "{e}");
     let e = error_of(&angles(20.0, 17.0, "stage = \"cutting\""));
     assert!(e.contains("tool[0].stage = \"cutting\": no stage named 'cutting'; stages: settle, cut"), "{e}");
     let e = error_of(&angles(20.0, 17.0, "rolling = \"fast\""));
@@ -470,7 +470,7 @@ fn disc_ramps_in_to_its_working_depth() {
     assert_eq!(world.walls[k].velocity, DVec3::new(V, 0.0, 0.0));
     // ramp errors
     let e = error_of(&angles(20.0, 17.0, "enter = \"ramp\""));
-    assert!(e.contains("needs ramp_length"), "{e}");
+    assert!(e.contains("tool[0].enter = \"ramp\": \"ramp\" needs ramp_length"), "{e}");
     let e = error_of(&angles(20.0, 17.0, "ramp_length = \"1 mm\""));
     assert!(e.contains("only applies with enter = \"ramp\""), "{e}");
 }
