@@ -212,8 +212,8 @@ impl Ctx<'_> {
                 let e = t.enter.as_ref().expect("ramping has an enter key");
                 return Err(self.at(
                     e.span(),
-                    key("ramp_length"),
-                    "enter = \"ramp\" needs ramp_length, e.g. \"300 mm\"",
+                    key("enter"),
+                    "\"ramp\" needs ramp_length, e.g. ramp_length = \"300 mm\"",
                 ));
             }
             if let (false, Some(r)) = (ramping, &t.ramp_length) {
