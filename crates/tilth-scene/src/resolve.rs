@@ -4,6 +4,7 @@
 use crate::error::{line_col, reword, Located, SceneError};
 use crate::scenario::*;
 use crate::schema::*;
+use crate::units::{PositiveNum, PositivePressure, Quantity};
 use std::collections::HashSet;
 use std::ops::Range;
 use toml::Spanned;
@@ -68,6 +69,12 @@ pub(crate) struct Ctx<'a> {
 }
 
 pub(crate) type R<T> = Result<T, SceneError>;
+
+/// A pair of springs as given: (normal, shear) stiffness, or (modulus, ratio).
+enum Springs {
+    Fixed(f64, f64),
+    Modulus(f64, f64),
+}
 
 impl Ctx<'_> {
     pub(crate) fn line(&self, span: &Range<usize>) -> usize {
@@ -321,35 +328,11 @@ impl Ctx<'_> {
                 ));
             }
             let model_span = c.model.span();
-            let stiffness = match (&c.kn, &c.ks, &c.emod) {
-                (Some(_), _, Some(e)) | (_, Some(_), Some(e)) => {
-                    return Err(self.at(
-                        e.span(),
-                        key("emod"),
-                        "give either kn and ks, or emod (with kratio), not both",
-                    ));
-                }
-                (Some(kn), Some(ks), None) => {
-                    if let Some(kr) = &c.kratio {
-                        return Err(self.at(
-                            kr.span(),
-                            key("kratio"),
-                            "kratio only applies with emod (deformability method); with kn and ks remove it",
-                        ));
-                    }
-                    LinearStiffnessDef::Fixed { kn: kn.get_ref().si, ks: ks.get_ref().si }
-                }
-                (Some(kn), None, None) => {
-                    return Err(self.at(kn.span(), key("kn"), "ks is missing: kn and ks are given together"))
-                }
-                (None, Some(ks), None) => {
-                    return Err(self.at(ks.span(), key("ks"), "kn is missing: kn and ks are given together"))
-                }
-                (None, None, Some(e)) => LinearStiffnessDef::Deformability {
-                    emod: e.get_ref().si,
-                    kratio: c.kratio.as_ref().map(|k| k.get_ref().value).unwrap_or(1.0),
-                },
-                (None, None, None) => {
+            let keys = ["kn", "ks", "emod", "kratio"].map(|k| key(k));
+            let stiffness = match self.spring_pair(&keys, &c.kn, &c.ks, &c.emod, &c.kratio)? {
+                Some(Springs::Fixed(kn, ks)) => LinearStiffnessDef::Fixed { kn, ks },
+                Some(Springs::Modulus(emod, kratio)) => LinearStiffnessDef::Deformability { emod, kratio },
+                None => {
                     return Err(self.near(
                         c.materials.span(),
                         format!("contact[{i}]"),
@@ -405,45 +388,69 @@ impl Ctx<'_> {
         Ok(out)
     }
 
-    fn bond(&self, c: &RawContact, i: usize, model_span: Range<usize>) -> R<BondDef> {
-        let key = |k: &str| format!("contact[{i}].{k}");
-        let stiffness = match (&c.pb_kn, &c.pb_ks, &c.pb_emod) {
+    /// PFC's two ways to give a pair of springs (linear or bond): normal and shear
+    /// stiffness together, or a modulus with its stiffness ratio (default 1), never both.
+    /// `keys` are the full key paths of (normal, shear, modulus, ratio). `None`: none given.
+    fn spring_pair<D, B>(
+        &self,
+        keys: &[String; 4],
+        kn: &Option<Spanned<Quantity<D, B>>>,
+        ks: &Option<Spanned<Quantity<D, B>>>,
+        modulus: &Option<Spanned<PositivePressure>>,
+        ratio: &Option<Spanned<PositiveNum>>,
+    ) -> R<Option<Springs>> {
+        let name = |k: &String| k.rsplit('.').next().unwrap_or(k).to_string();
+        let [n, sh, m, r] = keys.each_ref().map(name);
+        Ok(Some(match (kn, ks, modulus) {
             (Some(_), _, Some(e)) | (_, Some(_), Some(e)) => {
                 return Err(self.at(
                     e.span(),
-                    key("pb_emod"),
-                    "give either pb_kn and pb_ks, or pb_emod (with pb_kratio), not both",
+                    keys[2].clone(),
+                    format!("give either {n} and {sh}, or {m} (with {r}), not both"),
                 ))
             }
             (Some(kn), Some(ks), None) => {
-                if let Some(kr) = &c.pb_kratio {
+                if let Some(kr) = ratio {
                     return Err(self.at(
                         kr.span(),
-                        key("pb_kratio"),
-                        "pb_kratio only applies with pb_emod; with pb_kn and pb_ks remove it",
+                        keys[3].clone(),
+                        format!(
+                            "{r} only applies with {m} (deformability method); with {n} and {sh} remove it"
+                        ),
                     ));
                 }
-                BondStiffnessDef::Fixed { pb_kn: kn.get_ref().si, pb_ks: ks.get_ref().si }
+                Springs::Fixed(kn.get_ref().si, ks.get_ref().si)
             }
             (Some(kn), None, None) => {
                 return Err(self.at(
                     kn.span(),
-                    key("pb_kn"),
-                    "pb_ks is missing: pb_kn and pb_ks are given together",
+                    keys[0].clone(),
+                    format!("{sh} is missing: {n} and {sh} are given together"),
                 ))
             }
             (None, Some(ks), None) => {
                 return Err(self.at(
                     ks.span(),
-                    key("pb_ks"),
-                    "pb_kn is missing: pb_kn and pb_ks are given together",
+                    keys[1].clone(),
+                    format!("{n} is missing: {n} and {sh} are given together"),
                 ))
             }
-            (None, None, Some(e)) => BondStiffnessDef::Deformability {
-                pb_emod: e.get_ref().si,
-                pb_kratio: c.pb_kratio.as_ref().map(|k| k.get_ref().value).unwrap_or(1.0),
-            },
-            (None, None, None) => return Err(self.at(
+            (None, None, Some(e)) => {
+                Springs::Modulus(e.get_ref().si, ratio.as_ref().map_or(1.0, |k| k.get_ref().value))
+            }
+            (None, None, None) => return Ok(None),
+        }))
+    }
+
+    fn bond(&self, c: &RawContact, i: usize, model_span: Range<usize>) -> R<BondDef> {
+        let key = |k: &str| format!("contact[{i}].{k}");
+        let keys = ["pb_kn", "pb_ks", "pb_emod", "pb_kratio"].map(|k| key(k));
+        let stiffness = match self.spring_pair(&keys, &c.pb_kn, &c.pb_ks, &c.pb_emod, &c.pb_kratio)? {
+            Some(Springs::Fixed(pb_kn, pb_ks)) => BondStiffnessDef::Fixed { pb_kn, pb_ks },
+            Some(Springs::Modulus(pb_emod, pb_kratio)) => {
+                BondStiffnessDef::Deformability { pb_emod, pb_kratio }
+            }
+            None => return Err(self.at(
                 model_span,
                 key("model"),
                 "model \"linearpbond\" needs bond stiffness: set pb_kn and pb_ks (such as \"4.95e7 Pa/m\"), \
