@@ -8,7 +8,9 @@
 use crate::body::mesh::FeatureKey;
 use crate::body::WallShape;
 use crate::bonds::{BondStatus, Bonds};
-use crate::contact::{PairHistory, PairList, PairOut, WallContacts, WallHistory, MAX_WALL_CONTACTS};
+use crate::contact::{
+    PairHistory, PairList, PairOut, WallContacts, WallHistory, WallSlot, MAX_WALL_CONTACTS,
+};
 use crate::error::EngineError;
 use crate::law::linear::LinearState;
 use crate::law::parallel_bond::{BondLoad, Failure};
@@ -16,7 +18,7 @@ use crate::world::World;
 use glam::{DQuat, DVec3};
 
 /// Version of the state encoding; bump on any change.
-pub const STATE_VERSION: u32 = 2;
+pub const STATE_VERSION: u32 = 3;
 
 #[derive(Default)]
 struct Enc(Vec<u8>);
@@ -46,7 +48,6 @@ impl Enc {
         self.f(h.linear.normal);
         self.v(h.linear.shear);
         self.u8(h.linear.slip as u8 | (h.active as u8) << 1);
-        self.v(h.normal_prev);
     }
 }
 
@@ -92,10 +93,8 @@ impl Dec<'_> {
         let normal = self.f()?;
         let shear = self.v()?;
         let flags = self.u8()?;
-        let normal_prev = self.v()?;
         Ok(PairHistory {
             linear: LinearState { normal, shear, slip: flags & 1 != 0 },
-            normal_prev,
             active: flags & 2 != 0,
         })
     }
@@ -190,7 +189,8 @@ impl World {
             e.u8(h.count);
             for i in 0..MAX_WALL_CONTACTS {
                 e.u64(h.keys[i].0);
-                e.hist(&h.slots[i]);
+                e.hist(&h.slots[i].history);
+                e.v(h.slots[i].normal_prev);
             }
             e.u32(c.tri_start[k]);
         }
@@ -347,7 +347,7 @@ impl World {
             w.moment = d.v()?;
         }
         let models = self.materials.models().len() as u32;
-        let np = d.len(40)?;
+        let np = d.len(33)?;
         let mut p = PairList::default();
         for _ in 0..np {
             let (a, b, m, bond) = (d.u32()?, d.u32()?, d.u32()?, d.u32()?);
@@ -375,7 +375,7 @@ impl World {
             let mut h = WallHistory { count: count.min(MAX_WALL_CONTACTS as u8), ..Default::default() };
             for i in 0..MAX_WALL_CONTACTS {
                 h.keys[i] = FeatureKey(d.u64()?);
-                h.slots[i] = d.hist()?;
+                h.slots[i] = WallSlot { history: d.hist()?, normal_prev: d.v()? };
             }
             c.history.push(h);
             c.out.push(PairOut::default());

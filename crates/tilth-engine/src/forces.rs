@@ -5,7 +5,7 @@
 use crate::body::mesh::{closest_point_triangle, suppress_duplicates, FeatureKey, MeshHit, MAX_HITS};
 use crate::body::{Wall, WallShape};
 use crate::bonds::BondStatus;
-use crate::contact::{PairHistory, PairOut, WallHistory, MAX_WALL_CONTACTS, NO_BOND};
+use crate::contact::{PairHistory, PairOut, WallHistory, WallSlot, MAX_WALL_CONTACTS, NO_BOND};
 use crate::law::linear::{self, Increments};
 use crate::law::{carry_with_plane, parallel_bond};
 use crate::par::DisjointSlice;
@@ -88,9 +88,15 @@ pub(crate) fn sphere_pairs(w: &mut World) -> usize {
             let (wa, wb) = (s.spin[i], s.spin[j]);
             let just_activated = !hist.active;
             let spin_angle = 0.5 * (wa + wb).dot(g.normal) * dt;
+            // the previous normal, from the positions before this step's move
+            let normal_prev = if just_activated {
+                g.normal
+            } else {
+                let dp = d - (s.velocity[j] - s.velocity[i]) * dt;
+                dp / dp.length()
+            };
             if !just_activated {
-                hist.linear.shear =
-                    carry_with_plane(hist.linear.shear, hist.normal_prev, g.normal, spin_angle);
+                hist.linear.shear = carry_with_plane(hist.linear.shear, normal_prev, g.normal, spin_angle);
             }
             let ua = s.velocity[i] + wa.cross(g.point - xa);
             let ub = s.velocity[j] + wb.cross(g.point - xb);
@@ -115,8 +121,8 @@ pub(crate) fn sphere_pairs(w: &mut World) -> usize {
                 // SAFETY: see above
                 let load = unsafe { loads.get_mut(bk) };
                 if !just_activated {
-                    load.shear = carry_with_plane(load.shear, hist.normal_prev, g.normal, spin_angle);
-                    load.bend = carry_with_plane(load.bend, hist.normal_prev, g.normal, spin_angle);
+                    load.shear = carry_with_plane(load.shear, normal_prev, g.normal, spin_angle);
+                    load.bend = carry_with_plane(load.bend, normal_prev, g.normal, spin_angle);
                 }
                 let bp = m.bond.as_ref().expect("bonds only on bonded models");
                 let (kbn, kbs) = bp.stiffness_for(ra, rb);
@@ -136,7 +142,6 @@ pub(crate) fn sphere_pairs(w: &mut World) -> usize {
                     },
                 }
             }
-            hist.normal_prev = g.normal;
             hist.active = true;
             *out = PairOut {
                 force2: f2,
@@ -278,24 +283,26 @@ pub(crate) fn wall_contacts(w: &mut World) {
             let mut slot = match same {
                 Some(o) => old.slots[o],
                 None if handed_over => old.slots[0],
-                None => PairHistory::default(),
+                None => WallSlot::default(),
             };
             let gap = hit.distance - r;
             let nrm = hit.normal;
             let point = x + nrm * (r + 0.5 * gap);
-            let just_activated = !slot.active;
+            let just_activated = !slot.history.active;
             if !just_activated {
                 let spin_angle = 0.5 * (wi + wl.spin).dot(nrm) * dt;
-                slot.linear.shear = carry_with_plane(slot.linear.shear, slot.normal_prev, nrm, spin_angle);
+                slot.history.linear.shear =
+                    carry_with_plane(slot.history.linear.shear, slot.normal_prev, nrm, spin_angle);
             }
             let u1 = s.velocity[i] + wi.cross(point - x);
             let u2 = wl.velocity_at(point);
             let (dn, ds) = split_increment(u2 - u1, nrm, dt);
             let (kn, ks) = lp.stiffness_for(r, f64::INFINITY);
             let inc = Increments { overlap: lp.rgap - gap, dn, ds, dt };
-            let f = linear::update(lp, kn, ks, s.mass[i], &inc, just_activated, false, &mut slot.linear);
+            let f =
+                linear::update(lp, kn, ks, s.mass[i], &inc, just_activated, false, &mut slot.history.linear);
             slot.normal_prev = nrm;
-            slot.active = true;
+            slot.history.active = true;
             let f2 = nrm * f.normal + f.shear;
             force += f2;
             torque += (point - x).cross(-f2);

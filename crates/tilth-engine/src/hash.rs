@@ -61,8 +61,8 @@ impl World {
             let wh = &wc.history[c];
             for (key, slot) in wh.keys.iter().zip(wh.active()) {
                 h.word(key.0);
-                h.f(slot.linear.normal);
-                h.v(slot.linear.shear);
+                h.f(slot.history.linear.normal);
+                h.v(slot.history.linear.shear);
             }
         }
         let b = &self.bonds;

@@ -169,7 +169,7 @@ impl World {
         }
         for h in self.wall_contacts.history.iter_mut() {
             for slot in h.slots.iter_mut() {
-                slot.linear = Default::default();
+                slot.history.linear = Default::default();
             }
         }
     }

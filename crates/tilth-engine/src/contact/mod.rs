@@ -5,4 +5,6 @@ pub mod grid;
 pub mod neighbours;
 pub mod pairs;
 
-pub use pairs::{PairHistory, PairList, PairOut, WallContacts, WallHistory, MAX_WALL_CONTACTS, NO_BOND};
+pub use pairs::{
+    PairHistory, PairList, PairOut, WallContacts, WallHistory, WallSlot, MAX_WALL_CONTACTS, NO_BOND,
+};

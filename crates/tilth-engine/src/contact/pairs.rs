@@ -7,14 +7,22 @@ use glam::DVec3;
 /// `PairList::bond` value of a pair with no bond.
 pub const NO_BOND: u32 = u32::MAX;
 
-/// History a contact carries from step to step.
+/// History a contact carries from step to step. A sphere pair needs no stored previous
+/// normal: the leapfrog positions give it back exactly enough, x(n−1) = x(n) − v(n−½)Δt
+/// (to round-off), which keeps the history at 40 bytes — the pair loop is memory-bound.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PairHistory {
     pub linear: LinearState,
-    /// Contact normal of the previous step (for carrying the shear force).
-    pub normal_prev: DVec3,
     /// Active in the previous step (for the activation correction).
     pub active: bool,
+}
+
+/// One sphere–wall contact's history: a wall's previous pose is not kept, so its normal is.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WallSlot {
+    pub history: PairHistory,
+    /// Contact normal of the previous step (for carrying the shear force).
+    pub normal_prev: DVec3,
 }
 
 /// What a contact contributes this step: force on end 2 and the torques on both ends.
@@ -66,11 +74,11 @@ pub const MAX_WALL_CONTACTS: usize = 3;
 pub struct WallHistory {
     pub count: u8,
     pub keys: [FeatureKey; MAX_WALL_CONTACTS],
-    pub slots: [PairHistory; MAX_WALL_CONTACTS],
+    pub slots: [WallSlot; MAX_WALL_CONTACTS],
 }
 
 impl WallHistory {
-    pub fn active(&self) -> &[PairHistory] {
+    pub fn active(&self) -> &[WallSlot] {
         &self.slots[..self.count as usize]
     }
 }
