@@ -88,15 +88,8 @@ impl Ctx<'_> {
         key: impl Into<String>,
         message: impl Into<String>,
     ) -> SceneError {
-        let (line, column) = line_col(self.text, span.start);
-        SceneError::Scenario(Box::new(Located {
-            file: self.file.to_string(),
-            line,
-            column,
-            key: key.into(),
-            value: snippet(self.text, &span),
-            message: message.into(),
-        }))
+        let value = snippet(self.text, &span);
+        self.located(span, key.into(), value, message.into())
     }
 
     /// Error at the start of `span`, without a value (the whole table or key is meant).
@@ -106,14 +99,18 @@ impl Ctx<'_> {
         key: impl Into<String>,
         message: impl Into<String>,
     ) -> SceneError {
+        self.located(span, key.into(), None, message.into())
+    }
+
+    fn located(&self, span: Range<usize>, key: String, value: Option<String>, message: String) -> SceneError {
         let (line, column) = line_col(self.text, span.start);
         SceneError::Scenario(Box::new(Located {
             file: self.file.to_string(),
             line,
             column,
-            key: key.into(),
-            value: None,
-            message: message.into(),
+            key,
+            value,
+            message,
         }))
     }
 
