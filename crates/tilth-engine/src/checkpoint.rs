@@ -1,4 +1,4 @@
-//! Engine state as bytes, for checkpoints: everything that evolves (spheres, contact and
+//! Engine state as bytes, for checkpoints: everything that evolves (spheres, capsules, contact and
 //! bond history, the neighbour list in its exact order, wall poses, time, the rebuild
 //! schedule), so that a restored world continues bit-identically. What the scenario
 //! defines (materials, models, wall geometry) is rebuilt by the caller and only checked.
@@ -6,8 +6,9 @@
 //! belongs to the caller.
 
 use crate::body::mesh::FeatureKey;
-use crate::body::WallShape;
+use crate::body::{Capsules, MassModel, WallShape};
 use crate::bonds::{BondStatus, Bonds};
+use crate::contact::capsule::{CapsuleContacts, CapsuleWallHistory, MAX_CAPSULE_WALL_CONTACTS};
 use crate::contact::{
     PairHistory, PairList, PairOut, WallContacts, WallHistory, WallSlot, MAX_WALL_CONTACTS,
 };
@@ -18,7 +19,7 @@ use crate::world::World;
 use glam::{DQuat, DVec3};
 
 /// Version of the state encoding; bump on any change.
-pub const STATE_VERSION: u32 = 3;
+pub const STATE_VERSION: u32 = 4;
 
 #[derive(Default)]
 struct Enc(Vec<u8>);
@@ -224,7 +225,188 @@ impl World {
             e.u32(br.ids.0);
             e.u32(br.ids.1);
         }
+        self.save_capsules(&mut e);
         e.0
+    }
+
+    fn save_capsules(&self, e: &mut Enc) {
+        let c = &self.capsules;
+        e.u32(self.next_capsule_id);
+        e.len(c.len());
+        for k in 0..c.len() {
+            e.u32(c.id[k]);
+            e.v(c.position[k]);
+            e.v(c.velocity[k]);
+            for x in c.orientation[k].to_array() {
+                e.f(x);
+            }
+            e.v(c.angular_momentum[k]);
+            e.v(c.spin[k]);
+            e.f(c.radius[k]);
+            e.f(c.half_length[k]);
+            e.f(c.mass[k]);
+            e.f(c.inertia_transverse[k]);
+            e.f(c.inertia_axial[k]);
+            e.u32(c.material[k] as u32);
+            e.u8(matches!(c.mass_model[k], MassModel::Capsule) as u8);
+            e.u32(c.tag[k]);
+            e.v(c.force[k]);
+            e.v(c.torque[k]);
+            e.v(c.initial_position[k]);
+            e.v(c.position_at_build[k]);
+            e.v(c.axis_at_build[k]);
+        }
+        let cc = &self.capsule_contacts;
+        let slot = |e: &mut Enc, s: &WallSlot| {
+            e.hist(&s.history);
+            e.v(s.normal_prev);
+        };
+        let l = &cc.spheres;
+        e.len(l.capsule.len());
+        for k in 0..l.capsule.len() {
+            e.u32(l.capsule[k]);
+            e.u32(l.sphere[k]);
+            e.u32(l.model[k] as u32);
+            slot(e, &l.history[k]);
+        }
+        e.len(l.start.len());
+        for &x in &l.start {
+            e.u32(x);
+        }
+        let l = &cc.pairs;
+        e.len(l.a.len());
+        for k in 0..l.a.len() {
+            e.u32(l.a[k]);
+            e.u32(l.b[k]);
+            e.u32(l.model[k] as u32);
+            slot(e, &l.history[k]);
+        }
+        let l = &cc.walls;
+        e.len(l.capsule.len());
+        for k in 0..l.capsule.len() {
+            e.u32(l.capsule[k]);
+            e.u32(l.wall[k] as u32);
+            e.u32(l.model[k] as u32);
+            let h = &l.history[k];
+            e.u8(h.count);
+            for i in 0..MAX_CAPSULE_WALL_CONTACTS {
+                e.u8(h.parts[i]);
+                e.u64(h.keys[i].0);
+                slot(e, &h.slots[i]);
+            }
+        }
+        e.len(l.tri_start.len());
+        for &x in &l.tri_start {
+            e.u32(x);
+        }
+        e.len(l.tris.len());
+        for &t in &l.tris {
+            e.u32(t);
+        }
+        e.u64(cc.piercings);
+    }
+
+    fn restore_capsules(
+        &self,
+        d: &mut Dec,
+        n_spheres: usize,
+    ) -> Result<(u32, Capsules, CapsuleContacts), EngineError> {
+        let models = self.materials.models().len() as u32;
+        let next_id = d.u32()?;
+        let nc = d.len(200)?;
+        let mut c = Capsules::default();
+        for _ in 0..nc {
+            c.id.push(d.u32()?);
+            c.position.push(d.v()?);
+            c.velocity.push(d.v()?);
+            c.orientation.push(DQuat::from_array([d.f()?, d.f()?, d.f()?, d.f()?]));
+            c.angular_momentum.push(d.v()?);
+            c.spin.push(d.v()?);
+            c.radius.push(d.f()?);
+            c.half_length.push(d.f()?);
+            c.mass.push(d.f()?);
+            c.inertia_transverse.push(d.f()?);
+            c.inertia_axial.push(d.f()?);
+            let m = d.u32()?;
+            if m as usize >= self.materials.len() {
+                return Err(corrupt("capsule material"));
+            }
+            c.material.push(m as u16);
+            c.mass_model.push(if d.u8()? == 1 { MassModel::Capsule } else { MassModel::Cylinder });
+            c.tag.push(d.u32()?);
+            c.force.push(d.v()?);
+            c.torque.push(d.v()?);
+            c.initial_position.push(d.v()?);
+            c.position_at_build.push(d.v()?);
+            c.axis_at_build.push(d.v()?);
+        }
+        let slot = |d: &mut Dec| -> Result<WallSlot, EngineError> {
+            Ok(WallSlot { history: d.hist()?, normal_prev: d.v()? })
+        };
+        let mut cc = CapsuleContacts::default();
+        let l = &mut cc.spheres;
+        for _ in 0..d.len(60)? {
+            let (cap, sph, m) = (d.u32()?, d.u32()?, d.u32()?);
+            if cap as usize >= nc || sph as usize >= n_spheres || m >= models {
+                return Err(corrupt("capsule–sphere contact"));
+            }
+            l.capsule.push(cap);
+            l.sphere.push(sph);
+            l.model.push(m as u16);
+            l.history.push(slot(d)?);
+            l.out.push(PairOut::default());
+        }
+        for _ in 0..d.len(4)? {
+            l.start.push(d.u32()?);
+        }
+        if !(l.start.is_empty() || l.start.len() == n_spheres + 1) {
+            return Err(corrupt("capsule–sphere index"));
+        }
+        let l = &mut cc.pairs;
+        for _ in 0..d.len(60)? {
+            let (a, b, m) = (d.u32()?, d.u32()?, d.u32()?);
+            if a as usize >= nc || b as usize >= nc || m >= models {
+                return Err(corrupt("capsule–capsule contact"));
+            }
+            l.a.push(a);
+            l.b.push(b);
+            l.model.push(m as u16);
+            l.history.push(slot(d)?);
+            l.out.push(PairOut::default());
+        }
+        let l = &mut cc.walls;
+        for _ in 0..d.len(13)? {
+            let (cap, wall, m) = (d.u32()?, d.u32()?, d.u32()?);
+            if cap as usize >= nc || wall as usize >= self.walls.len() || m >= models {
+                return Err(corrupt("capsule–wall contact"));
+            }
+            l.capsule.push(cap);
+            l.wall.push(wall as u16);
+            l.model.push(m as u16);
+            let count = d.u8()?;
+            let mut h = CapsuleWallHistory {
+                count: count.min(MAX_CAPSULE_WALL_CONTACTS as u8),
+                ..Default::default()
+            };
+            for i in 0..MAX_CAPSULE_WALL_CONTACTS {
+                h.parts[i] = d.u8()?;
+                h.keys[i] = FeatureKey(d.u64()?);
+                h.slots[i] = slot(d)?;
+            }
+            l.history.push(h);
+            l.out.push(PairOut::default());
+        }
+        for _ in 0..d.len(4)? {
+            l.tri_start.push(d.u32()?);
+        }
+        for _ in 0..d.len(4)? {
+            l.tris.push(d.u32()?);
+        }
+        if !(l.tri_start.is_empty() && l.capsule.is_empty() || l.tri_start.len() == l.capsule.len() + 1) {
+            return Err(corrupt("capsule–wall index"));
+        }
+        cc.piercings = d.u64()?;
+        Ok((next_id, c, cc))
     }
 
     /// Restores the state saved by `save_state` into a world built from the same
@@ -420,6 +602,7 @@ impl World {
                 ids: (d.u32()?, d.u32()?),
             });
         }
+        let (next_capsule_id, capsules, mut capsule_contacts) = self.restore_capsules(&mut d, n)?;
         if d.at != bytes.len() {
             return Err(corrupt("trailing bytes"));
         }
@@ -444,6 +627,16 @@ impl World {
         self.pairs = p;
         self.wall_contacts = c;
         self.bond_breaks = breaks;
+        if !keep.is_empty() {
+            for k in 0..capsule_contacts.walls.capsule.len() {
+                if keep.contains(&(capsule_contacts.walls.wall[k] as usize)) {
+                    capsule_contacts.walls.history[k] = Default::default();
+                }
+            }
+        }
+        self.capsules = capsules;
+        self.capsule_contacts = capsule_contacts;
+        self.next_capsule_id = next_capsule_id;
         self.time = time;
         self.steps = steps;
         self.dt = dt;

@@ -33,7 +33,7 @@ fn sphere_geometry(xa: DVec3, ra: f64, xb: DVec3, rb: f64) -> Geometry {
 /// Relative translational increment of end 2 w.r.t. end 1 at the contact point, split
 /// into normal (opening +) and shear parts.
 #[inline]
-fn split_increment(vrel: DVec3, n: DVec3, dt: f64) -> (f64, DVec3) {
+pub(crate) fn split_increment(vrel: DVec3, n: DVec3, dt: f64) -> (f64, DVec3) {
     let vn = vrel.dot(n);
     (vn * dt, (vrel - n * vn) * dt)
 }
@@ -155,19 +155,19 @@ pub(crate) fn sphere_pairs(w: &mut World) -> usize {
 
 /// One geometric contact of a sphere with a wall, in world coordinates.
 #[derive(Clone, Copy, Default)]
-struct WallHit {
-    key: FeatureKey,
+pub(crate) struct WallHit {
+    pub key: FeatureKey,
     /// Contact normal, sphere → wall.
-    normal: DVec3,
+    pub normal: DVec3,
     /// Centre-to-surface distance.
-    distance: f64,
+    pub distance: f64,
 }
 
 /// The contacts of sphere `(x, r)` with wall `wl` whose gap is at most `rgap`: one for a
 /// plane or rectangle; for a mesh, the feature-suppressed set over the listed triangles.
 /// Returns the count written to `out`.
 #[inline]
-fn wall_hits(
+pub(crate) fn wall_hits(
     wl: &Wall,
     x: DVec3,
     r: f64,

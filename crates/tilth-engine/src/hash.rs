@@ -25,9 +25,9 @@ impl Fnv {
 }
 
 impl World {
-    /// Hash of all sphere positions, velocities and spins (in stable-id order), every
-    /// active contact's linear force and every bond's state and load (in id-pair order),
-    /// and the time.
+    /// Hash of all sphere positions, velocities and spins (in stable-id order), of every
+    /// capsule's pose, velocity and angular momentum, every active contact's linear force
+    /// and every bond's state and load (in id-pair order), and the time.
     pub fn state_hash(&self) -> u64 {
         let s = &self.spheres;
         let mut h = Fnv(0xcbf2_9ce4_8422_2325);
@@ -63,6 +63,43 @@ impl World {
                 h.word(key.0);
                 h.f(slot.history.linear.normal);
                 h.v(slot.history.linear.shear);
+            }
+        }
+        let c = &self.capsules;
+        for k in 0..c.len() {
+            h.word(c.id[k] as u64);
+            h.v(c.position[k]);
+            h.v(c.velocity[k]);
+            let q = c.orientation[k];
+            h.v(glam::DVec3::new(q.x, q.y, q.z));
+            h.f(q.w);
+            h.v(c.angular_momentum[k]);
+        }
+        let cc = &self.capsule_contacts;
+        let mut with_spheres: Vec<(u64, usize)> = (0..cc.spheres.capsule.len())
+            .filter(|&e| cc.spheres.history[e].history.active)
+            .map(|e| ((cc.spheres.capsule[e] as u64) << 32 | s.id[cc.spheres.sphere[e] as usize] as u64, e))
+            .collect();
+        with_spheres.sort_unstable();
+        for (k, e) in with_spheres {
+            h.word(k);
+            h.f(cc.spheres.history[e].history.linear.normal);
+            h.v(cc.spheres.history[e].history.linear.shear);
+        }
+        for e in 0..cc.pairs.a.len() {
+            if cc.pairs.history[e].history.active {
+                h.word((cc.pairs.a[e] as u64) << 32 | cc.pairs.b[e] as u64);
+                h.f(cc.pairs.history[e].history.linear.normal);
+                h.v(cc.pairs.history[e].history.linear.shear);
+            }
+        }
+        for e in 0..cc.walls.capsule.len() {
+            let wh = &cc.walls.history[e];
+            for k in 0..wh.count as usize {
+                h.word((cc.walls.capsule[e] as u64) << 16 | cc.walls.wall[e] as u64);
+                h.word(wh.keys[k].0 ^ (wh.parts[k] as u64) << 60);
+                h.f(wh.slots[k].history.linear.normal);
+                h.v(wh.slots[k].history.linear.shear);
             }
         }
         let b = &self.bonds;

@@ -70,6 +70,7 @@ pub(crate) fn advance(w: &mut World) -> MotionStats {
     let pairs = &w.pairs.out;
     let adj = &w.adjacency;
     let wc = &w.wall_contacts;
+    let cs = &w.capsule_contacts.spheres;
     let damping = &w.damping_of_material;
     let s = &mut w.spheres;
     let (mass, inertia, material, fixity, applied, at_build) =
@@ -99,6 +100,16 @@ pub(crate) fn advance(w: &mut World) -> MotionStats {
                     t += o.torque1;
                     if track {
                         fsum += o.force2.length();
+                    }
+                }
+                if !cs.start.is_empty() {
+                    for c in cs.start[k] as usize..cs.start[k + 1] as usize {
+                        let o = &cs.out[c];
+                        f += o.force2;
+                        t += o.torque2;
+                        if track {
+                            fsum += o.force2.length();
+                        }
                     }
                 }
                 *force = f;
@@ -204,7 +215,8 @@ pub(crate) fn critical_timestep_with(w: &World, kt: &mut Vec<f64>, kr: &mut Vec<
             kr[b] += touching * k_shear * s.radius[b] * s.radius[b];
         }
     }
-    let mut best = CriticalStep { dt: f64::INFINITY, slot: usize::MAX };
+    let capsule_dt = crate::capsule_forces::critical_timestep(w, kt, kr);
+    let mut best = CriticalStep { dt: capsule_dt, slot: usize::MAX };
     for b in 0..n {
         let (mut t, mut r) = (kt[b], kr[b]);
         if t == 0.0 {

@@ -6,6 +6,7 @@
 
 pub mod body;
 pub mod bonds;
+mod capsule_forces;
 pub mod checkpoint;
 pub mod contact;
 pub mod equilibrium;
@@ -20,7 +21,7 @@ mod par;
 pub mod step;
 pub mod world;
 
-pub use body::{box_planes, Fixity, SphereInit, Spheres, Wall, WallShape};
+pub use body::{box_planes, CapsuleInit, Capsules, Fixity, MassModel, SphereInit, Spheres, Wall, WallShape};
 pub use bonds::{BondBreak, BondStatus, Bonds};
 pub use equilibrium::Ratios;
 pub use error::EngineError;

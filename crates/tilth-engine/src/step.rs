@@ -1,7 +1,8 @@
 //! The step pipeline, in order (PHYSICS.md §4.1, positions x(n), velocities v(n−½)):
 //! 1. neighbour lists: rebuild if the skin is used up (reorder now and then);
-//! 2. contacts at x(n) with the increments v(n−½)Δt: bonds, sphere pairs, walls;
-//! 3. per body: gather, local damping, v(n+½), x(n+1);
+//! 2. contacts at x(n) with the increments v(n−½)Δt: bonds, sphere pairs, walls,
+//!    capsules (residue) with spheres, capsules and walls;
+//! 3. per body: gather, local damping, v(n+½), x(n+1); capsules also rotate (§6.5);
 //! 4. walls move; blow-up guard.
 
 use crate::bonds::{BondBreak, BondStatus};
@@ -67,17 +68,33 @@ impl World {
         }
         clock.lap(&mut self.timings.pairs);
         crate::forces::wall_contacts(self);
+        crate::capsule_forces::evaluate(self);
         clock.lap(&mut self.timings.walls);
         let stats = crate::integrate::advance(self);
+        let capsules = crate::capsule_forces::advance(self);
         clock.lap(&mut self.timings.motion);
         let mut travel: f64 = 0.0;
         for w in &mut self.walls {
             travel = travel.max(w.advance(self.dt));
         }
         self.wall_travel += travel;
-        self.max_displacement = stats.max_displacement_sq.sqrt();
+        self.max_displacement = stats.max_displacement_sq.sqrt().max(capsules.max_displacement);
         self.time += self.dt;
         self.steps += 1;
+        if let Some(c) = capsules.non_finite {
+            return Err(EngineError::Invalid(format!(
+                "simulation blew up at t = {:.6e} s (step {}): capsule {} has a non-finite state \
+                 (position {:?}); timestep {:.3e} s — check the residue contact stiffness and the timestep",
+                self.time, self.steps, self.capsules.id[c], self.capsules.position[c], self.dt
+            )));
+        }
+        if capsules.max_speed_sq > self.speed_limit * self.speed_limit {
+            return Err(EngineError::Invalid(format!(
+                "simulation blew up at t = {:.6e} s (step {}): a capsule moves faster than {:.3e} m/s \
+                 — check the residue contact stiffness and the timestep ({:.3e} s)",
+                self.time, self.steps, self.speed_limit, self.dt
+            )));
+        }
         if let Some(slot) = stats.non_finite {
             return Err(EngineError::BlowUp(Box::new(crate::guard::diagnose(self, slot, true))));
         }
@@ -168,6 +185,15 @@ impl World {
             h.linear = Default::default();
         }
         for h in self.wall_contacts.history.iter_mut() {
+            for slot in h.slots.iter_mut() {
+                slot.history.linear = Default::default();
+            }
+        }
+        let cc = &mut self.capsule_contacts;
+        for slot in cc.spheres.history.iter_mut().chain(cc.pairs.history.iter_mut()) {
+            slot.history.linear = Default::default();
+        }
+        for h in cc.walls.history.iter_mut() {
             for slot in h.slots.iter_mut() {
                 slot.history.linear = Default::default();
             }

@@ -1,7 +1,8 @@
 //! `World`: all simulation state in one place. The step pipeline is in `step.rs`.
 
-use crate::body::{SphereInit, Spheres, Wall};
+use crate::body::{CapsuleInit, Capsules, SphereInit, Spheres, Wall};
 use crate::bonds::{Adjacency, BondBreak, Bonds};
+use crate::contact::capsule::CapsuleContacts;
 use crate::contact::grid::SizeLevels;
 use crate::contact::{PairList, WallContacts};
 use crate::error::EngineError;
@@ -45,6 +46,8 @@ impl Default for Settings {
 /// The whole simulation state.
 pub struct World {
     pub spheres: Spheres,
+    /// Rigid residue pieces.
+    pub capsules: Capsules,
     pub walls: Vec<Wall>,
     pub materials: MaterialTable,
     pub bonds: Bonds,
@@ -82,12 +85,15 @@ pub struct World {
     pub(crate) scratch: (Vec<f64>, Vec<f64>),
     pub(crate) bond_listed: Vec<bool>,
     pub(crate) mesh_scratch: Vec<u32>,
+    pub(crate) capsule_contacts: CapsuleContacts,
+    pub(crate) next_capsule_id: u32,
 }
 
 impl World {
     pub fn new(materials: MaterialTable, settings: Settings) -> Self {
         Self {
             spheres: Spheres::default(),
+            capsules: Capsules::default(),
             walls: Vec::new(),
             materials,
             bonds: Bonds::default(),
@@ -118,6 +124,8 @@ impl World {
             scratch: (Vec::new(), Vec::new()),
             bond_listed: Vec::new(),
             mesh_scratch: Vec::new(),
+            capsule_contacts: CapsuleContacts::default(),
+            next_capsule_id: 0,
         }
     }
 
@@ -145,6 +153,69 @@ impl World {
         self.spheres.push(id, &init, density);
         self.prepared = false;
         Ok(id)
+    }
+
+    /// Adds a rigid capsule (a residue piece) and returns its index. Mass and inertia
+    /// follow from the material density and the mass model.
+    pub fn add_capsule(&mut self, init: CapsuleInit) -> Result<usize, EngineError> {
+        if !(init.radius > 0.0 && init.radius.is_finite()) {
+            return Err(EngineError::Invalid(format!(
+                "capsule radius must be positive and finite, got {} m",
+                init.radius
+            )));
+        }
+        if !(init.length >= 2.0 * init.radius && init.length.is_finite()) {
+            return Err(EngineError::Invalid(format!(
+                "capsule length must be at least its diameter ({} m), got {} m",
+                2.0 * init.radius,
+                init.length
+            )));
+        }
+        if !init.position.is_finite()
+            || !init.velocity.is_finite()
+            || !init.spin.is_finite()
+            || !(init.axis.length() > 0.0 && init.axis.is_finite())
+        {
+            return Err(EngineError::Invalid(format!(
+                "capsule at {:?} has a non-finite position, velocity or spin, or a zero axis",
+                init.position
+            )));
+        }
+        if init.material as usize >= self.materials.len() {
+            return Err(EngineError::Invalid(format!("unknown material index {}", init.material)));
+        }
+        let density = self.materials.get(init.material).density;
+        let id = self.next_capsule_id;
+        self.next_capsule_id += 1;
+        self.capsules.push(id, &init, density);
+        self.prepared = false;
+        Ok(self.capsules.len() - 1)
+    }
+
+    /// Active capsule contacts: with spheres, with other capsules, with walls.
+    pub fn capsule_contact_counts(&self) -> (usize, usize, usize) {
+        self.capsule_contacts.active()
+    }
+
+    /// The capsule's wall contacts now: (part: 0 end P, 1 end Q, 2 interior; normal
+    /// force, compression positive), in contact order.
+    pub fn capsule_wall_normal_forces(&self, capsule: usize) -> Vec<(u8, f64)> {
+        let l = &self.capsule_contacts.walls;
+        let mut v = Vec::new();
+        for e in 0..l.capsule.len() {
+            if l.capsule[e] as usize == capsule {
+                let h = &l.history[e];
+                for k in 0..h.count as usize {
+                    v.push((h.parts[k], h.slots[k].history.linear.normal));
+                }
+            }
+        }
+        v
+    }
+
+    /// Steps in which a capsule axis crossed a tool triangle (should stay 0).
+    pub fn capsule_piercings(&self) -> u64 {
+        self.capsule_contacts.piercings
     }
 
     pub fn add_wall(&mut self, wall: Wall) -> Result<usize, EngineError> {
@@ -179,6 +250,7 @@ impl World {
         }
         self.materials.set_density(material, density)?;
         self.spheres.set_density(material, density);
+        self.capsules.set_density(material, density);
         self.prepared = false;
         Ok(())
     }
@@ -244,6 +316,11 @@ impl World {
         self.damping_of_material =
             (0..self.materials.len()).map(|m| self.materials.get(m as MaterialId).local_damping).collect();
         let r_min = self.spheres.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let r_min = if r_min.is_finite() {
+            r_min
+        } else {
+            self.capsules.radius.iter().cloned().fold(r_min, f64::min)
+        };
         self.skin = match self.settings.skin {
             Some(s) => s,
             None if r_min.is_finite() => 0.4 * r_min,
@@ -284,7 +361,7 @@ impl World {
         }
         let n = self.materials.len();
         let mut used = vec![false; n];
-        for &m in &self.spheres.material {
+        for &m in self.spheres.material.iter().chain(&self.capsules.material) {
             used[m as usize] = true;
         }
         for a in 0..n {
@@ -312,9 +389,14 @@ impl World {
         for w in &self.walls {
             v = v.max(w.velocity.length());
         }
+        let c = &self.capsules;
+        for k in 0..c.len() {
+            v = v.max(c.velocity[k].length() + c.spin[k].length() * (c.half_length[k] + c.radius[k]));
+        }
         let (lo, hi) = s
             .position
             .iter()
+            .chain(&c.position)
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.z), hi.max(p.z)));
         let h = if hi > lo { hi - lo } else { 0.0 };
         let fall = (2.0 * self.settings.gravity.length() * h).sqrt();
@@ -350,15 +432,17 @@ impl World {
         }
     }
 
-    /// Total kinetic energy (translation + rotation) with mid-step velocities [J].
+    /// Total kinetic energy (translation + rotation) with mid-step velocities [J],
+    /// spheres and capsules.
     pub fn kinetic_energy(&self) -> f64 {
         let s = &self.spheres;
-        (0..s.len())
+        let spheres: f64 = (0..s.len())
             .map(|k| {
                 0.5 * s.mass[k] * s.velocity[k].length_squared()
                     + 0.5 * s.inertia[k] * s.spin[k].length_squared()
             })
-            .sum()
+            .sum();
+        spheres + (0..self.capsules.len()).map(|k| self.capsules.kinetic_energy(k)).sum::<f64>()
     }
 
     /// Number of sphere–sphere and sphere–wall contacts active in the last step.

@@ -83,6 +83,14 @@ impl FeatureKey {
         self.0 >> 62 == 1
     }
 
+    /// True when `other` is a higher-order feature that contains this one (an edge of a
+    /// face, a vertex of a face or an edge): a contact on `other` already covers it.
+    pub fn covered_by(self, other: FeatureKey, verts_of_face: impl Fn(u32) -> [u32; 3]) -> bool {
+        let (ids, m) = self.vertex_ids(&verts_of_face);
+        let (oids, om) = other.vertex_ids(&verts_of_face);
+        om > m && ids[..m].iter().all(|v| oids[..om].contains(v))
+    }
+
     /// Vertex ids the feature touches (face: its three; edge: two; vertex: one).
     fn vertex_ids(self, verts_of_face: impl Fn(u32) -> [u32; 3]) -> ([u32; 3], usize) {
         let payload = self.0 & ((1 << 62) - 1);

@@ -1,6 +1,7 @@
 //! Contact detection and contact storage: a multi-level cell grid feeds Verlet neighbour
 //! lists with a skin; contact history is carried across rebuilds by pair identity.
 
+pub mod capsule;
 pub mod grid;
 pub mod neighbours;
 pub mod pairs;

@@ -143,6 +143,7 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, extra: f64) {
     w.adjacency.build(n, &w.pairs.end1, &w.pairs.end2);
 
     rebuild_wall_contacts(w, perm, margin);
+    super::capsule::rebuild(w, perm, margin);
 
     w.spheres.position_at_build.clone_from(&w.spheres.position);
     w.max_displacement = 0.0;

@@ -1,0 +1,352 @@
+//! Rigid capsules for crop residue (PHYSICS.md §6.2–§6.5, physics-checks/capsule.py,
+//! capsule_geom.py, rigid.py): mass properties, torque-free precession, closest points,
+//! contacts with spheres, capsules, planes and meshes, rolling on an incline.
+
+mod common;
+use common::*;
+use tilth_engine::body::capsules::{
+    body_spin, capsule_mass_properties, leapfrog_rotation, world_inertia_times,
+};
+use tilth_engine::body::segment::{closest_on_segment, closest_segments};
+use tilth_engine::body::MeshShape;
+use tilth_engine::*;
+
+const RC: f64 = 8.85e-3;
+const RHO_R: f64 = 178.3;
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// §6.5 test 1 and the §6.2 table: the 200 mm corn segment as a solid cylinder, and the
+/// capsule with h = L − 2r; a capsule with h = 0 is a sphere.
+#[test]
+fn capsule_mass_properties_match_the_corn_segment_table() {
+    let (m, it, ia) = capsule_mass_properties(MassModel::Cylinder, RHO_R, RC, 0.2);
+    assert!(rel(m, 8.77441e-3) < 1e-5, "m = {m}");
+    assert!(rel(ia, 3.43617e-7) < 1e-5, "I_ax = {ia}");
+    assert!(rel(it, 2.94198e-5) < 1e-5, "I_tr = {it}");
+    for (l, m_c, it_c) in
+        [(0.2, 8.5156e-3, 2.6937e-5), (0.125, 5.2252e-3, 6.2994e-6), (0.075, 3.0316e-3, 1.2766e-6)]
+    {
+        let (m, it, _) = capsule_mass_properties(MassModel::Capsule, RHO_R, RC, l);
+        assert!(rel(m, m_c) < 1e-4, "L = {l}: m = {m}");
+        assert!(rel(it, it_c) < 1e-4, "L = {l}: I_tr = {it}");
+    }
+    for (l, m_cyl) in [(0.125, 5.4840e-3), (0.075, 3.2904e-3)] {
+        let (m, _, _) = capsule_mass_properties(MassModel::Cylinder, RHO_R, RC, l);
+        assert!(rel(m, m_cyl) < 1e-4, "L = {l}: m = {m}");
+    }
+    let (m, it, ia) = capsule_mass_properties(MassModel::Capsule, 1000.0, 0.01, 0.02);
+    assert!(rel(it, 0.4 * m * 1e-4) < 1e-12 && rel(ia, 0.4 * m * 1e-4) < 1e-12);
+}
+
+/// §6.5 test 2 (physics-checks/rigid.py): torque-free axisymmetric body, ω_b(0) = (1, 0, 10):
+/// the transverse spin precesses in the body frame at Ω = (I_a − I_t)/I_t ω₃ = −9.88320 rad/s,
+/// ω₃ stays constant, |L| is conserved exactly and the energy does not drift.
+#[test]
+fn torque_free_precession_rate() {
+    let (it, ia) = (2.941983e-5, 3.436167e-7);
+    let dt = 1e-5;
+    let mut q = glam::DQuat::IDENTITY;
+    let w0 = DVec3::new(1.0, 0.0, 10.0);
+    let mut l = world_inertia_times(q, it, ia, w0);
+    let l0 = l.length();
+    let energy = |q: glam::DQuat, l: DVec3| {
+        let wb = body_spin(q, it, ia, l);
+        0.5 * (it * (wb.x * wb.x + wb.y * wb.y) + ia * wb.z * wb.z)
+    };
+    let e0 = energy(q, l);
+    let (mut angle, mut last) = (0.0f64, 0.0f64);
+    let mut max_de: f64 = 0.0;
+    for _ in 0..100_000 {
+        let (qn, ln, _) = leapfrog_rotation(q, l, DVec3::ZERO, it, ia, dt);
+        q = qn;
+        l = ln;
+        let wb = body_spin(q, it, ia, l);
+        let a = wb.y.atan2(wb.x);
+        let mut da = a - last;
+        if da > std::f64::consts::PI {
+            da -= 2.0 * std::f64::consts::PI;
+        } else if da < -std::f64::consts::PI {
+            da += 2.0 * std::f64::consts::PI;
+        }
+        angle += da;
+        last = a;
+        assert!((wb.z - 10.0).abs() < 1e-9, "ω₃ = {}", wb.z);
+        max_de = max_de.max((energy(q, l) - e0).abs() / e0);
+    }
+    let rate = angle / 1.0;
+    assert!((rate + 9.88320).abs() < 1e-4, "precession rate {rate}");
+    assert!(((l.length() - l0) / l0).abs() < 1e-14);
+    assert!(max_de < 1e-9, "energy drift {max_de}");
+}
+
+/// §6.5 test 3: capsule (0,0,0)–(0.2,0,0), r = 0.01 against spheres R = 0.005.
+#[test]
+fn capsule_sphere_closest_points() {
+    let (p, q) = (DVec3::ZERO, DVec3::new(0.2, 0.0, 0.0));
+    let c = DVec3::new(0.1, 0.014, 0.0);
+    let (_, x) = closest_on_segment(c, p, q);
+    let d = (c - x).length();
+    let gap = d - 0.01 - 0.005;
+    assert!((gap + 0.001).abs() < 1e-15);
+    let n = (c - x) / d;
+    assert!((n - DVec3::Y).length() < 1e-15);
+    let xc = x + n * (0.01 + 0.5 * gap);
+    assert!((xc - DVec3::new(0.1, 0.0095, 0.0)).length() < 1e-15);
+    let c = DVec3::new(0.25, 0.0, 0.0);
+    let (t, x) = closest_on_segment(c, p, q);
+    assert_eq!(t, 1.0);
+    assert!(((c - x).length() - 0.015 - 0.035).abs() < 1e-15, "g_c = 0.035");
+}
+
+/// §6.5 test 4 (physics-checks/capsule_geom.py): crossing, parallel, antiparallel and
+/// end-to-end axes.
+#[test]
+fn capsule_capsule_closest_points() {
+    let x = |a: f64, b: f64, c: f64| DVec3::new(a, b, c);
+    let (s, t, c1, c2) = closest_segments(x(-1., 0., 0.), x(1., 0., 0.), x(0., -1., 0.015), x(0., 1., 0.015));
+    assert!((s - 0.5).abs() < 1e-15 && (t - 0.5).abs() < 1e-15);
+    assert!(((c2 - c1).length() - 0.015).abs() < 1e-15, "gap −0.005");
+    // parallel, overlapping on x ∈ [0.1, 0.2]: contact mid-overlap
+    let (_, _, c1, c2) =
+        closest_segments(x(0., 0., 0.), x(0.2, 0., 0.), x(0.1, 0.015, 0.), x(0.3, 0.015, 0.));
+    assert!((c1.x - 0.15).abs() < 1e-12 && (c2.x - 0.15).abs() < 1e-12, "{c1} {c2}");
+    assert!(((c2 - c1).length() - 0.015).abs() < 1e-12);
+    let (_, _, c1, c2) =
+        closest_segments(x(0., 0., 0.), x(0.2, 0., 0.), x(0.3, 0.015, 0.), x(0.1, 0.015, 0.));
+    assert!((c1.x - 0.15).abs() < 1e-12 && (c2.x - 0.15).abs() < 1e-12, "antiparallel {c1} {c2}");
+    // end to end, no overlap of the projections
+    let (_, _, c1, c2) =
+        closest_segments(x(0., 0., 0.), x(0.2, 0., 0.), x(0.25, 0.01, 0.), x(0.45, 0.01, 0.));
+    assert!((c1 - x(0.2, 0., 0.)).length() < 1e-15 && (c2 - x(0.25, 0.01, 0.)).length() < 1e-15);
+    assert!(((c2 - c1).length() - 0.050990195).abs() < 1e-9);
+}
+
+/// Materials: "ball" (soil), "wall", "residue"; residue–residue, residue–ball and
+/// residue–wall models as given.
+fn residue_table(
+    damp: f64,
+    rr: LinearParams,
+    rb: LinearParams,
+    rw: LinearParams,
+) -> (MaterialTable, [MaterialId; 3]) {
+    let p = LinearParams::stiff(1e5, 1e5);
+    let (mut t, b, w) = table(0.0, linear(p), linear(p));
+    let r = t.add_material(Material { name: "residue".into(), density: RHO_R, local_damping: damp }).unwrap();
+    t.set_model(r, r, linear(rr));
+    t.set_model(r, b, linear(rb));
+    t.set_model(r, w, linear(rw));
+    (t, [b, w, r])
+}
+
+/// A capsule–sphere contact at the §6.5 test-3 geometry pushes the sphere along +y with
+/// k_n δ and the capsule back; equal and opposite, the torque on the capsule about its
+/// centre vanishes (contact mid-axis).
+#[test]
+fn capsule_sphere_contact_force() {
+    let k = LinearParams::stiff(1e4, 1e4);
+    let (t, [b, _, r]) = residue_table(0.0, k, k, k);
+    let mut w = World::new(t, settings(DVec3::ZERO, 1e-6));
+    w.add_capsule(CapsuleInit::at(DVec3::new(0.1, 0.0, 0.0), DVec3::X, 0.01, 0.22, r)).unwrap();
+    w.add_sphere(SphereInit::at(DVec3::new(0.1, 0.014, 0.0), 0.005, b)).unwrap();
+    w.step().unwrap();
+    assert_eq!(w.capsule_contact_counts(), (1, 0, 0));
+    let fs = w.spheres.force[0];
+    assert!((fs - DVec3::new(0.0, 10.0, 0.0)).length() < 1e-9, "sphere force {fs}");
+    assert!((w.capsules.force[0] + fs).length() < 1e-12);
+    assert!(w.capsules.torque[0].length() < 1e-12);
+    // off-centre: the same push at x = 0.18 turns the capsule about z
+    let mut w2 = World::new(residue_table(0.0, k, k, k).0, settings(DVec3::ZERO, 1e-6));
+    w2.add_capsule(CapsuleInit::at(DVec3::new(0.1, 0.0, 0.0), DVec3::X, 0.01, 0.22, r)).unwrap();
+    w2.add_sphere(SphereInit::at(DVec3::new(0.18, 0.014, 0.0), 0.005, b)).unwrap();
+    w2.step().unwrap();
+    let tz = w2.capsules.torque[0].z;
+    assert!((tz - (-0.08 * 10.0)).abs() < 1e-9, "torque {tz}");
+}
+
+/// Two residue pieces stacked crosswise: one contact, force k_n δ along the line of
+/// centres; stacked parallel: the contact is mid-overlap, so no torque about the centre.
+#[test]
+fn capsule_capsule_contact_force() {
+    let k = LinearParams::stiff(5e4, 5e4);
+    let (t, [_, _, r]) = residue_table(0.0, k, k, k);
+    let mut w = World::new(t, settings(DVec3::ZERO, 1e-6));
+    w.add_capsule(CapsuleInit::at(DVec3::ZERO, DVec3::X, 0.01, 0.2, r)).unwrap();
+    w.add_capsule(CapsuleInit::at(DVec3::new(0.0, 0.0, 0.019), DVec3::Y, 0.01, 0.2, r)).unwrap();
+    w.step().unwrap();
+    assert_eq!(w.capsule_contact_counts(), (0, 1, 0));
+    assert!((w.capsules.force[1] - DVec3::new(0.0, 0.0, 5e4 * 0.001)).length() < 1e-9);
+    assert!((w.capsules.force[0] + w.capsules.force[1]).length() < 1e-12);
+    let (t, _) = residue_table(0.0, k, k, k);
+    let mut w = World::new(t, settings(DVec3::ZERO, 1e-6));
+    w.add_capsule(CapsuleInit::at(DVec3::new(0.1, 0.0, 0.0), DVec3::X, 0.01, 0.22, r)).unwrap();
+    w.add_capsule(CapsuleInit::at(DVec3::new(0.2, 0.0, 0.019), DVec3::X, 0.01, 0.22, r)).unwrap();
+    w.step().unwrap();
+    // overlap of the axes x ∈ [0.1, 0.2]: contact at x = 0.15
+    let f = w.capsules.force[1];
+    assert!((f.z - 50.0).abs() < 1e-9, "{f}");
+    let tz = w.capsules.torque[1];
+    assert!((tz - DVec3::new(0.0, 0.05 * 50.0, 0.0)).length() < 1e-9, "torque about the centre {tz}");
+}
+
+/// Two triangles over [−1, 1]², turned by `rot`.
+fn flat_mesh(wm: MaterialId, rot: glam::DQuat) -> Wall {
+    let v =
+        [[-1., -1., 0.], [1., -1., 0.], [1., 1., 0.], [-1., 1., 0.]].map(|p| rot * DVec3::from(p)).to_vec();
+    let m = MeshShape::new(v, vec![[0, 1, 2], [0, 2, 3]], 0.1).unwrap();
+    Wall::new("mesh", WallShape::Mesh(m), wm)
+}
+
+/// §6.5 test 5: a capsule lying on two coplanar triangles settles on two end contacts,
+/// each carrying m g / 2, without rocking; tilting the mesh by 1° about the capsule axis
+/// keeps two contacts.
+#[test]
+fn capsule_rests_on_a_flat_mesh_with_two_end_contacts() {
+    for tilt in [0.0, 1f64.to_radians()] {
+        let mut k = LinearParams::stiff(1e5, 5e4);
+        k.fric = 0.5;
+        let (t, [_, wm, r]) = residue_table(0.5, k, k, k);
+        let (m, _, _) = capsule_mass_properties(MassModel::Cylinder, RHO_R, RC, 0.125);
+        let mut w = World::new(t, settings(DVec3::new(0.0, 0.0, -9.81), 0.05 * (m / 1e5).sqrt()));
+        // along the triangles' shared diagonal, just above the surface
+        let axis = DVec3::new(1.0, 1.0, 0.0).normalize();
+        let rot = glam::DQuat::from_axis_angle(axis, tilt);
+        w.add_wall(flat_mesh(wm, rot)).unwrap();
+        let up = rot * DVec3::Z;
+        w.add_capsule(CapsuleInit::at(up * (RC + 1e-4), axis, RC, 0.125, r)).unwrap();
+        let mut counts = Vec::new();
+        for _ in 0..40 {
+            w.run_steps(500).unwrap();
+            counts.push(w.capsule_contact_counts().2);
+        }
+        assert!(counts[10..].iter().all(|&c| c == 2), "tilt {tilt}: contact counts {counts:?}");
+        let slots = w.capsule_wall_normal_forces(0);
+        assert_eq!(slots.len(), 2);
+        if tilt == 0.0 {
+            let half = 0.5 * m * 9.81;
+            for (part, fnorm) in &slots {
+                assert!(rel(*fnorm, half) < 1e-6, "part {part} carries {fnorm}, m g/2 = {half}");
+            }
+        } else {
+            // tilted across its axis it rolls slowly (local damping acts on world
+            // components, so the normal load is not m g cos θ exactly): the ends share
+            // it equally
+            assert!(rel(slots[0].1, slots[1].1) < 1e-6, "tilt {tilt}: {slots:?}");
+        }
+        assert_ne!(slots[0].0, slots[1].0, "one contact per end");
+        // no rocking: the axis stays in the surface plane and the spin dies out
+        assert!(w.capsules.axis(0).dot(up).abs() < 1e-6, "axis {}", w.capsules.axis(0));
+        if tilt == 0.0 {
+            assert!(w.capsules.spin[0].length() < 1e-6, "spin {}", w.capsules.spin[0]);
+        }
+    }
+}
+
+/// A capsule lying across a convex ridge of two faces touches it once, in its interior,
+/// on the ridge edge (§6.3 interior rule); its ends hang free.
+#[test]
+fn capsule_across_a_ridge_touches_the_edge_once() {
+    let k = LinearParams::stiff(1e5, 5e4);
+    let (t, [_, wm, r]) = residue_table(0.5, k, k, k);
+    let s = 10f64.to_radians().tan();
+    let v = vec![
+        DVec3::new(-1.0, -1.0, -s),
+        DVec3::new(0.0, -1.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(-1.0, 1.0, -s),
+        DVec3::new(1.0, -1.0, -s),
+        DVec3::new(1.0, 1.0, -s),
+    ];
+    let m = MeshShape::new(v, vec![[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]], 0.1).unwrap();
+    let mut w = World::new(t, settings(DVec3::ZERO, 1e-6));
+    w.add_wall(Wall::new("ridge", WallShape::Mesh(m), wm)).unwrap();
+    w.add_capsule(CapsuleInit::at(DVec3::new(0.0, 0.3, RC - 1e-4), DVec3::X, RC, 0.125, r)).unwrap();
+    w.step().unwrap();
+    assert_eq!(w.capsule_contact_counts(), (0, 0, 1));
+    let slots = w.capsule_wall_normal_forces(0);
+    assert_eq!(slots[0].0, 2, "the interior contact");
+    assert!(rel(slots[0].1, 1e5 * 1e-4) < 1e-6, "k_n δ: {}", slots[0].1);
+    assert!((w.capsules.force[0] - DVec3::new(0.0, 0.0, 10.0)).length() < 1e-6);
+}
+
+/// §6.5 test 6: with the cylinder mass properties a capsule rolls down a 10° incline
+/// (axis horizontal, μ = 0.5) without slip at a = (2/3) g sin θ = 1.1356 m/s².
+#[test]
+fn capsule_rolls_down_an_incline() {
+    let theta = 10f64.to_radians();
+    let mut k = LinearParams::stiff(1e6, 1e6);
+    k.fric = 0.5;
+    let (t, [_, wm, r]) = residue_table(0.0, k, k, k);
+    let (m, _, _) = capsule_mass_properties(MassModel::Cylinder, RHO_R, RC, 0.125);
+    let dt = 0.05 * (m / 1e6).sqrt();
+    let mut w = World::new(t, settings(DVec3::new(0.0, 0.0, -9.81), dt));
+    let n = DVec3::new(theta.sin(), 0.0, theta.cos());
+    w.add_wall(Wall::new("incline", WallShape::Plane { point: DVec3::ZERO, normal: n }, wm)).unwrap();
+    let overlap = m * 9.81 * theta.cos() / 2.0 / 1e6;
+    w.add_capsule(CapsuleInit::at(n * (RC - overlap), DVec3::Y, RC, 0.125, r)).unwrap();
+    let down = DVec3::new(theta.cos(), 0.0, -theta.sin());
+    let steps = (0.2 / dt) as u64;
+    w.run_steps(steps / 2).unwrap();
+    let (t1, v1) = (w.time, w.capsules.velocity[0].dot(down));
+    w.run_steps(steps / 2).unwrap();
+    let (t2, v2) = (w.time, w.capsules.velocity[0].dot(down));
+    let a = (v2 - v1) / (t2 - t1);
+    let expect = 2.0 / 3.0 * 9.81 * theta.sin();
+    assert!((expect - 1.1356).abs() < 1e-4);
+    assert!(rel(a, expect) < 2e-3, "a = {a}, expected {expect}");
+    // rolling without slip: v = ω r about the axis
+    let roll = w.capsules.spin[0].dot(DVec3::Y) * RC;
+    assert!(rel(roll, w.capsules.velocity[0].dot(down)) < 2e-2, "ω r = {roll}");
+    assert_eq!(w.capsule_contact_counts().2, 2);
+}
+
+/// A drop of residue pieces on a sphere bed: results identical for 1 and 3 threads, and
+/// a checkpoint restart continues bit-identically.
+#[test]
+fn capsules_are_deterministic_and_restart_bit_identically() {
+    let build = || {
+        let mut k = LinearParams::stiff(1e4, 5e3);
+        k.fric = 0.3;
+        let (t, [b, wm, r]) = residue_table(0.3, k, k, k);
+        let mut w = World::new(t, settings(DVec3::new(0.0, 0.0, -9.81), 2e-5));
+        for (name, shape) in box_planes(DVec3::ZERO, DVec3::new(0.3, 0.3, 0.5), true) {
+            w.add_wall(Wall::new(name, shape, wm)).unwrap();
+        }
+        for i in 0..12 {
+            for j in 0..12 {
+                let x = DVec3::new(0.0125 + 0.025 * i as f64, 0.0125 + 0.025 * j as f64, 0.0125);
+                w.add_sphere(SphereInit::at(x, 0.0124, b)).unwrap();
+            }
+        }
+        for c in 0..6 {
+            let a = c as f64 * 0.7;
+            let axis = DVec3::new(a.cos(), a.sin(), 0.1);
+            let x = DVec3::new(0.15 + 0.01 * c as f64, 0.15 - 0.01 * c as f64, 0.05 + 0.02 * c as f64);
+            w.add_capsule(CapsuleInit::at(x, axis, RC, 0.125, r)).unwrap();
+        }
+        w
+    };
+    let run = |threads: usize, steps: u64| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut w = build();
+            w.run_steps(steps).unwrap();
+            w
+        })
+    };
+    let one = run(1, 12000);
+    let three = run(3, 12000);
+    assert_eq!(one.state_hash(), three.state_hash());
+    let (_, pairs, walls) = one.capsule_contact_counts();
+    assert!(pairs + walls > 0 || one.capsule_contact_counts().0 > 0, "the pieces touch something");
+    let mut a = run(2, 6000);
+    let saved = a.save_state();
+    a.run_steps(6000).unwrap();
+    let mut b = build();
+    b.restore_state(&saved).unwrap();
+    b.run_steps(6000).unwrap();
+    assert_eq!(a.state_hash(), b.state_hash());
+    assert_eq!(a.state_hash(), one.state_hash());
+}
