@@ -44,16 +44,29 @@ pub mod csv;
 mod error;
 pub mod frames;
 mod fsutil;
+pub mod image;
 pub mod plot;
 pub mod stats;
 pub mod tool_forces;
+pub mod topview;
+pub mod tracers;
 pub mod vtk;
 
 pub use csv::CsvWriter;
 pub use error::MeasureError;
 pub use plot::{line_plot, line_plot_with, PlotOptions, Series};
 pub use stats::{middle_mean_std, middle_window, window_mean_std, DEFAULT_MIDDLE_FRACTION};
-pub use vtk::{dvec3_to_arrays, write_mesh_vtp, write_particles_vtu, DataArray, DataValues, Pvd, PvdEntry};
+pub use vtk::{
+    capsule_mesh, dvec3_to_arrays, write_capsule_surfaces_vtp, write_capsules_vtu, write_mesh_vtp,
+    write_particles_vtu, DataArray, DataValues, Pvd, PvdEntry,
+};
+
+pub use image::{write_gray_png, write_rgb_png};
+pub use topview::{
+    capsule_top, sphere_top, BodyRef, Class, ColourStyle, PixelCounts, TopCapsule, TopSphere, TopView,
+    ViewArea, DEFAULT_PIXEL, TRACER_BLUE,
+};
+pub use tracers::{Tracer, TracerDisplacement, TracerLog, TracerSample, TRACER_HEADER};
 
 pub use frames::FrameWriter;
 pub use tool_forces::{ToolForceRecorder, ToolSpec, ToolSummary};

@@ -176,6 +176,204 @@ pub fn write_mesh_vtp(
     doc.write(path)
 }
 
+/// Writes capsules (residue segments) as a VTK UnstructuredGrid (`.vtu`) of one
+/// `VTK_VERTEX` cell per capsule at its centre, for glyphs: point arrays `axis` (unit,
+/// 3 components, the active vectors), `length` (overall, cap to cap), `radius` (the active
+/// scalars), then `point_data` in the given order (velocity, angular velocity, id, tracer
+/// flag, …).
+///
+/// In ParaView a Glyph of type Arrow oriented by `velocity` draws the residue's motion; a
+/// Glyph of type Cylinder oriented by `axis` (ParaView's cylinder source lies along y, so
+/// rotate it by 90° about z in the glyph transform) scaled by `length` draws the segments.
+/// [`write_capsule_surfaces_vtp`] draws the true shapes instead.
+///
+/// Every array must have one entry per capsule and a distinct name (`axis`, `length` and
+/// `radius` are taken); axes must be unit vectors (to 1e-6), radii positive and lengths at
+/// least twice the radius. Otherwise nothing is written. Written atomically.
+pub fn write_capsules_vtu(
+    path: impl AsRef<Path>,
+    centres: &[[f64; 3]],
+    axes: &[[f64; 3]],
+    lengths: &[f64],
+    radii: &[f64],
+    point_data: &[DataArray],
+) -> Result<(), MeasureError> {
+    let path = path.as_ref();
+    let n = centres.len();
+    check_len("axis", axes.len(), n, "capsule")?;
+    check_len("length", lengths.len(), n, "capsule")?;
+    check_len("radius", radii.len(), n, "capsule")?;
+    check_arrays(point_data, n, "capsule", &["axis", "length", "radius"])?;
+    for k in 0..n {
+        let (c, a, l, r) = (centres[k], axes[k], lengths[k], radii[k]);
+        let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        let finite = c.iter().chain(&a).all(|v| v.is_finite());
+        if !finite
+            || !((norm - 1.0).abs() <= 1e-6)
+            || !(r > 0.0 && r.is_finite())
+            || !(l >= 2.0 * r && l.is_finite())
+        {
+            return Err(MeasureError::Invalid(format!(
+                "{}: capsule {k} has centre {c:?}, axis {a:?} (|axis| = {norm}), length {l}, radius {r}: \
+                 a unit axis, a positive radius and a length of at least two radii are needed",
+                path.display()
+            )));
+        }
+    }
+
+    let mut doc = Doc::new("UnstructuredGrid");
+    let _ = writeln!(doc.xml, "  <UnstructuredGrid>");
+    let _ = writeln!(doc.xml, "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">");
+    let _ = writeln!(doc.xml, "      <PointData Scalars=\"radius\" Vectors=\"axis\">");
+    doc.array(8, "Float64", Some("axis"), 3, Block::Vec3(axes));
+    doc.array(8, "Float64", Some("length"), 1, Block::F64(lengths));
+    doc.array(8, "Float64", Some("radius"), 1, Block::F64(radii));
+    for a in point_data {
+        doc.data_array(8, a);
+    }
+    let _ = writeln!(doc.xml, "      </PointData>");
+    let _ = writeln!(doc.xml, "      <Points>");
+    doc.array(8, "Float64", Some("Points"), 3, Block::Vec3(centres));
+    let _ = writeln!(doc.xml, "      </Points>");
+    let _ = writeln!(doc.xml, "      <Cells>");
+    doc.array(8, "Int64", Some("connectivity"), 1, Block::Iota64 { first: 0, count: n });
+    doc.array(8, "Int64", Some("offsets"), 1, Block::Iota64 { first: 1, count: n });
+    doc.array(8, "UInt8", Some("types"), 1, Block::U8Const { value: VTK_VERTEX, count: n });
+    let _ = writeln!(doc.xml, "      </Cells>");
+    let _ = writeln!(doc.xml, "    </Piece>");
+    let _ = writeln!(doc.xml, "  </UnstructuredGrid>");
+    doc.write(path)
+}
+
+/// Tessellates the capsule of radius `r` around segment `p`–`q`: `segments` vertices around
+/// the axis (at least 3), `max(1, segments / 4)` latitude rings per hemispherical cap (so
+/// the steps along and around are about equal), a pole at each end. The surface is closed
+/// and every triangle faces outward (counter-clockwise seen from outside); every vertex
+/// lies at distance `r` from the segment. A zero-length segment gives a sphere (the two
+/// equators are one ring). Returns vertices and triangles indexing them from 0.
+///
+/// Vertex count `2 + m·segments` and triangle count `2·m·segments`, with `m = 2·rings`
+/// rings (`2·rings − 1` for a sphere).
+pub fn capsule_mesh(p: [f64; 3], q: [f64; 3], r: f64, segments: usize) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let (pv, qv) = (DVec3::from(p), DVec3::from(q));
+    let d = qv - pv;
+    let e = if d.length() > 0.0 { d / d.length() } else { DVec3::Z };
+    let (n1, n2) = e.any_orthonormal_pair();
+    let rings = (segments / 4).max(1);
+    let sphere = d.length() == 0.0;
+    let around: Vec<DVec3> = (0..segments)
+        .map(|j| {
+            let th = std::f64::consts::TAU * j as f64 / segments as f64;
+            n1 * th.cos() + n2 * th.sin()
+        })
+        .collect();
+    let mut v: Vec<[f64; 3]> = vec![(pv - r * e).to_array()];
+    // rings from the P pole to the Q pole: polar angle φ measured from each cap's pole
+    let ring = |centre: DVec3, axial: f64, radial: f64, v: &mut Vec<[f64; 3]>| {
+        for a in &around {
+            v.push((centre + axial * e + radial * *a).to_array());
+        }
+    };
+    let phi = |k: usize| std::f64::consts::FRAC_PI_2 * k as f64 / rings as f64;
+    for k in 1..=rings {
+        // the equator (k = rings) sits exactly on the end cross-section
+        let (c, s) = if k == rings { (0.0, 1.0) } else { (phi(k).cos(), phi(k).sin()) };
+        ring(pv, -r * c, r * s, &mut v);
+    }
+    for k in (1..=rings).rev() {
+        if sphere && k == rings {
+            continue;
+        }
+        let (c, s) = if k == rings { (0.0, 1.0) } else { (phi(k).cos(), phi(k).sin()) };
+        ring(qv, r * c, r * s, &mut v);
+    }
+    v.push((qv + r * e).to_array());
+    let m = if sphere { 2 * rings - 1 } else { 2 * rings };
+    let seg = segments as u32;
+    let at = |k: usize, j: usize| 1 + (k * segments + j % segments) as u32;
+    let mut t = Vec::with_capacity(2 * m * segments);
+    for j in 0..segments {
+        t.push([0, at(0, j + 1), at(0, j)]);
+    }
+    for k in 0..m - 1 {
+        for j in 0..segments {
+            t.push([at(k, j), at(k, j + 1), at(k + 1, j)]);
+            t.push([at(k, j + 1), at(k + 1, j + 1), at(k + 1, j)]);
+        }
+    }
+    let top = 1 + m as u32 * seg;
+    for j in 0..segments {
+        t.push([top, at(m - 1, j), at(m - 1, j + 1)]);
+    }
+    (v, t)
+}
+
+/// Writes capsules as their tessellated surfaces (cylinder plus two hemispherical caps,
+/// [`capsule_mesh`] with `segments` around, 12 is plenty for a view) in one VTK PolyData
+/// (`.vtp`), so ParaView shows the residue as it is without any filter.
+///
+/// `cell_data` has one entry per capsule; each entry is given to all of that capsule's
+/// triangles. A cell array `capsule` (the capsule's index) is always added, so a Threshold
+/// picks single segments out. Errors as [`write_capsules_vtu`] for lengths and names, and
+/// for a non-finite end, a radius that is not positive, or fewer than 3 or more than 1024
+/// segments; nothing is written then.
+pub fn write_capsule_surfaces_vtp(
+    path: impl AsRef<Path>,
+    p: &[[f64; 3]],
+    q: &[[f64; 3]],
+    radii: &[f64],
+    cell_data: &[DataArray],
+    segments: usize,
+) -> Result<(), MeasureError> {
+    let path = path.as_ref();
+    let n = p.len();
+    check_len("q", q.len(), n, "capsule")?;
+    check_len("radius", radii.len(), n, "capsule")?;
+    check_arrays(cell_data, n, "capsule", &["capsule"])?;
+    if !(3..=1024).contains(&segments) {
+        return Err(MeasureError::Invalid(format!(
+            "{}: {segments} segments around a capsule: 3 to 1024 are possible",
+            path.display()
+        )));
+    }
+    for k in 0..n {
+        let r = radii[k];
+        if !p[k].iter().chain(&q[k]).all(|v| v.is_finite()) || !(r > 0.0 && r.is_finite()) {
+            return Err(MeasureError::Invalid(format!(
+                "{}: capsule {k} has ends {:?}, {:?} and radius {r}",
+                path.display(),
+                p[k],
+                q[k]
+            )));
+        }
+    }
+    let per_vertex = 2 + 2 * (segments / 4).max(1) * segments;
+    if (n as u64) * (per_vertex as u64) >= u64::from(u32::MAX) {
+        return Err(MeasureError::Invalid(format!("{}: {n} capsules are too many vertices", path.display())));
+    }
+    let mut vertices = Vec::with_capacity(n * per_vertex);
+    let mut triangles = Vec::with_capacity(n * 2 * (per_vertex - 2));
+    let mut owner: Vec<usize> = Vec::with_capacity(triangles.capacity());
+    for k in 0..n {
+        let (v, t) = capsule_mesh(p[k], q[k], radii[k], segments);
+        let base = vertices.len() as u32;
+        vertices.extend(v);
+        triangles.extend(t.iter().map(|tri| tri.map(|i| i + base)));
+        owner.extend(std::iter::repeat(k).take(t.len()));
+    }
+    let mut arrays = Vec::with_capacity(cell_data.len() + 1);
+    arrays.push(DataArray::ints("capsule", owner.iter().map(|&k| k as i32).collect()));
+    for a in cell_data {
+        let values = match &a.values {
+            DataValues::Scalars(v) => DataValues::Scalars(owner.iter().map(|&k| v[k]).collect()),
+            DataValues::Vectors(v) => DataValues::Vectors(owner.iter().map(|&k| v[k]).collect()),
+            DataValues::Ints(v) => DataValues::Ints(owner.iter().map(|&k| v[k]).collect()),
+        };
+        arrays.push(DataArray { name: a.name.clone(), values });
+    }
+    write_mesh_vtp(path, &vertices, &triangles, &arrays)
+}
+
 /// One data set of a [`Pvd`] collection.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PvdEntry {
