@@ -1,18 +1,26 @@
 //! Outputs a researcher opens directly.
 //!
 //! - [`vtk`]: VTK XML files for ParaView — particles as an UnstructuredGrid (`.vtu`), meshes
-//!   as PolyData (`.vtp`), and a `.pvd` collection that strings frames into a time series.
-//!   Binary data is appended raw (UInt64 headers, little endian).
+//!   as PolyData (`.vtp`), residue capsules as glyph points (axis, length, radius, velocity…)
+//!   or as tessellated closed surfaces, and a `.pvd` collection that strings frames into a
+//!   time series. Binary data is appended raw (UInt64 headers, little endian).
+//! - [`topview`]: exact orthographic top views of spheres and capsules (highest body per
+//!   pixel), pixel counts per class, residue cover and the residue incorporation rate R_I,
+//!   binary and coloured PNGs.
+//! - [`tracers`]: residue tracer trajectories (`tracers.csv`, long format, resumable), final
+//!   displacements and displacement plots.
+//! - [`image`]: raw RGB / greyscale rasters to PNG.
 //! - [`plot`]: PNG line plots (tool forces against travel distance, time series).
 //! - [`stats`]: steady-state statistics of a sampled signal.
 //! - [`csv`]: a small buffered CSV writer for columns of `f64`.
 //! - [`tool_forces`]: the tool-force probe (draft, lateral, vertical, torque, power).
 //! - [`frames`]: VTK frames of a running world.
 //!
-//! The writers know nothing about the engine (plain slices in, files out); the probes
-//! (`tool_forces`, `frames`) read a `World` and never change it. Every file that is
-//! written whole (VTK, PVD, PNG) is written to a temporary file beside its target and then
-//! renamed over it, so a crash never leaves a half-written file under the final name.
+//! The writers know nothing about the engine (plain slices in, files out; the top view and
+//! the tracer log too); the probes (`tool_forces`, `frames`) read a `World` and never change
+//! it. Every file that is written whole (VTK, PVD, PNG) is written to a temporary file
+//! beside its target and then renamed over it, so a crash never leaves a half-written file
+//! under the final name.
 //!
 //! ```no_run
 //! use tilth_measure::{line_plot, window_mean_std, middle_window, write_particles_vtu};

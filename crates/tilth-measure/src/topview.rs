@@ -147,12 +147,19 @@ pub struct TopView {
     pixel: f64,
     columns: usize,
     rows: usize,
-    /// Per pixel, row 0 first (the +y edge); −∞ where no body is hit.
-    height: Vec<f64>,
-    class: Vec<u8>,
-    /// Sphere `k` is `k`, capsule `k` is `n_spheres + k`; [`NO_BODY`] where none is hit.
-    body: Vec<u32>,
+    /// Row 0 first (the +y edge); one struct per pixel, so the z-buffer test and update
+    /// touch one cache line.
+    pixels: Vec<Pixel>,
     n_spheres: usize,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Pixel {
+    /// −∞ where no body is hit.
+    height: f64,
+    /// Sphere `k` is `k`, capsule `k` is `n_spheres + k`; [`NO_BODY`] where none is hit.
+    body: u32,
+    class: u8,
 }
 
 impl TopView {
@@ -190,7 +197,7 @@ impl TopView {
             return Err(MeasureError::Invalid("too many bodies for one top view".into()));
         }
         for (k, s) in spheres.iter().enumerate() {
-            if !s.centre.iter().all(|v| v.is_finite()) || !(s.radius.is_finite() && s.radius > 0.0) {
+            if !(s.centre.iter().all(|v| v.is_finite()) && s.radius.is_finite() && s.radius > 0.0) {
                 return Err(MeasureError::Invalid(format!(
                     "top view: sphere {k} has centre {:?} and radius {}",
                     s.centre, s.radius
@@ -198,7 +205,7 @@ impl TopView {
             }
         }
         for (k, c) in capsules.iter().enumerate() {
-            if !c.p.iter().chain(&c.q).all(|v| v.is_finite()) || !(c.radius.is_finite() && c.radius > 0.0) {
+            if !(c.p.iter().chain(&c.q).all(|v| v.is_finite()) && c.radius.is_finite() && c.radius > 0.0) {
                 return Err(MeasureError::Invalid(format!(
                     "top view: capsule {k} has ends {:?}, {:?} and radius {}",
                     c.p, c.q, c.radius
@@ -212,19 +219,36 @@ impl TopView {
             pixel,
             columns,
             rows,
-            height: vec![f64::NEG_INFINITY; n],
-            class: vec![Class::Background as u8; n],
-            body: vec![NO_BODY; n],
+            pixels: vec![
+                Pixel { height: f64::NEG_INFINITY, body: NO_BODY, class: Class::Background as u8 };
+                n
+            ],
             n_spheres: spheres.len(),
         };
-        for (k, s) in spheres.iter().enumerate() {
+        // Spheres in bands of 16 pixel rows, by x within a band: neighbours in the list then
+        // touch the same rows of the z-buffer (list order can be random in space). Ties are
+        // broken by body index, so the order does not change the result.
+        let band = 16.0 * pixel;
+        let mut order: Vec<(u64, u32)> = spheres
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let b = ((s.centre[1] - y0) / band).clamp(0.0, 1e9) as u64;
+                let c = ((s.centre[0] - x0) / pixel).clamp(0.0, 4e9) as u64;
+                ((b << 32) | c, k as u32)
+            })
+            .collect();
+        order.sort_unstable();
+        for &(_, k) in &order {
+            let s = &spheres[k as usize];
             let [cx, cy, cz] = s.centre;
             let r2 = s.radius * s.radius;
-            let id = k as u32;
             let class = s.class as u8;
-            v.each_pixel([cx - s.radius, cx + s.radius], [cy - s.radius, cy + s.radius], |px, py| {
+            let xs = [cx - s.radius, cx + s.radius];
+            let ys = [cy - s.radius, cy + s.radius];
+            v.each_pixel(xs, ys, cz + s.radius, class, k, |px, py| {
                 let d2 = (px - cx) * (px - cx) + (py - cy) * (py - cy);
-                (d2 <= r2).then(|| (cz + (r2 - d2).sqrt(), class, id))
+                (d2 <= r2).then(|| cz + (r2 - d2).sqrt())
             });
         }
         for (k, c) in capsules.iter().enumerate() {
@@ -234,19 +258,23 @@ impl TopView {
             let class = c.class as u8;
             let xs = [c.p[0].min(c.q[0]) - r, c.p[0].max(c.q[0]) + r];
             let ys = [c.p[1].min(c.q[1]) - r, c.p[1].max(c.q[1]) + r];
-            v.each_pixel(xs, ys, |px, py| pre.top(px, py).map(|z| (z, class, id)));
+            v.each_pixel(xs, ys, c.p[2].max(c.q[2]) + r, class, id, |px, py| pre.top(px, py));
         }
         Ok(v)
     }
 
     /// Calls `hit` at the centre of every pixel whose centre may lie in the plan box
-    /// `xs × ys` (one pixel of slack each side: `hit` decides), keeping what it returns where
-    /// it is higher than what the pixel holds.
+    /// `xs × ys` (one pixel of slack each side: `hit` decides) and that body `id` may top
+    /// (`zmax` its highest point), keeping the height it returns where it is above what the
+    /// pixel holds (or level with it, for a lower body index).
     fn each_pixel(
         &mut self,
         xs: [f64; 2],
         ys: [f64; 2],
-        mut hit: impl FnMut(f64, f64) -> Option<(f64, u8, u32)>,
+        zmax: f64,
+        class: u8,
+        id: u32,
+        mut hit: impl FnMut(f64, f64) -> Option<f64>,
     ) {
         let p = self.pixel;
         let range = |lo: f64, hi: f64, origin: f64, n: usize| -> Option<(usize, usize)> {
@@ -265,13 +293,14 @@ impl TopView {
             let row = self.rows - 1 - j;
             let base = row * self.columns;
             for i in i0..=i1 {
+                let cur = &mut self.pixels[base + i];
+                if zmax < cur.height {
+                    continue;
+                }
                 let px = self.x0 + (i as f64 + 0.5) * p;
-                if let Some((z, class, id)) = hit(px, py) {
-                    let at = base + i;
-                    if z > self.height[at] {
-                        self.height[at] = z;
-                        self.class[at] = class;
-                        self.body[at] = id;
+                if let Some(z) = hit(px, py) {
+                    if z > cur.height || (z == cur.height && id < cur.body) {
+                        *cur = Pixel { height: z, body: id, class };
                     }
                 }
             }
@@ -312,17 +341,17 @@ impl TopView {
 
     /// Class of a pixel; background outside the grid.
     pub fn class_at(&self, column: usize, row: usize) -> Class {
-        self.at(column, row).map_or(Class::Background, |k| Class::from_u8(self.class[k]))
+        self.at(column, row).map_or(Class::Background, |k| Class::from_u8(self.pixels[k].class))
     }
 
     /// Height of the highest body on the pixel's ray, m; `None` where no body is hit.
     pub fn height_at(&self, column: usize, row: usize) -> Option<f64> {
-        self.at(column, row).map(|k| self.height[k]).filter(|z| z.is_finite())
+        self.at(column, row).map(|k| self.pixels[k].height).filter(|z| z.is_finite())
     }
 
     /// The body a pixel shows.
     pub fn body_at(&self, column: usize, row: usize) -> Option<BodyRef> {
-        let b = self.body[self.at(column, row)?];
+        let b = self.pixels[self.at(column, row)?].body;
         self.body_ref(b)
     }
 
@@ -338,8 +367,8 @@ impl TopView {
     /// Pixels of each class.
     pub fn counts(&self) -> PixelCounts {
         let mut n = [0u64; 3];
-        for &c in &self.class {
-            n[c as usize] += 1;
+        for p in &self.pixels {
+            n[p.class as usize] += 1;
         }
         PixelCounts { background: n[0], soil: n[1], residue: n[2] }
     }
@@ -350,7 +379,7 @@ impl TopView {
             BodyRef::Sphere(k) => k,
             BodyRef::Capsule(k) => self.n_spheres + k,
         };
-        self.body.iter().filter(|&&b| b as usize == id).count() as u64
+        self.pixels.iter().filter(|p| p.body as usize == id).count() as u64
     }
 
     /// Residue cover: residue pixels over all pixels (0 to 1).
@@ -396,8 +425,8 @@ impl TopView {
     /// Lowest and highest soil pixel height, m; `None` without soil pixels.
     pub fn soil_height_range(&self) -> Option<(f64, f64)> {
         let mut r: Option<(f64, f64)> = None;
-        for (&c, &z) in self.class.iter().zip(&self.height) {
-            if c == Class::Soil as u8 {
+        for &Pixel { class, height: z, .. } in &self.pixels {
+            if class == Class::Soil as u8 {
                 r = Some(r.map_or((z, z), |(lo, hi)| (lo.min(z), hi.max(z))));
             }
         }
@@ -407,7 +436,7 @@ impl TopView {
     /// The binarised image the thesis counted: residue white (255), everything else black,
     /// one byte per pixel, row 0 the +y edge.
     pub fn binary_mask(&self) -> Vec<u8> {
-        self.class.iter().map(|&c| if c == Class::Residue as u8 { 255 } else { 0 }).collect()
+        self.pixels.iter().map(|p| if p.class == Class::Residue as u8 { 255 } else { 0 }).collect()
     }
 
     /// Writes [`TopView::binary_mask`] as a greyscale PNG (`columns × rows`, top row +y).
@@ -431,9 +460,9 @@ impl TopView {
                 (id < NO_BODY as usize).then_some((id as u32, c))
             })
             .collect();
-        let mut out = Vec::with_capacity(3 * self.class.len());
-        for ((&c, &z), b) in self.class.iter().zip(&self.height).zip(&self.body) {
-            let rgb = if let Some(&h) = (!highlight.is_empty()).then(|| highlight.get(b)).flatten() {
+        let mut out = Vec::with_capacity(3 * self.pixels.len());
+        for &Pixel { class: c, height: z, body: b } in &self.pixels {
+            let rgb = if let Some(&h) = (!highlight.is_empty()).then(|| highlight.get(&b)).flatten() {
                 h
             } else {
                 match Class::from_u8(c) {

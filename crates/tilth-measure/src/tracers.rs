@@ -6,8 +6,10 @@
 //!
 //! ```text
 //! tracer_id,name,time_s,travel_m,x_m,y_m,z_m
-//! 17,D0,1.000000000e-1,0.000000000e0,6.000000000e-1,…
+//! 17,D0,1e-1,0e0,6.012e-1,2.008e-1,1.596e-1
 //! ```
+//!
+//! Numbers are written as the shortest text that reads back to the same `f64`.
 //!
 //! Rows of one sample are written together, tracers in their given order. Like the other
 //! histories the file grows as the run goes (it survives a run that dies); a resumed run
@@ -212,8 +214,10 @@ impl TracerLog {
                 if i > 0 {
                     self.line.push(',');
                 }
+                // shortest text that reads back to the same f64: a resumed run's
+                // displacements are those of an uninterrupted one
                 if v.is_finite() {
-                    let _ = write!(self.line, "{v:.9e}");
+                    let _ = write!(self.line, "{v:e}");
                 } else {
                     let _ = write!(self.line, "{v}");
                 }

@@ -208,11 +208,9 @@ pub fn write_capsules_vtu(
         let (c, a, l, r) = (centres[k], axes[k], lengths[k], radii[k]);
         let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
         let finite = c.iter().chain(&a).all(|v| v.is_finite());
-        if !finite
-            || !((norm - 1.0).abs() <= 1e-6)
-            || !(r > 0.0 && r.is_finite())
-            || !(l >= 2.0 * r && l.is_finite())
-        {
+        let ok =
+            finite && (norm - 1.0).abs() <= 1e-6 && r > 0.0 && r.is_finite() && l >= 2.0 * r && l.is_finite();
+        if !ok {
             return Err(MeasureError::Invalid(format!(
                 "{}: capsule {k} has centre {c:?}, axis {a:?} (|axis| = {norm}), length {l}, radius {r}: \
                  a unit axis, a positive radius and a length of at least two radii are needed",
@@ -338,7 +336,7 @@ pub fn write_capsule_surfaces_vtp(
     }
     for k in 0..n {
         let r = radii[k];
-        if !p[k].iter().chain(&q[k]).all(|v| v.is_finite()) || !(r > 0.0 && r.is_finite()) {
+        if !(p[k].iter().chain(&q[k]).all(|v| v.is_finite()) && r > 0.0 && r.is_finite()) {
             return Err(MeasureError::Invalid(format!(
                 "{}: capsule {k} has ends {:?}, {:?} and radius {r}",
                 path.display(),
