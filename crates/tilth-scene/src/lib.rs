@@ -10,6 +10,7 @@
 
 pub mod build;
 pub mod error;
+pub mod residue;
 pub mod resolve;
 pub mod scenario;
 pub mod schema;

@@ -142,8 +142,13 @@ impl Ctx<'_> {
             .find_map(|st| st.bulk_density.as_ref().map(|b| b.area.clone()))
             .unwrap_or_else(|| default_bin_area(&walls));
         self.tool_stages(&raw.tool, &mut tools, &stages)?;
+        let residue =
+            self.residue(&raw.residue, &materials, &contacts, &raw.spheres, &walls, &tools, &stages)?;
+        let tracers = self.tracers(raw.tracers.as_ref(), &residue, &tools)?;
+        let topview = self.topview(raw.output.as_ref().and_then(|o| o.topview.as_ref()), &residue)?;
         let output = match raw.output {
             None => Output {
+                topview,
                 interval: None,
                 force_interval: 1e-3,
                 frame_interval: None,
@@ -151,6 +156,7 @@ impl Ctx<'_> {
                 steady_window: (0.25, 0.75),
             },
             Some(o) => Output {
+                topview,
                 interval: o.interval.map(|q| q.si),
                 force_interval: o.force_interval.map_or(1e-3, |q| q.si),
                 frame_interval: o.frame_interval.map(|q| q.si),
@@ -196,6 +202,8 @@ impl Ctx<'_> {
             tools,
             spheres,
             stages,
+            residue,
+            tracers,
             bin,
             output,
         };

@@ -19,6 +19,10 @@ pub struct Scenario {
     pub tools: Vec<ToolDef>,
     pub spheres: Vec<SphereGen>,
     pub stages: Vec<Stage>,
+    /// Residue layers (`[[residue]]`), laid out at the start of their stage.
+    pub residue: Vec<ResidueDef>,
+    /// Residue tracers (`[tracers]`), laid out with their residue.
+    pub tracers: Option<TracerDef>,
     /// Plan area and floor of the soil domain V_d (bulk density, bin report): the box of
     /// the first `bulk_density`, else the only box wall, else the spheres' extent.
     pub bin: BinAreaDef,
@@ -463,8 +467,68 @@ pub struct Stage {
     pub line: usize,
 }
 
+/// A layer of rigid residue pieces (crop residue segments, PHYSICS.md §6.2).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ResidueDef {
+    pub name: String,
+    pub material: String,
+    /// Piece radius r = D/2 [m].
+    pub radius: f64,
+    /// Overall piece length L [m].
+    pub length: f64,
+    /// Pieces laid out: as given, or derived from `requested_mass`.
+    pub count: u64,
+    /// Total mass asked for [kg] (with `mass = …`).
+    pub requested_mass: Option<f64>,
+    /// Mass of one piece [kg] and of the layer (`count` pieces).
+    pub piece_mass: f64,
+    pub total_mass: f64,
+    /// Plan area [x, y] corners [m]; whole pieces lie inside it.
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+    /// Gap between the soil top and the pieces' undersides when laid out [m].
+    pub drop_gap: f64,
+    /// Heading of the axis from +x [rad]; `None`: random.
+    pub heading: Option<f64>,
+    /// "cylinder" (default: the thesis's rigid cylinders) or "capsule".
+    pub mass_model: String,
+    pub stage: String,
+    pub stage_index: usize,
+    #[serde(skip)]
+    pub line: usize,
+}
+
+/// Residue tracers (studies.md §2.8): pieces like `residue`'s, laid out with it, at
+/// `distances` from the front point A of `tool`'s contact contour with the soil surface.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TracerDef {
+    pub residue: String,
+    pub tool: String,
+    pub distances: Vec<f64>,
+    /// "throw" (the disc's concave side), "left" (+y) or "right" (−y).
+    pub side: String,
+    /// Axis heading from +x [rad] (0: along travel).
+    pub heading: f64,
+    /// Disc travel from its start at which the contour is taken [m].
+    pub at_travel: f64,
+    #[serde(skip)]
+    pub line: usize,
+}
+
+/// The orthographic top view for residue cover and incorporation (studies.md §2.9).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TopViewDef {
+    /// Pixel size [m].
+    pub pixel: f64,
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Output {
+    /// Top view before and after the tool's pass (default: over the first residue layer's
+    /// area at 1 mm; `None` without residue).
+    pub topview: Option<TopViewDef>,
     /// Sampling interval of history.csv [s]; `None`: 1/200 of the run's planned duration.
     pub interval: Option<f64>,
     /// Sampling interval of the tool forces in forces.csv [s] (default 1 ms, at most 1/65 s).
@@ -495,11 +559,24 @@ impl Scenario {
             return None;
         }
         let sim = &self.simulation;
+        // only what the soil and the walls are made of matters to the bin (not residue)
+        let used: Vec<&str> = self
+            .spheres
+            .iter()
+            .map(|g| g.material.as_str())
+            .chain(self.stages[..n].iter().flat_map(|st| st.layers.iter().map(|l| l.material.as_str())))
+            .chain(self.walls.iter().map(|w| w.material.as_str()))
+            .chain(self.tools.iter().map(|t| t.material.as_str()))
+            .collect();
+        let materials: Vec<&MaterialDef> =
+            self.materials.iter().filter(|m| used.contains(&m.name.as_str())).collect();
+        let contacts: Vec<&ContactDef> =
+            self.contacts.iter().filter(|c| c.materials.iter().all(|m| used.contains(&m.as_str()))).collect();
         let key = serde_json::json!({
             "format": 1,
             "simulation": [sim.seed, serde_json::to_value(&sim.timestep).ok(), sim.gravity, sim.skin, sim.max_speed, sim.reorder_every],
-            "materials": &self.materials,
-            "contacts": &self.contacts,
+            "materials": materials,
+            "contacts": contacts,
             "walls": &self.walls,
             "spheres": &self.spheres,
             "stages": &self.stages[..n],

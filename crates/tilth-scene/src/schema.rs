@@ -24,7 +24,47 @@ pub struct RawScenario {
     pub spheres: Vec<RawSpheres>,
     #[serde(default)]
     pub stage: Vec<RawStage>,
+    #[serde(default)]
+    pub residue: Vec<RawResidue>,
+    pub tracers: Option<Spanned<RawTracers>>,
     pub output: Option<RawOutput>,
+}
+
+/// A layer of rigid residue pieces spread over an area (`[[residue]]`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawResidue {
+    pub name: Spanned<String>,
+    pub material: Spanned<String>,
+    pub diameter: Spanned<PositiveLength>,
+    pub length: Spanned<PositiveLength>,
+    pub count: Option<Spanned<u64>>,
+    pub mass: Option<Spanned<PositiveMass>>,
+    /// Plan area [x, y] corners.
+    pub min: Spanned<Vec2Q<Length>>,
+    pub max: Spanned<Vec2Q<Length>>,
+    /// Gap between the soil top and the pieces' undersides when they are laid out.
+    pub drop_gap: Option<Spanned<NonNegativeLength>>,
+    /// "random" (horizontal, random heading) or a heading angle from +x.
+    pub orientation: Option<Spanned<String>>,
+    pub mass_model: Option<Spanned<String>>,
+    pub stage: Spanned<String>,
+}
+
+/// Residue tracers placed relative to a disc's contact contour (`[tracers]`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTracers {
+    /// The `[[residue]]` whose pieces the tracers copy (material, diameter, length).
+    pub residue: Spanned<String>,
+    pub tool: Spanned<String>,
+    pub distances: Spanned<Vec<Spanned<NonNegativeLength>>>,
+    /// "throw" (the concave side, default), "left" (+y) or "right" (−y).
+    pub side: Option<Spanned<String>>,
+    /// "travel" (axis along x, default), "lateral" (along y) or a heading angle.
+    pub orientation: Option<Spanned<String>>,
+    /// Disc travel from its start at which the contour is taken (default 0.6 m).
+    pub at_travel: Option<Spanned<NonNegativeLength>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -408,9 +448,19 @@ pub struct RawDamp {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawOutput {
+    pub topview: Option<Spanned<RawTopView>>,
     pub interval: Option<PositiveTime>,
     pub force_interval: Option<PositiveTime>,
     pub frame_interval: Option<PositiveTime>,
     pub checkpoint_every: Option<PositiveTime>,
     pub steady_window: Option<[f64; 2]>,
+}
+
+/// The top view for residue incorporation (`[output] topview = { … }`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTopView {
+    pub pixel: Option<Spanned<PositiveLength>>,
+    pub min: Option<Spanned<Vec2Q<Length>>>,
+    pub max: Option<Spanned<Vec2Q<Length>>>,
 }

@@ -320,6 +320,7 @@ fn stage_actions(
         Some(h) => world.retain_spheres(|p, _, _| p.z <= h),
         None => 0,
     };
+    crate::residue::lay_out(world, s, index)?;
     if !st.layers.is_empty() {
         let mut ids = Vec::with_capacity(st.layers.len());
         for l in &st.layers {

@@ -216,6 +216,7 @@ pub type SpeedQ = Quantity<Speed>;
 pub type PositiveSpeed = Quantity<Speed, Positive>;
 pub type NonNegativeAcceleration = Quantity<Acceleration, NonNegative>;
 pub type PositiveDensity = Quantity<Density, Positive>;
+pub type PositiveMass = Quantity<Mass, Positive>;
 pub type PositiveStiffness = Quantity<Stiffness, Positive>;
 pub type NonNegativeStiffness = Quantity<Stiffness, NonNegative>;
 pub type PositivePressure = Quantity<Pressure, Positive>;

@@ -1,0 +1,486 @@
+//! Crop residue in scenarios: `[[residue]]` layers of rigid pieces spread over an area,
+//! and `[tracers]` placed relative to a disc's contact contour with the soil surface
+//! (studies.md §2.4, §2.8). Both are laid out at the start of their stage, on top of the
+//! soil as it is then, and fall onto it during the stage.
+
+use crate::error::SceneError;
+use crate::resolve::{Ctx, R};
+use crate::scenario::*;
+use crate::schema::{RawResidue, RawSpheres, RawTopView, RawTracers};
+use glam::DVec3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use tilth_engine::body::capsules::capsule_mass_properties;
+use tilth_engine::body::segment::closest_segments;
+use tilth_engine::{CapsuleInit, MassModel, World};
+use toml::Spanned;
+
+/// Default disc travel at which tracers are placed (studies.md §2.8: forces steady by then).
+pub const DEFAULT_TRACER_TRAVEL: f64 = 0.6;
+/// Tries per piece before a layer is declared too dense to lay out without overlap.
+const TRIES_PER_PIECE: usize = 20_000;
+/// Clearance kept between laid-out pieces [m].
+const CLEARANCE: f64 = 1e-4;
+
+fn mass_model(name: &str) -> MassModel {
+    if name == "capsule" {
+        MassModel::Capsule
+    } else {
+        MassModel::Cylinder
+    }
+}
+
+/// Reads "random", "travel", "lateral" or an angle like "30 deg" as a heading [rad].
+fn heading(text: &str) -> Option<Option<f64>> {
+    match text.trim() {
+        "random" => Some(None),
+        "travel" => Some(Some(0.0)),
+        "lateral" => Some(Some(std::f64::consts::FRAC_PI_2)),
+        t => crate::units::parse_quantity::<crate::units::Angle>(t).ok().map(Some),
+    }
+}
+
+impl Ctx<'_> {
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn residue(
+        &self,
+        raw: &[RawResidue],
+        materials: &[MaterialDef],
+        contacts: &[ContactDef],
+        spheres: &[RawSpheres],
+        walls: &[WallDef],
+        tools: &[ToolDef],
+        stages: &[Stage],
+    ) -> R<Vec<ResidueDef>> {
+        let names: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+        let has = |a: &str, b: &str| {
+            contacts.iter().any(|c| {
+                (c.materials[0] == a && c.materials[1] == b) || (c.materials[0] == b && c.materials[1] == a)
+            })
+        };
+        let mut out: Vec<ResidueDef> = Vec::new();
+        for (i, r) in raw.iter().enumerate() {
+            let key = |k: &str| format!("residue[{i}].{k}");
+            let name = r.name.get_ref().trim().to_string();
+            if out.iter().any(|o| o.name == name) {
+                return Err(self.at(
+                    r.name.span(),
+                    key("name"),
+                    format!("a [[residue]] named '{name}' is already defined"),
+                ));
+            }
+            let Some(mat) = materials.iter().find(|m| &m.name == r.material.get_ref()) else {
+                return Err(self.unknown_material(&r.material, key("material"), &names));
+            };
+            let Some(density) = mat.density else {
+                return Err(self.at(
+                    r.material.span(),
+                    key("material"),
+                    format!("material '{}' has no density; residue pieces need one (e.g. density = \"178.3 kg/m3\")", mat.name),
+                ));
+            };
+            // every body the pieces can touch needs a model with them
+            let mut partners: Vec<String> = vec![mat.name.clone()];
+            partners.extend(spheres.iter().map(|g| g.material.get_ref().clone()));
+            partners.extend(walls.iter().map(|w| w.material.clone()));
+            partners.extend(tools.iter().map(|t| t.material.clone()));
+            for other in partners.iter().chain(out.iter().map(|o| &o.material)) {
+                if !has(&mat.name, other) {
+                    return Err(self.at(
+                        r.material.span(),
+                        key("material"),
+                        format!(
+                            "residue of '{}' can touch '{other}' but no [[contact]] gives their model; add [[contact]] with \
+                             materials = [\"{}\", \"{other}\"] (residue contacts use the linear model, e.g. kn, ks, fric)",
+                            mat.name, mat.name
+                        ),
+                    ));
+                }
+            }
+            let radius = 0.5 * r.diameter.get_ref().si;
+            let length = r.length.get_ref().si;
+            if length < 2.0 * radius {
+                return Err(self.at(
+                    r.length.span(),
+                    key("length"),
+                    format!("a piece must be at least as long as it is thick ({} m)", 2.0 * radius),
+                ));
+            }
+            let model = match &r.mass_model {
+                None => "cylinder".to_string(),
+                Some(m) if matches!(m.get_ref().trim(), "cylinder" | "capsule") => m.get_ref().trim().to_string(),
+                Some(m) => {
+                    return Err(self.at(
+                        m.span(),
+                        key("mass_model"),
+                        "expected \"cylinder\" (solid-cylinder mass and inertia, as the thesis's rigid cylinders) or \"capsule\"",
+                    ))
+                }
+            };
+            let (piece_mass, _, _) = capsule_mass_properties(mass_model(&model), density, radius, length);
+            let (count, requested_mass) = match (&r.count, &r.mass) {
+                (Some(c), None) => {
+                    if *c.get_ref() == 0 {
+                        return Err(self.at(c.span(), key("count"), "must be at least 1"));
+                    }
+                    (*c.get_ref(), None)
+                }
+                (None, Some(m)) => {
+                    let n = (m.get_ref().si / piece_mass).round();
+                    if n < 1.0 {
+                        return Err(self.at(
+                            m.span(),
+                            key("mass"),
+                            format!("less than one piece ({piece_mass:.4e} kg each)"),
+                        ));
+                    }
+                    (n as u64, Some(m.get_ref().si))
+                }
+                (Some(c), Some(_)) => {
+                    return Err(self.at(
+                        c.span(),
+                        key("count"),
+                        "give either count or mass (the count follows from it), not both",
+                    ))
+                }
+                (None, None) => return Err(self.near(
+                    r.name.span(),
+                    format!("residue[{i}]"),
+                    "give count = 85 (pieces) or mass = \"520 g\" (the count follows from the piece mass)",
+                )),
+            };
+            let (lo, hi) = (r.min.get_ref().si, r.max.get_ref().si);
+            if !(hi[0] - lo[0] > length && hi[1] - lo[1] > length) {
+                return Err(self.at(
+                    r.max.span(),
+                    key("max"),
+                    format!("the area must be larger than one piece ({length} m) in x and y"),
+                ));
+            }
+            let heading = match &r.orientation {
+                None => None,
+                Some(o) => heading(o.get_ref()).ok_or_else(|| {
+                    self.at(o.span(), key("orientation"), "expected \"random\" (horizontal, random heading), \"travel\", \"lateral\" or a heading like \"30 deg\"")
+                })?,
+            };
+            let stage_name = r.stage.get_ref().trim();
+            let Some(stage_index) = stages.iter().position(|s| s.name == stage_name) else {
+                let all: Vec<&str> = stages.iter().map(|s| s.name.as_str()).collect();
+                return Err(self.at(
+                    r.stage.span(),
+                    key("stage"),
+                    format!("no stage named '{stage_name}'; stages: {}", all.join(", ")),
+                ));
+            };
+            if stages[stage_index].bin {
+                return Err(self.at(
+                    r.stage.span(),
+                    key("stage"),
+                    "residue is laid on the finished bin: name a stage after the bin = true stages",
+                ));
+            }
+            out.push(ResidueDef {
+                name,
+                material: mat.name.clone(),
+                radius,
+                length,
+                count,
+                requested_mass,
+                piece_mass,
+                total_mass: piece_mass * count as f64,
+                min: lo,
+                max: hi,
+                drop_gap: r.drop_gap.as_ref().map_or(0.5 * radius, |g| g.get_ref().si),
+                heading,
+                mass_model: model,
+                stage: stage_name.to_string(),
+                stage_index,
+                line: self.line(&r.name.span()),
+            });
+        }
+        Ok(out)
+    }
+
+    pub(crate) fn tracers(
+        &self,
+        raw: Option<&Spanned<RawTracers>>,
+        residue: &[ResidueDef],
+        tools: &[ToolDef],
+    ) -> R<Option<TracerDef>> {
+        let Some(raw) = raw else { return Ok(None) };
+        let t = raw.get_ref();
+        let rname = t.residue.get_ref().trim();
+        if !residue.iter().any(|r| r.name == rname) {
+            let all: Vec<&str> = residue.iter().map(|r| r.name.as_str()).collect();
+            return Err(self.at(
+                t.residue.span(),
+                "tracers.residue",
+                format!(
+                    "no [[residue]] named '{rname}'; defined: {}",
+                    if all.is_empty() { "none".into() } else { all.join(", ") }
+                ),
+            ));
+        }
+        let tname = t.tool.get_ref().trim();
+        let Some(tool) = tools.iter().find(|x| x.name == tname) else {
+            return Err(self.at(t.tool.span(), "tracers.tool", format!("no [[tool]] named '{tname}'")));
+        };
+        if tool.disc.is_none() || tool.axis.is_none() || tool.radius.is_none() {
+            return Err(self.at(
+                t.tool.span(),
+                "tracers.tool",
+                "tracers are placed on a disc's contact contour: name a concave_disc or notched_disc tool",
+            ));
+        }
+        let distances: Vec<f64> = t.distances.get_ref().iter().map(|d| d.get_ref().si).collect();
+        if distances.is_empty() {
+            return Err(self.at(
+                t.distances.span(),
+                "tracers.distances",
+                "give at least one distance, e.g. [\"0 mm\", \"60 mm\"]",
+            ));
+        }
+        let side = match &t.side {
+            None => "throw".to_string(),
+            Some(s) if matches!(s.get_ref().trim(), "throw" | "left" | "right") => {
+                s.get_ref().trim().to_string()
+            }
+            Some(s) => {
+                return Err(self.at(
+                    s.span(),
+                    "tracers.side",
+                    "expected \"throw\" (the disc's concave side), \"left\" (+y) or \"right\" (−y)",
+                ))
+            }
+        };
+        let heading = match &t.orientation {
+            None => 0.0,
+            Some(o) => match heading(o.get_ref()) {
+                Some(Some(h)) => h,
+                _ => {
+                    return Err(self.at(
+                        o.span(),
+                        "tracers.orientation",
+                        "expected \"travel\", \"lateral\" or a heading like \"30 deg\"",
+                    ))
+                }
+            },
+        };
+        Ok(Some(TracerDef {
+            residue: rname.to_string(),
+            tool: tname.to_string(),
+            distances,
+            side,
+            heading,
+            at_travel: t.at_travel.as_ref().map_or(DEFAULT_TRACER_TRAVEL, |a| a.get_ref().si),
+            line: self.line(&raw.span()),
+        }))
+    }
+
+    pub(crate) fn topview(
+        &self,
+        raw: Option<&Spanned<RawTopView>>,
+        residue: &[ResidueDef],
+    ) -> R<Option<TopViewDef>> {
+        let area = residue.first().map(|r| (r.min, r.max));
+        let Some(raw) = raw else {
+            return Ok(area.map(|(min, max)| TopViewDef { pixel: 1e-3, min, max }));
+        };
+        let t = raw.get_ref();
+        let (min, max) = match (&t.min, &t.max, area) {
+            (Some(a), Some(b), _) => (a.get_ref().si, b.get_ref().si),
+            (None, None, Some(a)) => a,
+            _ => {
+                return Err(self.near(
+                    raw.span(),
+                    "output.topview",
+                    "give both min and max of the viewed area (default: the first [[residue]] area)",
+                ))
+            }
+        };
+        let pixel = t.pixel.as_ref().map_or(1e-3, |p| p.get_ref().si);
+        if !(max[0] > min[0] && max[1] > min[1]) {
+            return Err(self.near(raw.span(), "output.topview", "max must lie beyond min in x and y"));
+        }
+        let pixels = ((max[0] - min[0]) / pixel).ceil() * ((max[1] - min[1]) / pixel).ceil();
+        if pixels > 1e8 {
+            return Err(self.near(
+                raw.span(),
+                "output.topview.pixel",
+                format!("{pixels:.3e} pixels is too many (at most 1e8): use a larger pixel"),
+            ));
+        }
+        Ok(Some(TopViewDef { pixel, min, max }))
+    }
+}
+
+/// The front point A of a disc's contact contour with the soil surface: where the rim
+/// circle (at the working pose, `travel` along x from the start) crosses the surface plane,
+/// the crossing farther forward (studies.md §2.8). `None` if the rim does not reach the
+/// surface.
+pub fn contour_front(tool: &ToolDef, travel: f64) -> Option<DVec3> {
+    let disc = tool.disc.as_ref()?;
+    let n = tool.axis_vec()?.normalize();
+    let r = tool.radius?;
+    let lift = tool.ramp.map_or(0.0, |(_, drop)| drop);
+    let c =
+        DVec3::from_array(tool.center) - DVec3::Z * lift + DVec3::from_array(tool.travel_direction) * travel;
+    let u = n.cross(DVec3::Z);
+    if u.length_squared() < 1e-24 {
+        return None; // rim plane horizontal
+    }
+    let u = u.normalize();
+    let v = n.cross(u);
+    let s = (disc.soil_surface - c.z) / (r * v.z);
+    if !(s.abs() <= 1.0) {
+        return None;
+    }
+    let phi = s.asin();
+    let a = c + (u * phi.cos() + v * phi.sin()) * r;
+    let b = c + (u * (std::f64::consts::PI - phi).cos() + v * (std::f64::consts::PI - phi).sin()) * r;
+    Some(if a.x >= b.x { a } else { b })
+}
+
+/// Unit lateral direction tracers are offset along: the concave (throw) side of the disc,
+/// or +y / −y.
+pub fn tracer_side(tool: &ToolDef, side: &str) -> DVec3 {
+    match side {
+        "left" => DVec3::Y,
+        "right" => -DVec3::Y,
+        _ => {
+            let ny = tool.axis.map_or(1.0, |a| a[1]);
+            if ny < 0.0 {
+                -DVec3::Y
+            } else {
+                DVec3::Y
+            }
+        }
+    }
+}
+
+/// Plan positions (x, y) of the tracers: A + d · side.
+pub fn tracer_positions(s: &Scenario) -> Option<Vec<DVec3>> {
+    let t = s.tracers.as_ref()?;
+    let tool = s.tool(&t.tool)?;
+    let a = contour_front(tool, t.at_travel)?;
+    let side = tracer_side(tool, &t.side);
+    Some(t.distances.iter().map(|d| a + side * *d).collect())
+}
+
+/// Highest sphere top inside the plan rectangle (the soil surface before residue is laid).
+fn soil_top(world: &World, min: [f64; 2], max: [f64; 2]) -> f64 {
+    let s = &world.spheres;
+    (0..s.len())
+        .filter(|&k| {
+            let p = s.position[k];
+            p.x >= min[0] && p.x <= max[0] && p.y >= min[1] && p.y <= max[1]
+        })
+        .map(|k| s.position[k].z + s.radius[k])
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// A piece laid out in plan: centre and unit axis (horizontal), for overlap checks.
+struct Laid {
+    centre: DVec3,
+    axis: DVec3,
+    half: f64,
+    radius: f64,
+}
+
+fn overlaps(laid: &[Laid], c: DVec3, axis: DVec3, half: f64, radius: f64) -> bool {
+    laid.iter().any(|o| {
+        let (_, _, x, y) = closest_segments(
+            c - axis * half,
+            c + axis * half,
+            o.centre - o.axis * o.half,
+            o.centre + o.axis * o.half,
+        );
+        let d = DVec3::new(y.x - x.x, y.y - x.y, 0.0).length();
+        d < radius + o.radius + CLEARANCE
+    })
+}
+
+/// Lays out the residue of stage `index` (and its tracers): tracers first at their
+/// contour positions, then each layer's pieces at random non-overlapping plan positions
+/// and headings, all lying horizontally `drop_gap` above the soil top. Deterministic for
+/// the scenario's seed. Returns the number of pieces added.
+pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, SceneError> {
+    let layers: Vec<&ResidueDef> = s.residue.iter().filter(|r| r.stage_index == index).collect();
+    if layers.is_empty() {
+        return Ok(0);
+    }
+    let engine =
+        |e| SceneError::Engine { context: format!("{}: laying out residue", s.source_path), source: e };
+    let mut laid: Vec<Laid> = Vec::new();
+    let mut added = 0;
+    if let Some(t) = &s.tracers {
+        if let Some(r) = layers.iter().find(|r| r.name == t.residue) {
+            let mat = world.materials.id(&r.material).expect("resolved material");
+            let positions = tracer_positions(s).ok_or_else(|| {
+                s.error_at(
+                    t.line,
+                    "tracers",
+                    format!("the rim of tool '{}' does not reach its soil surface, so there is no contact contour", t.tool),
+                )
+            })?;
+            let half = 0.5 * r.length - r.radius;
+            let axis = DVec3::new(t.heading.cos(), t.heading.sin(), 0.0);
+            for (k, p) in positions.iter().enumerate() {
+                let top = soil_top(world, [p.x - r.length, p.y - r.length], [p.x + r.length, p.y + r.length]);
+                let top = if top.is_finite() { top } else { 0.0 };
+                let centre = DVec3::new(p.x, p.y, top + r.radius + r.drop_gap);
+                let mut init = CapsuleInit::at(centre, axis, r.radius, r.length, mat);
+                init.mass_model = mass_model(&r.mass_model);
+                init.tag = k as u32 + 1;
+                world.add_capsule(init).map_err(engine)?;
+                laid.push(Laid { centre, axis, half, radius: r.radius });
+                added += 1;
+            }
+        }
+    }
+    for (li, r) in layers.iter().enumerate() {
+        let mat = world.materials.id(&r.material).expect("resolved material");
+        let top = soil_top(world, r.min, r.max);
+        let z = if top.is_finite() { top } else { 0.0 } + r.radius + r.drop_gap;
+        let seed = s.simulation.seed ^ (0x5eed_0000_0000_0000u64.wrapping_add(index as u64 * 64 + li as u64));
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let half = 0.5 * r.length - r.radius;
+        for n in 0..r.count {
+            let mut placed = false;
+            for _ in 0..TRIES_PER_PIECE {
+                let th = r.heading.unwrap_or_else(|| rng.gen_range(0.0..std::f64::consts::PI));
+                let axis = DVec3::new(th.cos(), th.sin(), 0.0);
+                let ex = half * axis.x.abs() + r.radius;
+                let ey = half * axis.y.abs() + r.radius;
+                if r.max[0] - r.min[0] <= 2.0 * ex || r.max[1] - r.min[1] <= 2.0 * ey {
+                    continue;
+                }
+                let x = rng.gen_range(r.min[0] + ex..r.max[0] - ex);
+                let y = rng.gen_range(r.min[1] + ey..r.max[1] - ey);
+                let centre = DVec3::new(x, y, z);
+                if overlaps(&laid, centre, axis, half, r.radius) {
+                    continue;
+                }
+                let mut init = CapsuleInit::at(centre, axis, r.radius, r.length, mat);
+                init.mass_model = mass_model(&r.mass_model);
+                world.add_capsule(init).map_err(engine)?;
+                laid.push(Laid { centre, axis, half, radius: r.radius });
+                added += 1;
+                placed = true;
+                break;
+            }
+            if !placed {
+                return Err(s.error_at(
+                    r.line,
+                    format!("residue '{}'", r.name),
+                    format!(
+                        "could lay out only {n} of {} pieces side by side without overlap over the area; \
+                         lower the count or mass, or enlarge the area",
+                        r.count
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(added)
+}

@@ -1,0 +1,240 @@
+//! Residue layers and tracers in scenarios (studies.md §2.4, §2.8): counts from a mass,
+//! layout without overlap, tracer positions on a disc's contact contour, and errors.
+
+use glam::DVec3;
+use tilth_engine::body::segment::closest_segments;
+use tilth_scene::residue::{contour_front, tracer_positions};
+use tilth_scene::{build_world, parse, run_stage};
+
+/// A bed of 20 mm spheres in a 0.6 m × 0.4 m box, a disc, and a residue layer.
+fn scenario(residue: &str, tilt: &str, beta: &str) -> String {
+    format!(
+        r#"
+[simulation]
+name = "residue_test"
+seed = 7
+timestep = "2e-5 s"
+
+[[material]]
+name = "soil"
+density = "2650 kg/m3"
+damp = 0.7
+
+[[material]]
+name = "residue"
+density = "178.3 kg/m3"
+damp = 0.5
+
+[[material]]
+name = "steel"
+
+[[contact]]
+materials = ["soil", "soil"]
+model = "linear"
+kn = "1e5 N/m"
+ks = "1e5 N/m"
+fric = 0.3
+
+[[contact]]
+materials = ["residue", "soil"]
+model = "linear"
+kn = "1e4 N/m"
+ks = "5e3 N/m"
+fric = 0.05
+
+[[contact]]
+materials = ["residue", "residue"]
+model = "linear"
+kn = "5e4 N/m"
+ks = "5e4 N/m"
+fric = 0.05
+
+[[contact]]
+materials = ["soil", "steel"]
+model = "linear"
+kn = "1e6 N/m"
+ks = "1e6 N/m"
+fric = 0.5
+
+[[contact]]
+materials = ["residue", "steel"]
+model = "linear"
+kn = "1e6 N/m"
+ks = "1e6 N/m"
+fric = 0.5
+
+[[wall]]
+name = "bin"
+material = "steel"
+type = "box"
+min = ["0 m", "0 m", "0 m"]
+max = ["0.6 m", "0.4 m", "0.3 m"]
+open_top = true
+
+[[tool]]
+name = "disc"
+material = "steel"
+type = "concave_disc"
+segments = 48
+rings = 6
+tilt_angle = "{tilt}"
+disc_angle = "{beta}"
+depth = "80 mm"
+soil_surface = "40 mm"
+start = ["-0.27 m", "0.15 m"]
+speed = "8 km/h"
+rolling = "free"
+stage = "cut"
+
+[[spheres]]
+material = "soil"
+radius = "10 mm"
+arrangement = "lattice"
+min = ["0 m", "0 m", "0 m"]
+max = ["0.6 m", "0.4 m", "0.04 m"]
+
+{residue}
+
+[[stage]]
+name = "residue"
+steps = 10
+
+[[stage]]
+name = "cut"
+steps = 1
+"#
+    )
+}
+
+const LAYER: &str = r#"
+[[residue]]
+name = "corn"
+material = "residue"
+diameter = "17.7 mm"
+length = "125 mm"
+mass = "100 g"
+min = ["0 m", "0 m"]
+max = ["0.6 m", "0.4 m"]
+stage = "residue"
+"#;
+
+/// A layer given by mass gets round(M / m_piece) pieces (within one piece of M), laid
+/// horizontally inside the area, none overlapping another, just above the soil.
+#[test]
+fn a_residue_layer_hits_its_mass_without_overlaps() {
+    let s = parse(&scenario(LAYER, "20 deg", "17 deg"), "r.toml").unwrap();
+    let r = &s.residue[0];
+    // 125 mm × Ø17.7 mm at 178.3 kg/m³ as a solid cylinder: 5.4840 g a piece → 18 pieces
+    assert!((r.piece_mass - 5.4840e-3).abs() < 1e-7, "{}", r.piece_mass);
+    assert_eq!(r.count, 18);
+    let mut w = build_world(&s).unwrap();
+    let top = (0..w.spheres.len()).map(|k| w.spheres.position[k].z + w.spheres.radius[k]).fold(0.0, f64::max);
+    run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    let c = &w.capsules;
+    assert_eq!(c.len(), 18);
+    let total: f64 = c.mass.iter().sum();
+    assert!((total - 0.1).abs() <= 0.5 * r.piece_mass, "total {total} kg for 0.1 kg");
+    for a in 0..c.len() {
+        let (p, q) = c.ends(a);
+        assert!(c.axis(a).z.abs() < 1e-3, "lying flat");
+        for x in [p, q] {
+            assert!(x.x >= r.radius && x.x <= 0.6 - r.radius && x.y >= r.radius && x.y <= 0.4 - r.radius);
+        }
+        // laid half a radius above the soil top (the default drop gap)
+        assert!(
+            (c.initial_position[a].z - (top + 1.5 * r.radius)).abs() < 1e-12,
+            "{}",
+            c.initial_position[a].z
+        );
+        for b in a + 1..c.len() {
+            let (pb, qb) = c.ends(b);
+            let (_, _, x, y) = closest_segments(p, q, pb, qb);
+            assert!((y - x).length() >= 2.0 * r.radius, "pieces {a} and {b} overlap");
+        }
+    }
+    // the same seed lays out the same layer
+    let mut w2 = build_world(&s).unwrap();
+    run_stage(&mut w2, &s, 0, &mut |_, _| {}).unwrap();
+    assert_eq!(w.state_hash(), w2.state_hash());
+}
+
+/// D0 sits at the front point A of the contour where the rim circle meets the soil
+/// surface; the others follow toward the throw (concave) side. Checked against a dense
+/// walk around the rim circle for several tilt and disc angles.
+#[test]
+fn tracers_start_on_the_contact_contour() {
+    for (tilt, beta) in [(20.0, 17.0), (10.0, 25.0), (25.0, 5.0), (15.0, 30.0)] {
+        let tracers = r#"
+[tracers]
+residue = "corn"
+tool = "disc"
+distances = ["0 mm", "60 mm", "120 mm"]
+at_travel = "0.3 m"
+"#;
+        let text = scenario(&format!("{LAYER}{tracers}"), &format!("{tilt} deg"), &format!("{beta} deg"));
+        let s = parse(&text, "t.toml").unwrap();
+        let tool = &s.tools[0];
+        let a = contour_front(tool, 0.3).unwrap();
+        let n = DVec3::from_array(tool.axis.unwrap());
+        let c = DVec3::from_array(tool.center) + DVec3::X * 0.3;
+        let r = tool.radius.unwrap();
+        assert!(((a - c).length() - r).abs() < 1e-12, "on the rim circle");
+        assert!((a - c).dot(n).abs() < 1e-12, "in the rim plane");
+        assert!((a.z - 0.04).abs() < 1e-12, "at the soil surface");
+        // brute force: the rim points below the surface, and the frontmost crossing
+        let u = n.cross(DVec3::Z).normalize();
+        let v = n.cross(u);
+        let mut front = f64::NEG_INFINITY;
+        let k = 200_000;
+        for i in 0..k {
+            let phi = i as f64 / k as f64 * std::f64::consts::TAU;
+            let x = c + (u * phi.cos() + v * phi.sin()) * r;
+            let phi2 = (i + 1) as f64 / k as f64 * std::f64::consts::TAU;
+            let x2 = c + (u * phi2.cos() + v * phi2.sin()) * r;
+            if (x.z - 0.04) * (x2.z - 0.04) <= 0.0 {
+                front = front.max(x.x);
+            }
+        }
+        assert!((a.x - front).abs() < 1e-4, "α {tilt} β {beta}: A.x {} vs {front}", a.x);
+        // the concave face looks to +y here, so the tracers step toward +y
+        assert!(n.y > 0.0);
+        let p = tracer_positions(&s).unwrap();
+        for (k, d) in [0.0, 0.06, 0.12].iter().enumerate() {
+            assert!((p[k] - (a + DVec3::Y * *d)).length() < 1e-12);
+        }
+        // laid out: the tracers come first, tagged 1…3, lying along x at those positions
+        let mut w = build_world(&s).unwrap();
+        run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+        assert_eq!(w.capsules.len(), 3 + 18);
+        for k in 0..3 {
+            assert_eq!(w.capsules.tag[k], k as u32 + 1);
+            let x0 = w.capsules.initial_position[k];
+            assert!((x0.x - p[k].x).abs() < 1e-12 && (x0.y - p[k].y).abs() < 1e-12);
+            assert!((w.capsules.axis(k) - DVec3::X).length() < 1e-3);
+        }
+    }
+}
+
+#[test]
+fn residue_errors_name_the_key() {
+    let err =
+        |residue: &str| parse(&scenario(residue, "20 deg", "17 deg"), "e.toml").unwrap_err().to_string();
+    let e = err(&LAYER.replace("mass = \"100 g\"", "mass = \"100 g\"\ncount = 5"));
+    assert!(e.contains("residue[0].count") && e.contains("not both"), "{e}");
+    let e = err(&LAYER.replace("mass = \"100 g\"\n", ""));
+    assert!(e.contains("count = 85"), "{e}");
+    let e = err(&LAYER.replace("stage = \"residue\"", "stage = \"later\""));
+    assert!(e.contains("no stage named 'later'"), "{e}");
+    let e = err(&LAYER.replace("material = \"residue\"", "material = \"straw\""));
+    assert!(e.contains("no material named 'straw'"), "{e}");
+    let e =
+        err(&format!("{LAYER}\n[tracers]\nresidue = \"wheat\"\ntool = \"disc\"\ndistances = [\"0 mm\"]\n"));
+    assert!(e.contains("tracers.residue") && e.contains("no [[residue]] named 'wheat'"), "{e}");
+    // too many pieces for the area: a clear error when laying out, not an endless search
+    let s =
+        parse(&scenario(&LAYER.replace("mass = \"100 g\"", "count = 4000"), "20 deg", "17 deg"), "d.toml")
+            .unwrap();
+    let mut w = build_world(&s).unwrap();
+    let e = run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap_err().to_string();
+    assert!(e.contains("could lay out only") && e.contains("of 4000 pieces"), "{e}");
+}
