@@ -61,6 +61,26 @@ pub struct TopCapsule {
     pub class: Class,
 }
 
+impl TopCapsule {
+    /// From the way bodies store a residue segment: centre, unit axis, overall length (cap
+    /// to cap, at least 2 r) and radius. The segment is the length less the two caps.
+    pub fn from_centre_axis(
+        centre: [f64; 3],
+        axis: [f64; 3],
+        length: f64,
+        radius: f64,
+        class: Class,
+    ) -> Self {
+        let h = 0.5 * (length - 2.0 * radius).max(0.0);
+        TopCapsule {
+            p: [centre[0] - h * axis[0], centre[1] - h * axis[1], centre[2] - h * axis[2]],
+            q: [centre[0] + h * axis[0], centre[1] + h * axis[1], centre[2] + h * axis[2]],
+            radius,
+            class,
+        }
+    }
+}
+
 /// The plan rectangle a view covers, m.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ViewArea {

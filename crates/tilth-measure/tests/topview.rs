@@ -144,6 +144,17 @@ fn capsule_along_x_covers_exactly_the_pixel_centres_within_r() {
     }
     assert!((v.cover() - hits.len() as f64 / 30_000.0).abs() < 1e-15);
     assert_eq!(v.body_pixels(BodyRef::Capsule(0)), hits.len() as u64);
+    // the same segment given as the bodies store it: centre, axis, overall length
+    let c = TopCapsule::from_centre_axis(
+        [0.050_3 + 0.053_65, 0.050_17, 0.02],
+        [1.0, 0.0, 0.0],
+        0.125,
+        R,
+        Class::Residue,
+    );
+    assert!(
+        (c.p[0] - P[0]).abs() < 1e-15 && (c.q[0] - Q[0]).abs() < 1e-15 && c.p[1] == P[1] && c.q[2] == Q[2]
+    );
 }
 
 #[test]
