@@ -2,6 +2,7 @@
 
 mod bench;
 mod checkpoint;
+mod residue;
 mod run;
 
 use anyhow::{Context, Result};

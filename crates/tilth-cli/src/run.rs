@@ -3,7 +3,8 @@
 //! Run directory: `scenario.toml` (as given), `resolved_scenario.json` (SI, defaults
 //! filled), `log.txt`, `history.csv` (time series), `forces.csv` and `plots/forces_*.png`
 //! (tools), `frames.pvd` + `vtk/` (ParaView), `bond_breaks.csv`, `checkpoint.tcp`, and
-//! `summary.json`.
+//! `summary.json`; with residue also `tracers.csv`, `plots/tracers_*.png`,
+//! `images/topview_*.png` (see `residue.rs`).
 
 use crate::checkpoint;
 use anyhow::{anyhow, bail, Context, Result};
@@ -149,6 +150,8 @@ struct Summary {
     reused_bin: Option<String>,
     /// Resumed from a checkpoint (wall time and speed then cover the resumed part only).
     resumed: bool,
+    /// Residue pieces, top views before and after the pass, R_I, tracer displacements.
+    residue: Option<crate::residue::ResidueSummary>,
     /// FNV-1a hash of the final state (positions, velocities, contacts, bonds): equal
     /// for any thread count and across checkpoint restarts.
     state_hash: String,
@@ -316,6 +319,8 @@ pub fn run(
         FrameWriter::create(&dir, frame_interval)?
     };
 
+    let mut residue = crate::residue::ResidueProbe::new(&dir, &sc, resumed.then_some(world.time))?;
+
     // Ctrl-C asks the stage to stop; the run then checkpoints and exits cleanly
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -354,6 +359,14 @@ pub fn run(
         let mut last_ratio = None;
         let mut probe_err: Option<anyhow::Error> = None;
         let mut stage_start = stage_resume;
+        if stage_resume.is_none() {
+            if let Some(r) = residue.as_mut() {
+                if k == r.stage() && k > 0 {
+                    // the residue as it lies when the tool sets off (the previous stage's end)
+                    r.before_stage(&world, &sc, k)?;
+                }
+            }
+        }
         let report = tilth_scene::run_stage_with(
             &mut world,
             &sc,
@@ -371,10 +384,19 @@ pub fn run(
                         f.sample(w)?;
                     }
                     frames.sample(w, false)?;
+                    if let Some(r) = residue.as_mut() {
+                        if p.steps > 0 && k == r.stage() && k == 0 {
+                            r.before_stage(w, &sc, k)?;
+                        }
+                        r.sample(w, k, false)?;
+                    }
                     if last_checkpoint.elapsed().as_secs_f64() >= sc.output.checkpoint_every {
                         history.out.flush()?;
                         if let Some(f) = forces.as_mut() {
                             f.flush()?;
+                        }
+                        if let Some(r) = residue.as_mut() {
+                            r.flush()?;
                         }
                         write_checkpoint(w, k, start, true, history.next)?;
                         last_checkpoint = Instant::now();
@@ -404,6 +426,9 @@ pub fn run(
         if let Some(f) = forces.as_mut() {
             f.flush()?;
         }
+        if let Some(r) = residue.as_mut() {
+            r.flush()?;
+        }
         if report.interrupted {
             let start = stage_start.expect("the stage reported progress");
             write_checkpoint(&world, k, start, true, history.next)?;
@@ -417,6 +442,9 @@ pub fn run(
         }
         history.sample(&world, &stage.name, report.ratio_average, true)?;
         frames.sample(&world, true)?;
+        if let Some(r) = residue.as_mut() {
+            r.after_stage(&world, &sc, k)?;
+        }
         let secs = t0.elapsed().as_secs_f64();
         log.line(&format!(
             "stage '{}': {} steps to t = {:.5} s in {:.1} s ({:.3e} particle-steps/s, Δt {:.3e} s){}{}{}",
@@ -498,6 +526,45 @@ pub fn run(
             ))?;
         }
     }
+    let residue_summary = match residue.as_mut() {
+        None => None,
+        Some(r) => {
+            let (summary, plots) = r.finish(&world, &sc)?;
+            if let Some(rate) = summary.incorporation_rate_percent {
+                log.line(&format!(
+                    "residue: {} pieces ({} tracers); cover {:.3} % before, {:.3} % after the pass; \
+                     incorporation R_I = {rate:.3} % (images/topview_*.png)",
+                    summary.pieces,
+                    summary.tracers,
+                    summary.before.map_or(f64::NAN, |b| b.residue_cover * 100.0),
+                    summary.after.map_or(f64::NAN, |a| a.residue_cover * 100.0),
+                ))?;
+            }
+            for t in &summary.tracer_displacements {
+                log.line(&format!(
+                    "tracer {}: forward {:+.1} mm, lateral {:+.1} mm, vertical {:+.1} mm",
+                    t.name,
+                    t.forward_m * 1e3,
+                    t.lateral_m * 1e3,
+                    t.vertical_m * 1e3
+                ))?;
+            }
+            if !plots.is_empty() {
+                log.line(&format!(
+                    "tracer plots: {}",
+                    plots.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+                ))?;
+            }
+            if summary.axis_piercings > 0 {
+                log.line(&format!(
+                    "warning: a residue axis crossed a tool triangle in {} steps (deep penetration): \
+                     raise the residue–tool stiffness or lower the timestep",
+                    summary.axis_piercings
+                ))?;
+            }
+            Some(summary)
+        }
+    };
     let wall_time = started.elapsed().as_secs_f64();
     let (contacts, wall_contacts) = world.active_contacts();
     let total_steps: u64 = reports.iter().map(|r| r.steps).sum();
@@ -537,6 +604,7 @@ pub fn run(
         vtk_frames: frames.frames(),
         reused_bin,
         resumed,
+        residue: residue_summary,
         state_hash: format!("{:016x}", world.state_hash()),
     };
     fs::write(dir.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;

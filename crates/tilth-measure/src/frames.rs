@@ -1,8 +1,14 @@
 //! VTK frames of a running world for ParaView: spheres (`.vtu`, with velocity,
 //! displacement, contact-force magnitude, material/layer, broken-bond count and id),
-//! walls and tools (`.vtp`), and a `.pvd` collection so the whole series opens at once.
+//! walls and tools (`.vtp`), residue capsules (`.vtu` points with axis, length, radius,
+//! velocity for glyphs and arrows, and `.vtp` surfaces), and a `.pvd` collection so the
+//! whole series opens at once (parts: 0 spheres, 1 walls, 2 capsule points, 3 capsule
+//! surfaces).
 
-use crate::{write_mesh_vtp, write_particles_vtu, DataArray, MeasureError, Pvd};
+use crate::{
+    write_capsule_surfaces_vtp, write_capsules_vtu, write_mesh_vtp, write_particles_vtu, DataArray,
+    MeasureError, Pvd,
+};
 use std::path::{Path, PathBuf};
 use tilth_engine::World;
 
@@ -85,6 +91,36 @@ impl FrameWriter {
             let name = format!("walls_{k:05}.vtp");
             write_mesh_vtp(self.dir.join(&name), &verts, &tris, &[DataArray::ints("wall", tag)])?;
             self.pvd.add(w.time, format!("vtk/{name}"), 1);
+        }
+        let c = &w.capsules;
+        if !c.is_empty() {
+            let n = c.len();
+            let centres: Vec<[f64; 3]> = c.position.iter().map(|p| p.to_array()).collect();
+            let axes: Vec<[f64; 3]> = (0..n).map(|i| c.axis(i).to_array()).collect();
+            let lengths: Vec<f64> = (0..n).map(|i| c.length(i)).collect();
+            let disp: Vec<[f64; 3]> =
+                c.position.iter().zip(&c.initial_position).map(|(p, q)| (*p - *q).to_array()).collect();
+            let data = |with_vectors: bool| {
+                let mut d = vec![
+                    DataArray::ints("id", c.id.iter().map(|&i| i as i32).collect()),
+                    DataArray::ints("tracer", c.tag.iter().map(|&t| t as i32).collect()),
+                    DataArray::scalars("speed", c.velocity.iter().map(|v| v.length()).collect()),
+                ];
+                if with_vectors {
+                    d.push(DataArray::vectors_from_dvec3("velocity", &c.velocity));
+                    d.push(DataArray::vectors_from_dvec3("angular_velocity", &c.spin));
+                    d.push(DataArray::vectors("displacement", disp.clone()));
+                }
+                d
+            };
+            let name = format!("residue_{k:05}.vtu");
+            write_capsules_vtu(self.dir.join(&name), &centres, &axes, &lengths, &c.radius, &data(true))?;
+            self.pvd.add(w.time, format!("vtk/{name}"), 2);
+            let (p, q): (Vec<[f64; 3]>, Vec<[f64; 3]>) =
+                (0..n).map(|i| c.ends(i)).map(|(a, b)| (a.to_array(), b.to_array())).unzip();
+            let name = format!("residue_surface_{k:05}.vtp");
+            write_capsule_surfaces_vtp(self.dir.join(&name), &p, &q, &c.radius, &data(false), 12)?;
+            self.pvd.add(w.time, format!("vtk/{name}"), 3);
         }
         self.pvd.write()?;
         self.count += 1;
