@@ -1,0 +1,614 @@
+//! `[[analysis]]` sections run on the collected results: surfaces, inverse solutions (with
+//! an optional confirmation run and its RE, Eq. 3.1), optimisation, trend fits.
+
+use crate::cases::{self, Runner};
+use crate::fit::{self, SurfaceFit, Term};
+use crate::inverse::{self, Root, System};
+use crate::optimise::{self, TwoObjective};
+use crate::results::{self, Results};
+use crate::spec::{Analysis, Study, SurfaceSpec};
+use crate::trend::{self, Model, TrendFit};
+use crate::StudyError;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+fn names(study: &Study) -> Vec<String> {
+    study.factors.iter().map(|f| f.name.clone()).collect()
+}
+
+fn surface_spec<'a>(study: &'a Study, name: &str) -> Option<&'a SurfaceSpec> {
+    study.analyses.iter().find_map(|a| match a {
+        Analysis::Surface(s) if s.name == name => Some(s),
+        _ => None,
+    })
+}
+
+/// The factor indices a surface's terms use, in factor order.
+fn used_vars(study: &Study, s: &SurfaceSpec) -> Result<Vec<usize>, String> {
+    let vars = names(study);
+    let mut used = Vec::new();
+    for t in &s.terms {
+        for (v, _) in Term::parse(t, &vars)?.powers {
+            if !used.contains(&v) {
+                used.push(v);
+            }
+        }
+    }
+    used.sort();
+    Ok(used)
+}
+
+fn box_keys(
+    study: &Study,
+    what: &str,
+    b: &Option<BTreeMap<String, [f64; 2]>>,
+    vars: &[usize],
+) -> Result<(), String> {
+    if let Some(b) = b {
+        for (k, [lo, hi]) in b {
+            let Some(i) = study.factor_index(k) else {
+                return Err(format!("{what}.{k}: no such factor"));
+            };
+            if !vars.contains(&i) {
+                return Err(format!("{what}.{k}: the surfaces do not use this factor"));
+            }
+            if !(lo < hi) || !lo.is_finite() || !hi.is_finite() {
+                return Err(format!("{what}.{k} = [{lo}, {hi}]: need finite lo < hi (in analysis units)"));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks every analysis against the study's factors, outputs and other analyses.
+pub fn check(study: &Study) -> Result<(), String> {
+    let outputs: Vec<&str> = study.outputs.iter().map(|o| o.name.as_str()).collect();
+    let vars = names(study);
+    for (i, a) in study.analyses.iter().enumerate() {
+        let at = format!("analysis[{i}] ({})", a.name());
+        let e = |m: String| format!("{at}: {m}");
+        match a {
+            Analysis::Surface(s) => {
+                if !outputs.contains(&s.output.as_str()) {
+                    return Err(e(format!(
+                        "output = \"{}\": no such [[output]] (outputs: {})",
+                        s.output,
+                        outputs.join(", ")
+                    )));
+                }
+                if s.terms.is_empty() {
+                    return Err(e(
+                        "terms = [...] lists at least one term, e.g. [\"1\", \"x\", \"x^2\"]".into()
+                    ));
+                }
+                for t in &s.terms {
+                    Term::parse(t, &vars).map_err(e)?;
+                }
+            }
+            Analysis::Inverse(v) => {
+                let mut used = Vec::new();
+                for s in &v.surfaces {
+                    let sp = surface_spec(study, s)
+                        .ok_or_else(|| e(format!("surfaces: \"{s}\" is not a surface analysis")))?;
+                    for u in used_vars(study, sp).map_err(e)? {
+                        if !used.contains(&u) {
+                            used.push(u);
+                        }
+                    }
+                }
+                if v.targets.len() != v.surfaces.len() {
+                    return Err(e(format!(
+                        "{} surfaces need {} targets; there are {}",
+                        v.surfaces.len(),
+                        v.surfaces.len(),
+                        v.targets.len()
+                    )));
+                }
+                if used.len() != v.surfaces.len() {
+                    return Err(e(format!(
+                        "{} equations in {} unknowns ({}): an inverse solution needs as many surfaces as factors",
+                        v.surfaces.len(),
+                        used.len(),
+                        used.iter().map(|&u| vars[u].as_str()).collect::<Vec<_>>().join(", ")
+                    )));
+                }
+                box_keys(study, "search", &v.search, &used).map_err(e)?;
+                if let Some(w) = v.widen {
+                    if !(w >= 0.0) || !w.is_finite() {
+                        return Err(e(format!("widen = {w}: a span fraction ≥ 0")));
+                    }
+                }
+            }
+            Analysis::Optimise(o) => {
+                if o.objectives.is_empty() || o.objectives.len() > 2 {
+                    return Err(e(
+                        "objectives: give one or two { surface = \"…\", goal = \"min\" | \"max\" }".into(),
+                    ));
+                }
+                let mut used = Vec::new();
+                for ob in &o.objectives {
+                    let sp = surface_spec(study, &ob.surface).ok_or_else(|| {
+                        e(format!("objective surface \"{}\" is not a surface analysis", ob.surface))
+                    })?;
+                    if ob.goal != "min" && ob.goal != "max" {
+                        return Err(e(format!("goal = \"{}\": allowed are \"min\", \"max\"", ob.goal)));
+                    }
+                    for u in used_vars(study, sp).map_err(e)? {
+                        if !used.contains(&u) {
+                            used.push(u);
+                        }
+                    }
+                }
+                box_keys(study, "bounds", &o.bounds, &used).map_err(e)?;
+                match o.method.as_deref() {
+                    None | Some("weighted_sum") | Some("desirability") => {}
+                    Some(m) => {
+                        return Err(e(format!(
+                            "method = \"{m}\": allowed are \"weighted_sum\", \"desirability\""
+                        )))
+                    }
+                }
+                if let Some(w) = &o.weights {
+                    if w.len() != 2 || w.iter().any(|v| !(*v >= 0.0)) || w.iter().sum::<f64>() <= 0.0 {
+                        return Err(e("weights = [w1, w2]: two non-negative numbers, not both 0".into()));
+                    }
+                }
+            }
+            Analysis::Trend(t) => {
+                if !outputs.contains(&t.output.as_str()) {
+                    return Err(e(format!("output = \"{}\": no such [[output]]", t.output)));
+                }
+                if study.factor_index(&t.factor).is_none() {
+                    return Err(e(format!(
+                        "factor = \"{}\": no such factor (factors: {})",
+                        t.factor,
+                        vars.join(", ")
+                    )));
+                }
+                for m in t.models.iter().flatten() {
+                    if Model::parse(m).is_none() {
+                        return Err(e(format!(
+                            "model \"{m}\": allowed are \"linear\", \"exponential\", \"logarithmic\", \"plateau\""
+                        )));
+                    }
+                }
+                for k in t.hold.iter().flat_map(|h| h.keys()) {
+                    if study.factor_index(k).is_none() || *k == t.factor {
+                        return Err(e(format!("hold.{k}: not another factor of the study")));
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A fitted surface and the runs it was fitted to.
+#[derive(Clone, Debug, Serialize)]
+pub struct SurfaceResult {
+    pub name: String,
+    pub output: String,
+    pub fit: SurfaceFit,
+    /// Factor indices the terms use.
+    pub used: Vec<usize>,
+    pub cases: Vec<usize>,
+    /// Transformed factor values of every used run (all factors).
+    pub x: Vec<Vec<f64>>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct RootOut {
+    pub root: Root,
+    /// Raw factor values of the solved factors (in their units).
+    pub raw: BTreeMap<String, f64>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Confirmation {
+    pub dir: String,
+    pub values: BTreeMap<String, f64>,
+    pub status: String,
+    /// (output, simulated, measured, |sim − meas|/meas × 100 %)
+    pub compared: Vec<(String, Option<f64>, f64, Option<f64>)>,
+    /// Eq. 3.1: the mean of the relative errors [%].
+    pub re_percent: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct InverseResult {
+    pub name: String,
+    pub surfaces: Vec<String>,
+    pub targets: Vec<f64>,
+    pub variables: Vec<String>,
+    pub search: Vec<(f64, f64)>,
+    pub sampled: Vec<(f64, f64)>,
+    pub roots: Vec<RootOut>,
+    pub chosen: Option<usize>,
+    pub confirmation: Option<Confirmation>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct OptimiseResult {
+    pub name: String,
+    pub variables: Vec<String>,
+    pub bounds: Vec<(f64, f64)>,
+    pub objectives: Vec<(String, String)>,
+    /// One objective: the optimum (analysis units) and its value.
+    pub single: Option<(Vec<f64>, f64)>,
+    pub two: Option<TwoObjective>,
+    pub method: String,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct TrendResult {
+    pub name: String,
+    pub output: String,
+    pub factor: String,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub cases: Vec<usize>,
+    pub fits: Vec<(Model, Result<TrendFit, String>)>,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct AnalysisOutput {
+    pub surfaces: Vec<SurfaceResult>,
+    pub inverses: Vec<InverseResult>,
+    pub optimisations: Vec<OptimiseResult>,
+    pub trends: Vec<TrendResult>,
+    /// Lines to show the user (skipped analyses and why).
+    pub notes: Vec<String>,
+}
+
+/// Transformed values of a result row (study factor order).
+fn row_x(study: &Study, r: &results::ResultRow) -> Vec<f64> {
+    study
+        .factors
+        .iter()
+        .map(|f| f.transform.apply(r.factors.get(&f.name).copied().unwrap_or(f64::NAN)))
+        .collect()
+}
+
+/// The surfaces' variables reduced to the used ones: the n × n system of an inverse.
+struct Reduced<'a> {
+    inner: inverse::Surfaces<'a>,
+    used: Vec<usize>,
+    nfactors: usize,
+}
+
+impl Reduced<'_> {
+    fn full(&self, x: &[f64]) -> Vec<f64> {
+        let mut v = vec![0.0; self.nfactors];
+        for (k, &u) in self.used.iter().enumerate() {
+            v[u] = x[k];
+        }
+        v
+    }
+}
+
+impl System for Reduced<'_> {
+    fn dim(&self) -> usize {
+        self.used.len()
+    }
+    fn values(&self, x: &[f64]) -> Vec<f64> {
+        self.inner.values(&self.full(x))
+    }
+    fn jacobian(&self, x: &[f64]) -> Vec<f64> {
+        let full = self.inner.jacobian(&self.full(x));
+        let n = self.nfactors;
+        let mut j = Vec::with_capacity(self.used.len() * self.used.len());
+        for i in 0..self.inner.surfaces.len() {
+            for &u in &self.used {
+                j.push(full[i * n + u]);
+            }
+        }
+        j
+    }
+}
+
+fn sampled_box(study: &Study, xs: &[Vec<f64>], used: &[usize]) -> Vec<(f64, f64)> {
+    let _ = study;
+    used.iter()
+        .map(|&u| {
+            xs.iter().map(|x| x[u]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
+        })
+        .collect()
+}
+
+/// Runs all analyses. With `confirm`, inverse solutions run a confirmation case each.
+pub fn run(
+    study: &Study,
+    res: &Results,
+    confirm: Option<(&Runner, usize)>,
+) -> Result<AnalysisOutput, StudyError> {
+    let mut out = AnalysisOutput::default();
+    let err = |m: String| StudyError::Invalid(format!("{}: {m}", study.file.display()));
+    let vars = names(study);
+    let done: Vec<&results::ResultRow> =
+        res.rows.iter().filter(|r| r.status == cases::Status::Done).collect();
+    // surfaces first: the others refer to them
+    for a in &study.analyses {
+        let Analysis::Surface(s) = a else { continue };
+        let terms: Vec<Term> =
+            s.terms.iter().map(|t| Term::parse(t, &vars)).collect::<Result<_, _>>().map_err(err)?;
+        let mut x = Vec::new();
+        let mut y = Vec::new();
+        let mut used_cases = Vec::new();
+        for r in &done {
+            if let Some(Some(v)) = r.outputs.get(&s.output) {
+                x.push(row_x(study, r));
+                y.push(*v);
+                used_cases.push(r.case);
+            }
+        }
+        let missing = res.rows.len() - used_cases.len();
+        if missing > 0 {
+            out.notes.push(format!(
+                "surface {}: {} of {} cases have no {} yet (not done or value missing); fitted to {}",
+                s.name,
+                missing,
+                res.rows.len(),
+                s.output,
+                used_cases.len()
+            ));
+        }
+        let fit = fit::fit_surface(&vars, &terms, &x, &y)
+            .map_err(|e| err(format!("surface {} ({}): {e}", s.name, s.output)))?;
+        let used = used_vars(study, s).map_err(err)?;
+        out.surfaces.push(SurfaceResult {
+            name: s.name.clone(),
+            output: s.output.clone(),
+            fit,
+            used,
+            cases: used_cases,
+            x,
+        });
+    }
+    let surface = |name: &str| out.surfaces.iter().find(|s| s.name == name).cloned();
+
+    for a in &study.analyses {
+        match a {
+            Analysis::Surface(_) => {}
+            Analysis::Inverse(v) => {
+                let ss: Vec<SurfaceResult> =
+                    v.surfaces.iter().map(|n| surface(n).expect("checked")).collect();
+                let mut used: Vec<usize> = ss.iter().flat_map(|s| s.used.clone()).collect();
+                used.sort();
+                used.dedup();
+                let all_x: Vec<Vec<f64>> = ss.iter().flat_map(|s| s.x.clone()).collect();
+                let sampled = sampled_box(study, &all_x, &used);
+                let widen = v.widen.unwrap_or(0.5);
+                let search: Vec<(f64, f64)> = used
+                    .iter()
+                    .zip(&sampled)
+                    .map(|(&u, &(lo, hi))| match v.search.as_ref().and_then(|b| b.get(&vars[u])) {
+                        Some([a, b]) => (*a, *b),
+                        None => {
+                            let span = (hi - lo).max(1e-12);
+                            (lo - widen * span, hi + widen * span)
+                        }
+                    })
+                    .collect();
+                let scale: Vec<f64> = ss
+                    .iter()
+                    .map(|s| {
+                        let (a, b) = s
+                            .fit
+                            .observed
+                            .iter()
+                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+                        (b - a)
+                            .abs()
+                            .max(s.fit.observed.iter().map(|v| v.abs()).fold(0.0, f64::max) * 1e-6)
+                            .max(1e-300)
+                    })
+                    .collect();
+                let sys = Reduced {
+                    inner: inverse::Surfaces {
+                        surfaces: ss.iter().map(|s| &s.fit).collect(),
+                        targets: v.targets.clone(),
+                    },
+                    used: used.clone(),
+                    nfactors: vars.len(),
+                };
+                let roots = inverse::solve_all(&sys, &search, &sampled, v.starts.unwrap_or(15), &scale);
+                let roots: Vec<RootOut> = roots
+                    .into_iter()
+                    .map(|root| {
+                        let raw = used
+                            .iter()
+                            .zip(&root.x)
+                            .map(|(&u, &x)| (vars[u].clone(), study.factors[u].transform.invert(x)))
+                            .collect();
+                        RootOut { root, raw }
+                    })
+                    .collect();
+                let centre: Vec<f64> = sampled.iter().map(|(a, b)| 0.5 * (a + b)).collect();
+                let chosen = match v.choose {
+                    Some(k) if k < roots.len() => Some(k),
+                    Some(k) => {
+                        out.notes.push(format!(
+                            "inverse {}: choose = {k}, but there are {} roots",
+                            v.name,
+                            roots.len()
+                        ));
+                        None
+                    }
+                    None => roots.iter().position(|r| r.root.inside).or_else(|| {
+                        (0..roots.len()).min_by(|&a, &b| {
+                            let d = |r: &RootOut| {
+                                r.root
+                                    .x
+                                    .iter()
+                                    .zip(&centre)
+                                    .zip(&sampled)
+                                    .map(|((x, c), (lo, hi))| ((x - c) / (hi - lo).max(1e-12)).powi(2))
+                                    .sum::<f64>()
+                            };
+                            d(&roots[a]).total_cmp(&d(&roots[b]))
+                        })
+                    }),
+                };
+                let confirmation = match (confirm, chosen) {
+                    (Some((runner, threads)), Some(k)) => {
+                        Some(confirm_run(study, &v.name, &roots[k], &ss, &v.targets, runner, threads)?)
+                    }
+                    _ => None,
+                };
+                out.inverses.push(InverseResult {
+                    name: v.name.clone(),
+                    surfaces: v.surfaces.clone(),
+                    targets: v.targets.clone(),
+                    variables: used.iter().map(|&u| vars[u].clone()).collect(),
+                    search,
+                    sampled,
+                    roots,
+                    chosen,
+                    confirmation,
+                });
+            }
+            Analysis::Optimise(o) => {
+                let ss: Vec<SurfaceResult> =
+                    o.objectives.iter().map(|ob| surface(&ob.surface).expect("checked")).collect();
+                let mut used: Vec<usize> = ss.iter().flat_map(|s| s.used.clone()).collect();
+                used.sort();
+                used.dedup();
+                let all_x: Vec<Vec<f64>> = ss.iter().flat_map(|s| s.x.clone()).collect();
+                let sampled = sampled_box(study, &all_x, &used);
+                let bounds: Vec<(f64, f64)> = used
+                    .iter()
+                    .zip(&sampled)
+                    .map(|(&u, &s)| {
+                        o.bounds.as_ref().and_then(|b| b.get(&vars[u])).map_or(s, |[a, b]| (*a, *b))
+                    })
+                    .collect();
+                let nf = vars.len();
+                let full = |x: &[f64]| {
+                    let mut v = vec![0.0; nf];
+                    for (k, &u) in used.iter().enumerate() {
+                        v[u] = x[k];
+                    }
+                    v
+                };
+                let m = o.grid.unwrap_or(201);
+                let method = o.method.clone().unwrap_or_else(|| "weighted_sum".into());
+                let mut r = OptimiseResult {
+                    name: o.name.clone(),
+                    variables: used.iter().map(|&u| vars[u].clone()).collect(),
+                    bounds: bounds.clone(),
+                    objectives: o.objectives.iter().map(|ob| (ob.surface.clone(), ob.goal.clone())).collect(),
+                    single: None,
+                    two: None,
+                    method,
+                };
+                if ss.len() == 1 {
+                    let sign = if o.objectives[0].goal == "min" { 1.0 } else { -1.0 };
+                    let f = |x: &[f64]| sign * ss[0].fit.eval(&full(x));
+                    let (x, v) = optimise::minimise(&f, &bounds, m);
+                    r.single = Some((x, sign * v));
+                } else {
+                    let f0 = |x: &[f64]| ss[0].fit.eval(&full(x));
+                    let f1 = |x: &[f64]| ss[1].fit.eval(&full(x));
+                    let w = o.weights.clone().unwrap_or(vec![0.5, 0.5]);
+                    let sum = w[0] + w[1];
+                    r.two = optimise::two_objective(
+                        [&f0, &f1],
+                        [o.objectives[0].goal == "min", o.objectives[1].goal == "min"],
+                        &bounds,
+                        m,
+                        [w[0] / sum, w[1] / sum],
+                    );
+                }
+                out.optimisations.push(r);
+            }
+            Analysis::Trend(t) => {
+                let fi = study.factor_index(&t.factor).expect("checked");
+                let hold: BTreeMap<String, f64> = match (&t.hold, &study.design) {
+                    (Some(h), _) => h.clone(),
+                    (None, crate::spec::DesignKind::Ofat { base }) => study
+                        .factors
+                        .iter()
+                        .zip(base)
+                        .filter(|(f, _)| f.name != t.factor)
+                        .map(|(f, b)| (f.name.clone(), *b))
+                        .collect(),
+                    _ => BTreeMap::new(),
+                };
+                let mut pts: Vec<(f64, f64, usize)> = done
+                    .iter()
+                    .filter(|r| {
+                        hold.iter().all(|(k, v)| {
+                            r.factors.get(k).is_some_and(|x| (x - v).abs() <= 1e-9 * v.abs().max(1e-300))
+                        })
+                    })
+                    .filter_map(|r| {
+                        r.outputs.get(&t.output).copied().flatten().map(|y| (row_x(study, r)[fi], y, r.case))
+                    })
+                    .collect();
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
+                let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
+                let models: Vec<Model> = match &t.models {
+                    Some(ms) => ms.iter().map(|m| Model::parse(m).expect("checked")).collect(),
+                    None => Model::ALL.to_vec(),
+                };
+                let fits = models.iter().map(|&m| (m, trend::fit(m, &x, &y))).collect();
+                out.trends.push(TrendResult {
+                    name: t.name.clone(),
+                    output: t.output.clone(),
+                    factor: t.factor.clone(),
+                    x,
+                    y,
+                    cases: pts.iter().map(|p| p.2).collect(),
+                    fits,
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Runs (or reuses) the confirmation case of an inverse solution and its RE (Eq. 3.1).
+fn confirm_run(
+    study: &Study,
+    name: &str,
+    root: &RootOut,
+    surfaces: &[SurfaceResult],
+    targets: &[f64],
+    runner: &Runner,
+    threads: usize,
+) -> Result<Confirmation, StudyError> {
+    let values: Vec<Option<f64>> = study.factors.iter().map(|f| root.raw.get(&f.name).copied()).collect();
+    let dir = study.out_dir().join("confirm").join(name);
+    let plan = cases::plan_one(
+        study,
+        &values,
+        dir.clone(),
+        &format!("{}_confirm_{name}", study.name),
+        study.case_seed(study.runs.len()),
+    )?;
+    let (st, _) = cases::run_case(study, &plan, threads, runner)?;
+    let summary: Option<serde_json::Value> =
+        std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+    let mut compared = Vec::new();
+    let mut res = Vec::new();
+    for (s, &meas) in surfaces.iter().zip(targets) {
+        let o = study.outputs.iter().find(|o| o.name == s.output).expect("checked");
+        let sim = summary.as_ref().and_then(|j| results::extract(j, &o.path).ok());
+        let re = sim.map(|v| (v - meas).abs() / meas.abs() * 100.0);
+        if let Some(r) = re {
+            res.push(r);
+        }
+        compared.push((s.output.clone(), sim, meas, re));
+    }
+    let re_percent =
+        (res.len() == surfaces.len() && !res.is_empty()).then(|| res.iter().sum::<f64>() / res.len() as f64);
+    Ok(Confirmation {
+        dir: dir.display().to_string(),
+        values: root.raw.clone(),
+        status: format!("{:?}", st.status).to_lowercase()
+            + &st.error.map_or(String::new(), |e| format!(": {e}")),
+        compared,
+        re_percent,
+    })
+}

@@ -1,0 +1,636 @@
+//! Cases: the scenario of each, its run directory `<study>/cases/case_NNN/`, its
+//! `status.json` (the truth about that case, written only by whoever runs it, so Slurm tasks
+//! and MPI ranks never write the same file), and `manifest.json`, the study-wide view
+//! rebuilt from the status files. A case is done when its status says so for the same
+//! scenario text and its `summary.json` exists; everything else is run (again) — resumed
+//! from the case's own checkpoint when it was cut off while running.
+
+use crate::keypath::{self, NewValue};
+use crate::spec::Study;
+use crate::{io, write_atomic, StudyError};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Component, Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+use toml_edit::{DocumentMut, Item, Value};
+
+/// One case ready to run: its values, seed, directory and scenario text.
+#[derive(Clone, Debug)]
+pub struct CasePlan {
+    pub index: usize,
+    /// Raw factor values (study order).
+    pub values: Vec<f64>,
+    pub seed: Option<u64>,
+    pub dir: PathBuf,
+    pub scenario_text: String,
+    /// FNV-1a of `scenario_text`: a done case counts only for the text it ran.
+    pub hash: String,
+    /// (key path, value as written) of every override.
+    pub overrides: Vec<(String, String)>,
+}
+
+impl CasePlan {
+    pub fn scenario_path(&self) -> PathBuf {
+        self.dir.join("scenario.toml")
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    Pending,
+    Running,
+    Done,
+    Failed,
+    /// Stopped before its end (Ctrl-C, `--stop-at`): continues from its checkpoint.
+    Interrupted,
+}
+
+/// `status.json` of a case.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CaseStatus {
+    pub case: usize,
+    pub status: Status,
+    pub values: BTreeMap<String, f64>,
+    pub seed: Option<u64>,
+    pub scenario_hash: String,
+    pub error: Option<String>,
+    pub wall_time_s: Option<f64>,
+    pub started_unix_s: Option<f64>,
+    pub finished_unix_s: Option<f64>,
+    pub threads: Option<usize>,
+    pub host: Option<String>,
+}
+
+/// What a runner is asked to do: run `scenario` (or continue from `resume`) into `dir`
+/// with `threads` threads, writing `summary.json` there.
+#[derive(Clone, Debug)]
+pub struct CaseJob {
+    pub index: usize,
+    pub scenario: PathBuf,
+    pub dir: PathBuf,
+    pub threads: usize,
+    pub resume: Option<PathBuf>,
+}
+
+/// Runs one case; an `Err` is the case's error message.
+pub type Runner<'a> = dyn Fn(&CaseJob) -> Result<(), String> + Sync + 'a;
+
+pub fn fnv1a(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.as_bytes() {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+fn now_unix() -> f64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// `case_007`: at least three digits, more when the study has ≥ 1000 cases.
+pub fn case_name(index: usize, count: usize) -> String {
+    let width = count.saturating_sub(1).to_string().len().max(3);
+    format!("case_{index:0width$}")
+}
+
+/// `to` relative to the folder `from` when both are on the same root; else `to` absolute.
+fn relative_to(from: &Path, to: &Path) -> PathBuf {
+    let (Ok(from), Ok(to)) = (std::path::absolute(from), std::path::absolute(to)) else {
+        return to.to_path_buf();
+    };
+    fn norm(p: &Path) -> Vec<Component<'_>> {
+        let mut out: Vec<Component> = Vec::new();
+        for c in p.components() {
+            match c {
+                Component::CurDir => {}
+                Component::ParentDir if matches!(out.last(), Some(Component::Normal(_))) => {
+                    out.pop();
+                }
+                c => out.push(c),
+            }
+        }
+        out
+    }
+    let (f, t) = (norm(&from), norm(&to));
+    if f.first() != t.first() {
+        return to;
+    }
+    let common = f.iter().zip(&t).take_while(|(a, b)| a == b).count();
+    let mut r = PathBuf::new();
+    for _ in common..f.len() {
+        r.push("..");
+    }
+    for c in &t[common..] {
+        r.push(c.as_os_str());
+    }
+    r
+}
+
+/// Re-points relative file names (keys `file` or `*_file`) from the base scenario's folder
+/// to the case directory, where the case's scenario lives.
+fn repoint_files(item: &mut Item, base: &Path, case_dir: &Path) {
+    let fix = |v: &mut Value| {
+        if let Some(s) = v.as_str() {
+            if !Path::new(s).is_absolute() {
+                let target = crate::resolve_relative(base, s);
+                let rel = relative_to(case_dir, &target);
+                let decor = v.decor().clone();
+                *v = Value::from(rel.to_string_lossy().to_string());
+                *v.decor_mut() = decor;
+            }
+        }
+    };
+    match item {
+        Item::Table(t) => {
+            for (k, v) in t.iter_mut() {
+                if k == "file" || k.ends_with("_file") {
+                    if let Some(v) = v.as_value_mut() {
+                        fix(v);
+                        continue;
+                    }
+                }
+                repoint_files(v, base, case_dir);
+            }
+        }
+        Item::ArrayOfTables(a) => {
+            for t in a.iter_mut() {
+                for (k, v) in t.iter_mut() {
+                    if k == "file" || k.ends_with("_file") {
+                        if let Some(v) = v.as_value_mut() {
+                            fix(v);
+                            continue;
+                        }
+                    }
+                    repoint_files(v, base, case_dir);
+                }
+            }
+        }
+        Item::Value(Value::InlineTable(t)) => {
+            for (k, v) in t.iter_mut() {
+                if k == "file" || k.ends_with("_file") {
+                    fix(v);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The value a factor level writes at one key.
+pub fn new_value(f: &crate::spec::Factor, level: f64, scale: f64) -> NewValue {
+    let v = level * scale;
+    match &f.unit {
+        Some(u) => NewValue::Quantity(v, u.clone()),
+        None if f.integer => NewValue::Integer(v.round() as i64),
+        None => NewValue::Number(v),
+    }
+}
+
+fn read_base(study: &Study) -> Result<DocumentMut, StudyError> {
+    let base_text = std::fs::read_to_string(&study.scenario).map_err(|e| {
+        StudyError::Invalid(format!(
+            "{}: study.scenario: cannot read {}: {e}",
+            study.file.display(),
+            study.scenario.display()
+        ))
+    })?;
+    base_text.parse().map_err(|e| {
+        StudyError::Invalid(format!(
+            "{}: the scenario {} is not valid TOML: {e}",
+            study.file.display(),
+            study.scenario.display()
+        ))
+    })
+}
+
+/// One case's scenario from the base document: `values[f]` = `None` leaves factor f as the
+/// scenario has it.
+fn build(
+    study: &Study,
+    base: &DocumentMut,
+    index: usize,
+    values: &[Option<f64>],
+    dir: PathBuf,
+    name: &str,
+    seed: Option<u64>,
+) -> Result<CasePlan, StudyError> {
+    let mut doc = base.clone();
+    let mut overrides = Vec::new();
+    for (f, level) in study.factors.iter().zip(values) {
+        let Some(level) = *level else { continue };
+        for s in &f.sets {
+            let v = new_value(f, level, s.scale);
+            keypath::set(&mut doc, &s.path, &v, s.create).map_err(|e| {
+                StudyError::Invalid(format!(
+                    "{}: factor {} (scenario {}): {e}",
+                    study.file.display(),
+                    f.name,
+                    study.scenario.display()
+                ))
+            })?;
+            overrides.push((s.path.text.clone(), keypath::get_text(&doc, &s.path).unwrap_or_default()));
+        }
+    }
+    let set_sim = |doc: &mut DocumentMut, key: &str, v: Value| {
+        if !doc.contains_key("simulation") {
+            doc.insert("simulation", Item::Table(toml_edit::Table::new()));
+        }
+        if let Some(t) = doc["simulation"].as_table_like_mut() {
+            let decor = t.get(key).and_then(Item::as_value).map(|o| o.decor().clone());
+            let mut v = v;
+            if let Some(d) = decor {
+                *v.decor_mut() = d;
+            }
+            t.insert(key, Item::Value(v));
+        }
+    };
+    set_sim(&mut doc, "name", Value::from(name));
+    if let Some(s) = seed {
+        set_sim(&mut doc, "seed", Value::from(s as i64));
+        overrides.push(("simulation.seed".into(), s.to_string()));
+    }
+    repoint_files(doc.as_item_mut(), &study.scenario, &dir);
+    let shown: Vec<String> = study
+        .factors
+        .iter()
+        .zip(values)
+        .filter_map(|(f, v)| {
+            v.map(|v| {
+                format!(
+                    "{} = {}{}",
+                    f.name,
+                    keypath::fmt_number(v),
+                    f.unit.as_ref().map_or(String::new(), |u| format!(" {u}"))
+                )
+            })
+        })
+        .collect();
+    let header = format!(
+        "# {name}: study {} ({}), written by `tilth study` from {}\n# {}\n",
+        study.name,
+        study.file.display(),
+        study.scenario.display(),
+        shown.join(", ")
+    );
+    let text = header + &doc.to_string();
+    Ok(CasePlan {
+        index,
+        values: values.iter().map(|v| v.unwrap_or(f64::NAN)).collect(),
+        seed,
+        dir,
+        hash: fnv1a(&text),
+        scenario_text: text,
+        overrides,
+    })
+}
+
+/// Builds every case's scenario text in memory (nothing is written). Errors name the study
+/// file, the factor, the key path and what exists there.
+pub fn plan(study: &Study) -> Result<Vec<CasePlan>, StudyError> {
+    let base = read_base(study)?;
+    let out = study.out_dir();
+    let n = study.runs.len();
+    (0..n)
+        .map(|index| {
+            let values: Vec<Option<f64>> = study.runs[index].iter().map(|v| Some(*v)).collect();
+            let name = format!("{}_{}", study.name, case_name(index, n));
+            build(
+                study,
+                &base,
+                index,
+                &values,
+                out.join("cases").join(case_name(index, n)),
+                &name,
+                study.case_seed(index),
+            )
+        })
+        .collect()
+}
+
+/// A single extra case (a confirmation run) outside the design, in `dir`.
+pub fn plan_one(
+    study: &Study,
+    values: &[Option<f64>],
+    dir: PathBuf,
+    name: &str,
+    seed: Option<u64>,
+) -> Result<CasePlan, StudyError> {
+    let base = read_base(study)?;
+    build(study, &base, study.runs.len(), values, dir, name, seed)
+}
+
+/// Parses and checks every case's scenario with the scene loader (nothing runs).
+pub fn validate(plans: &[CasePlan]) -> Result<(), StudyError> {
+    let mut errors = Vec::new();
+    for p in plans {
+        if let Err(e) = tilth_scene::parse(&p.scenario_text, &p.scenario_path().display().to_string()) {
+            errors.push(format!("case {}: {e}", p.index));
+        }
+    }
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(StudyError::Invalid(format!(
+            "{} case scenario(s) do not load:\n{}",
+            errors.len(),
+            errors.join("\n")
+        )))
+    }
+}
+
+pub fn read_status(dir: &Path) -> Option<CaseStatus> {
+    let text = std::fs::read_to_string(dir.join("status.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+fn write_status(dir: &Path, s: &CaseStatus) -> Result<(), StudyError> {
+    write_atomic(&dir.join("status.json"), serde_json::to_string_pretty(s).expect("serialisable").as_bytes())
+}
+
+fn fresh_status(study: &Study, p: &CasePlan, status: Status) -> CaseStatus {
+    CaseStatus {
+        case: p.index,
+        status,
+        values: study
+            .factors
+            .iter()
+            .zip(&p.values)
+            .filter(|(_, v)| v.is_finite())
+            .map(|(f, v)| (f.name.clone(), *v))
+            .collect(),
+        seed: p.seed,
+        scenario_hash: p.hash.clone(),
+        error: None,
+        wall_time_s: None,
+        started_unix_s: None,
+        finished_unix_s: None,
+        threads: None,
+        host: None,
+    }
+}
+
+/// Whether the case has finished for exactly this scenario text.
+pub fn is_done(p: &CasePlan) -> bool {
+    read_status(&p.dir).is_some_and(|s| s.status == Status::Done && s.scenario_hash == p.hash)
+        && p.dir.join("summary.json").exists()
+}
+
+/// Writes the case scenarios that are not done and the manifest. A done case whose
+/// scenario changed (the study or base scenario was edited) is an error: its results would
+/// no longer belong to the study.
+pub fn prepare(study: &Study, plans: &[CasePlan]) -> Result<(), StudyError> {
+    let mut stale = Vec::new();
+    for p in plans {
+        if let Some(s) = read_status(&p.dir) {
+            if s.status == Status::Done && s.scenario_hash != p.hash {
+                stale.push(format!("{} ({})", p.index, p.dir.display()));
+            }
+        }
+    }
+    if !stale.is_empty() {
+        return Err(StudyError::Invalid(format!(
+            "{}: the scenario of finished case(s) {} changed since they ran (the study file or its base \
+             scenario was edited). Delete those case folders to run them again, or give the study a new name.",
+            study.file.display(),
+            stale.join(", ")
+        )));
+    }
+    for p in plans {
+        if !is_done(p) {
+            let path = p.scenario_path();
+            if std::fs::read_to_string(&path).ok().as_deref() != Some(p.scenario_text.as_str()) {
+                write_atomic(&path, p.scenario_text.as_bytes())?;
+            }
+        }
+    }
+    write_manifest(study, plans)?;
+    Ok(())
+}
+
+/// Runs one case unless it is done. Returns its status afterwards and whether it ran.
+pub fn run_case(
+    study: &Study,
+    p: &CasePlan,
+    threads: usize,
+    runner: &Runner,
+) -> Result<(CaseStatus, bool), StudyError> {
+    if is_done(p) {
+        return Ok((read_status(&p.dir).expect("done"), false));
+    }
+    std::fs::create_dir_all(&p.dir).map_err(io(&p.dir))?;
+    let path = p.scenario_path();
+    if std::fs::read_to_string(&path).ok().as_deref() != Some(p.scenario_text.as_str()) {
+        write_atomic(&path, p.scenario_text.as_bytes())?;
+    }
+    let previous = read_status(&p.dir);
+    let ckpt = p.dir.join("checkpoint.tcp");
+    // cut off while running (crash, Ctrl-C, wall-time limit): continue from its checkpoint
+    let resume = match &previous {
+        Some(s)
+            if s.scenario_hash == p.hash
+                && matches!(s.status, Status::Running | Status::Interrupted)
+                && ckpt.exists() =>
+        {
+            Some(ckpt.clone())
+        }
+        _ => None,
+    };
+    if resume.is_none() {
+        let _ = std::fs::remove_file(p.dir.join("summary.json"));
+    }
+    let mut st = fresh_status(study, p, Status::Running);
+    st.started_unix_s = Some(now_unix());
+    st.threads = Some(threads);
+    st.host = std::env::var("HOSTNAME")
+        .ok()
+        .or_else(|| std::fs::read_to_string("/etc/hostname").ok().map(|h| h.trim().to_string()));
+    write_status(&p.dir, &st)?;
+    let t0 = Instant::now();
+    let job = CaseJob { index: p.index, scenario: path, dir: p.dir.clone(), threads, resume };
+    let r = runner(&job);
+    st.wall_time_s = Some(t0.elapsed().as_secs_f64());
+    st.finished_unix_s = Some(now_unix());
+    match r {
+        Ok(()) if p.dir.join("summary.json").exists() => st.status = Status::Done,
+        Ok(()) => {
+            st.status = Status::Interrupted;
+            st.error =
+                Some("stopped before its end; run the study again to continue from the checkpoint".into());
+        }
+        Err(e) => {
+            st.status = Status::Failed;
+            st.error = Some(e);
+        }
+    }
+    write_status(&p.dir, &st)?;
+    Ok((st, true))
+}
+
+/// The manifest entry of one case.
+#[derive(Clone, Debug, Serialize)]
+pub struct ManifestCase {
+    pub case: usize,
+    pub dir: String,
+    pub values: BTreeMap<String, f64>,
+    pub seed: Option<u64>,
+    pub overrides: Vec<(String, String)>,
+    pub status: Status,
+    pub error: Option<String>,
+    pub wall_time_s: Option<f64>,
+}
+
+/// Rebuilds `manifest.json` from the cases' status files.
+pub fn write_manifest(study: &Study, plans: &[CasePlan]) -> Result<Vec<ManifestCase>, StudyError> {
+    let out = study.out_dir();
+    let mut cases = Vec::new();
+    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+    for p in plans {
+        let s = read_status(&p.dir).filter(|s| s.scenario_hash == p.hash);
+        let mut status = s.as_ref().map_or(Status::Pending, |s| s.status);
+        if status == Status::Done && !p.dir.join("summary.json").exists() {
+            status = Status::Pending;
+        }
+        *counts
+            .entry(match status {
+                Status::Pending => "pending",
+                Status::Running => "running",
+                Status::Done => "done",
+                Status::Failed => "failed",
+                Status::Interrupted => "interrupted",
+            })
+            .or_default() += 1;
+        cases.push(ManifestCase {
+            case: p.index,
+            dir: relative_to(&out, &p.dir).display().to_string(),
+            values: study.factors.iter().zip(&p.values).map(|(f, v)| (f.name.clone(), *v)).collect(),
+            seed: p.seed,
+            overrides: p.overrides.clone(),
+            status,
+            error: s.as_ref().and_then(|s| s.error.clone()),
+            wall_time_s: s.as_ref().and_then(|s| s.wall_time_s),
+        });
+    }
+    let factors: Vec<serde_json::Value> = study
+        .factors
+        .iter()
+        .map(|f| {
+            serde_json::json!({
+                "name": f.name, "unit": f.unit, "transform": f.transform,
+                "keys": f.sets.iter().map(|s| serde_json::json!({"key": s.path.text, "scale": s.scale})).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let m = serde_json::json!({
+        "study": study.name,
+        "study_file": study.file.display().to_string(),
+        "scenario": study.scenario.display().to_string(),
+        "design": format!("{:?}", study.design),
+        "factors": factors,
+        "counts": counts,
+        "updated_unix_s": now_unix(),
+        "cases": cases,
+    });
+    write_atomic(&out.join("manifest.json"), serde_json::to_string_pretty(&m).expect("json").as_bytes())?;
+    Ok(cases)
+}
+
+/// A one-line description of a case's factor values: `K_s = 1e4 N/m, K_rs = 9.7 N/m`.
+pub fn describe_values(study: &Study, values: &[f64]) -> String {
+    study
+        .factors
+        .iter()
+        .zip(values)
+        .map(|(f, v)| {
+            format!(
+                "{} = {}{}",
+                f.name,
+                keypath::fmt_number(*v),
+                f.unit.as_ref().map_or(String::new(), |u| format!(" {u}"))
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// What a local run did.
+#[derive(Clone, Debug, Default)]
+pub struct RunSummary {
+    pub ran: usize,
+    pub skipped: usize,
+    pub failed: Vec<(usize, String)>,
+    pub interrupted: usize,
+}
+
+/// Runs the cases that are not done, `jobs` side by side, each with `threads` threads.
+pub fn run_local(
+    study: &Study,
+    plans: &[CasePlan],
+    jobs: usize,
+    threads: usize,
+    runner: &Runner,
+    log: &(dyn Fn(&str) + Sync),
+) -> Result<RunSummary, StudyError> {
+    prepare(study, plans)?;
+    let todo: Vec<&CasePlan> = plans.iter().filter(|p| !is_done(p)).collect();
+    let skipped = plans.len() - todo.len();
+    if skipped > 0 {
+        log(&format!("{skipped} of {} case(s) already done: kept", plans.len()));
+    }
+    let next = AtomicUsize::new(0);
+    let summary = Mutex::new(RunSummary { skipped, ..Default::default() });
+    let manifest_lock = Mutex::new(());
+    let first_error: Mutex<Option<StudyError>> = Mutex::new(None);
+    let total = todo.len();
+    std::thread::scope(|s| {
+        for _ in 0..jobs.max(1).min(total.max(1)) {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                let Some(p) = todo.get(k) else { break };
+                log(&format!(
+                    "case {} ({}/{total}) started: {}",
+                    p.index,
+                    k + 1,
+                    describe_values(study, &p.values)
+                ));
+                match run_case(study, p, threads, runner) {
+                    Ok((st, _)) => {
+                        let mut sm = summary.lock().expect("lock");
+                        let secs = st.wall_time_s.unwrap_or(0.0);
+                        match st.status {
+                            Status::Done => {
+                                sm.ran += 1;
+                                log(&format!("case {} done in {secs:.1} s", p.index));
+                            }
+                            Status::Interrupted => {
+                                sm.interrupted += 1;
+                                log(&format!("case {} stopped after {secs:.1} s (checkpoint kept)", p.index));
+                            }
+                            _ => {
+                                let e = st.error.clone().unwrap_or_default();
+                                log(&format!("case {} FAILED after {secs:.1} s: {e}", p.index));
+                                sm.failed.push((p.index, e));
+                            }
+                        }
+                    }
+                    Err(e) => {
+                        first_error.lock().expect("lock").get_or_insert(e);
+                        break;
+                    }
+                }
+                let _g = manifest_lock.lock().expect("lock");
+                if let Err(e) = write_manifest(study, plans) {
+                    first_error.lock().expect("lock").get_or_insert(e);
+                }
+            });
+        }
+    });
+    if let Some(e) = first_error.into_inner().expect("lock") {
+        return Err(e);
+    }
+    write_manifest(study, plans)?;
+    Ok(summary.into_inner().expect("lock"))
+}

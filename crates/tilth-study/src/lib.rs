@@ -1,0 +1,79 @@
+//! tilth studies: one base scenario, factors that set scenario keys, a design that picks
+//! the cases, many runs, and what is made of their results.
+//!
+//! - [`spec`]: the study file (strict TOML), checked as a whole.
+//! - [`design`]: full factorial, OFAT, list, orthogonal arrays (L25), Latin hypercube.
+//! - [`keypath`]: scenario keys by path (`contact[materials=residue,soil].kn`).
+//! - [`cases`]: each case's scenario and run directory, its `status.json`, the
+//!   `manifest.json`, resumable execution (local jobs; the CLI adds Slurm and MPI).
+//! - [`results`]: outputs picked from each case's `summary.json` into `results.csv/json`.
+//! - [`fit`], [`inverse`], [`optimise`], [`trend`]: the maths of the analyses;
+//!   [`analysis`] runs them as the study file says, [`report`] and [`plot`] write them.
+//!
+//! Running a case is left to the caller (a closure), so this crate does not depend on the
+//! CLI and its tests can use a stand-in runner.
+
+pub mod analysis;
+pub mod cases;
+pub mod design;
+pub mod fit;
+pub mod inverse;
+pub mod keypath;
+pub mod linalg;
+pub mod optimise;
+pub mod plot;
+pub mod report;
+pub mod results;
+pub mod slurm;
+pub mod spec;
+pub mod trend;
+
+pub use cases::{CaseJob, CasePlan, CaseStatus, Status};
+pub use spec::Study;
+
+use std::path::{Path, PathBuf};
+
+/// Errors of this crate; messages name the file, the key and what is allowed.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error("{0}")]
+    Invalid(String),
+    #[error("{path}: {source}")]
+    Io { path: String, source: std::io::Error },
+    /// A case (or several) failed; the study is otherwise intact.
+    #[error("{0}")]
+    Cases(String),
+}
+
+pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> StudyError + '_ {
+    move |source| StudyError::Io { path: path.display().to_string(), source }
+}
+
+/// `written` relative to the folder of `file` (absolute paths as they are).
+pub fn resolve_relative(file: &Path, written: &str) -> PathBuf {
+    let p = Path::new(written);
+    if p.is_absolute() {
+        return p.to_path_buf();
+    }
+    match file.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.join(p),
+        _ => p.to_path_buf(),
+    }
+}
+
+/// Writes a file whole: to a temporary beside it, then renamed over it, so readers (other
+/// processes of a Slurm array or MPI job) never see half a file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StudyError> {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(io(d))?;
+    }
+    let tmp = path.with_extension(format!("tmp{}.{:?}", std::process::id(), std::thread::current().id()));
+    let tmp = PathBuf::from(tmp.to_string_lossy().replace(['(', ')'], ""));
+    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))
+}
+
+/// Min and max of the finite values (for plot ranges).
+pub(crate) fn plot_span(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    v.filter(|x| x.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
+}

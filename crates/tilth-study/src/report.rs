@@ -1,0 +1,480 @@
+//! `study_report.md` (with `analysis.json` beside it) and the PNG plots under `plots/`.
+
+use crate::analysis::{AnalysisOutput, SurfaceResult};
+use crate::fit::fmt_sig;
+use crate::plot::{self, Mark};
+use crate::results::Results;
+use crate::spec::{Study, Transform};
+use crate::{write_atomic, StudyError};
+use plotters::style::RGBColor;
+use std::fmt::Write;
+use std::path::PathBuf;
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or("—".into(), fmt_sig)
+}
+
+fn pval(v: Option<f64>) -> String {
+    match v {
+        None => "—".into(),
+        Some(p) if p < 1e-4 => format!("{p:.2e}"),
+        Some(p) => format!("{p:.4}"),
+    }
+}
+
+fn var_label(study: &Study, i: usize) -> String {
+    let f = &study.factors[i];
+    let base = match &f.unit {
+        Some(u) => format!("{} [{u}]", f.name),
+        None => f.name.clone(),
+    };
+    match f.transform {
+        Transform::Raw => base,
+        t => t.label(&base),
+    }
+}
+
+fn raw_text(study: &Study, name: &str, v: f64) -> String {
+    let f = &study.factors[study.factor_index(name).expect("a factor")];
+    format!("{} {}", fmt_sig(v), f.unit.clone().unwrap_or_default()).trim().to_string()
+}
+
+fn out_unit(study: &Study, output: &str) -> String {
+    study
+        .outputs
+        .iter()
+        .find(|o| o.name == output)
+        .and_then(|o| o.unit.clone())
+        .map_or(String::new(), |u| format!("[{u}]"))
+}
+
+/// Writes the report and plots; returns the report's path. Plot failures (no font) become
+/// notes in the report, not errors.
+pub fn write(study: &Study, res: &Results, a: &AnalysisOutput) -> Result<PathBuf, StudyError> {
+    let out = study.out_dir();
+    let plots = out.join("plots");
+    std::fs::create_dir_all(&plots).map_err(crate::io(&plots))?;
+    let mut notes = a.notes.clone();
+    let mut md = String::new();
+    let w = &mut md;
+    let _ = writeln!(w, "# Study {}\n", study.name);
+    if let Some(d) = &study.description {
+        let _ = writeln!(w, "{d}\n");
+    }
+    let done = res.rows.iter().filter(|r| r.status == crate::Status::Done).count();
+    let wall: f64 = res.rows.iter().filter_map(|r| r.wall_time_s).sum();
+    let _ = writeln!(
+        w,
+        "Study file `{}`, base scenario `{}`; design {:?}; {} cases, {} done; {:.1} s of case wall time in all.\n",
+        study.file.display(),
+        study.scenario.display(),
+        study.design,
+        res.rows.len(),
+        done,
+        wall
+    );
+    let _ = writeln!(
+        w,
+        "## Factors\n\n| factor | unit | analysed as | scenario keys | levels |\n|---|---|---|---|---|"
+    );
+    for f in &study.factors {
+        let keys: Vec<String> = f
+            .sets
+            .iter()
+            .map(|s| {
+                if s.scale == 1.0 {
+                    format!("`{}`", s.path)
+                } else {
+                    format!("`{}` × {}", s.path, s.scale)
+                }
+            })
+            .collect();
+        let lv = if f.levels.is_empty() {
+            f.range.map_or(String::new(), |(a, b)| format!("{a} … {b}"))
+        } else {
+            f.levels.iter().map(|v| fmt_sig(*v)).collect::<Vec<_>>().join(", ")
+        };
+        let _ = writeln!(
+            w,
+            "| {} | {} | {} | {} | {} |",
+            f.name,
+            f.unit.clone().unwrap_or_default(),
+            f.transform.label(&f.name),
+            keys.join(", "),
+            lv
+        );
+    }
+    let _ = writeln!(w, "\n## Results\n");
+    let mut head = String::from("| case | status |");
+    let mut rule = String::from("|---|---|");
+    for f in &study.factors {
+        head.push_str(&format!(" {} |", f.name));
+        rule.push_str("---|");
+    }
+    for o in &study.outputs {
+        head.push_str(&format!(
+            " {} {} |",
+            o.name,
+            o.unit.as_ref().map_or(String::new(), |u| format!("[{u}]"))
+        ));
+        rule.push_str("---|");
+    }
+    head.push_str(" wall time [s] |");
+    rule.push_str("---|");
+    let _ = writeln!(w, "{head}\n{rule}");
+    for r in &res.rows {
+        let mut line = format!("| {} | {:?} |", r.case, r.status);
+        for f in &study.factors {
+            line.push_str(&format!(" {} |", fmt_sig(r.factors[&f.name])));
+        }
+        for o in &study.outputs {
+            line.push_str(&format!(" {} |", opt(r.outputs.get(&o.name).copied().flatten())));
+        }
+        line.push_str(&format!(" {} |", r.wall_time_s.map_or("—".into(), |t| format!("{t:.1}"))));
+        let _ = writeln!(w, "{line}");
+    }
+    if !res.missing.is_empty() {
+        let _ = writeln!(w, "\nValues that could not be read:\n");
+        for m in &res.missing {
+            let _ = writeln!(w, "- {m}");
+        }
+    }
+
+    for s in &a.surfaces {
+        surface_section(study, s, a, w, &plots, &mut notes);
+    }
+
+    for v in &a.inverses {
+        let _ = writeln!(w, "\n## Inverse solution {}\n", v.name);
+        let eqs: Vec<String> =
+            v.surfaces.iter().zip(&v.targets).map(|(s, t)| format!("{s} = {}", fmt_sig(*t))).collect();
+        let _ = writeln!(w, "Solved {} for {} (analysis units).", eqs.join(", "), v.variables.join(", "));
+        let bx = |b: &[(f64, f64)]| {
+            v.variables
+                .iter()
+                .zip(b)
+                .map(|(n, (a, c))| format!("{n} ∈ [{}, {}]", fmt_sig(*a), fmt_sig(*c)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let _ = writeln!(
+            w,
+            "Search box {}; sampled box {}. Damped Newton from a grid of starts; roots deduplicated.\n",
+            bx(&v.search),
+            bx(&v.sampled)
+        );
+        if v.roots.is_empty() {
+            let _ =
+                writeln!(w, "No root found in the search box: the surfaces do not reach both targets there.");
+        } else {
+            let mut h = String::from("| root |");
+            for n in &v.variables {
+                h.push_str(&format!(" {n} (analysis) | {n} |"));
+            }
+            h.push_str(" inside sampled box | max residual | starts |");
+            let _ = writeln!(w, "{h}\n|{}", "---|".repeat(4 + 2 * v.variables.len()));
+            for (k, r) in v.roots.iter().enumerate() {
+                let mut l = format!("| {k}{} |", if Some(k) == v.chosen { " (chosen)" } else { "" });
+                for (i, n) in v.variables.iter().enumerate() {
+                    l.push_str(&format!(" {} | {} |", fmt_sig(r.root.x[i]), raw_text(study, n, r.raw[n])));
+                }
+                let res_max = r.root.residual.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                l.push_str(&format!(
+                    " {} | {:.1e} | {} |",
+                    if r.root.inside { "yes" } else { "no" },
+                    res_max,
+                    r.root.starts
+                ));
+                let _ = writeln!(w, "{l}");
+            }
+            let _ = writeln!(
+                w,
+                "\nThe chosen root is the `choose` index of the study file if given, else the first inside the sampled box, else the one nearest its centre; discard roots that are not physically realistic by setting `choose`."
+            );
+        }
+        match &v.confirmation {
+            Some(c) => {
+                let _ = writeln!(w, "\nConfirmation run in `{}` ({}):\n\n| output | simulated | measured | RE [%] |\n|---|---|---|---|", c.dir, c.status);
+                for (o, sim, meas, re) in &c.compared {
+                    let _ = writeln!(
+                        w,
+                        "| {o} | {} | {} | {} |",
+                        opt(*sim),
+                        fmt_sig(*meas),
+                        re.map_or("—".into(), |r| format!("{r:.2}"))
+                    );
+                }
+                let _ = writeln!(
+                    w,
+                    "\nOverall RE (Eq. 3.1, N = {}): {}",
+                    c.compared.len(),
+                    c.re_percent.map_or("—".into(), |r| format!("{r:.2} %"))
+                );
+            }
+            None => {
+                let _ = writeln!(w, "\nNo confirmation run (run `tilth study analyse STUDY --confirm` to simulate the chosen root and get its RE, Eq. 3.1).");
+            }
+        }
+    }
+
+    for o in &a.optimisations {
+        let _ = writeln!(w, "\n## Optimisation {}\n", o.name);
+        let goals: Vec<String> = o.objectives.iter().map(|(s, g)| format!("{g} {s}")).collect();
+        let bx: Vec<String> = o
+            .variables
+            .iter()
+            .zip(&o.bounds)
+            .map(|(n, (a, b))| format!("{} ≤ {n} ≤ {}", fmt_sig(*a), fmt_sig(*b)))
+            .collect();
+        let _ = writeln!(
+            w,
+            "Objectives: {}; box {} (analysis units), on the fitted surfaces.\n",
+            goals.join(", "),
+            bx.join(", ")
+        );
+        if let Some((x, v)) = &o.single {
+            let xs: Vec<String> =
+                o.variables.iter().zip(x).map(|(n, v)| format!("{n} = {}", fmt_sig(*v))).collect();
+            let _ = writeln!(
+                w,
+                "Optimum: {} → {} = {} (grid search, then compass search in the box).",
+                xs.join(", "),
+                o.objectives[0].0,
+                fmt_sig(*v)
+            );
+        }
+        if let Some(t) = &o.two {
+            let pt = |p: &crate::optimise::ParetoPoint| {
+                let xs: Vec<String> =
+                    o.variables.iter().zip(&p.x).map(|(n, v)| format!("{n} = {}", fmt_sig(*v))).collect();
+                format!(
+                    "{} → {} = {}, {} = {}",
+                    xs.join(", "),
+                    o.objectives[0].0,
+                    fmt_sig(p.f[0]),
+                    o.objectives[1].0,
+                    fmt_sig(p.f[1])
+                )
+            };
+            let _ = writeln!(w, "Pareto front: {} non-dominated points of the grid.\n", t.front.len());
+            let _ = writeln!(
+                w,
+                "- normalised weighted sum (weights {:.3}, {:.3}; each objective scaled to [0, 1] over the front){}: {}",
+                t.weights[0],
+                t.weights[1],
+                if o.method == "weighted_sum" { " — **chosen**" } else { "" },
+                pt(&t.weighted_sum)
+            );
+            let _ = writeln!(
+                w,
+                "- desirability (linear, best/worst over the box, geometric mean D = {:.3}){}: {}",
+                t.desirability_value,
+                if o.method == "desirability" { " — **chosen**" } else { "" },
+                pt(&t.desirability)
+            );
+            let file = plots.join(format!("pareto_{}.png", o.name));
+            let front: Vec<(f64, f64)> = t.front.iter().map(|p| (p.f[0], p.f[1])).collect();
+            let marks = [
+                Mark {
+                    x: t.weighted_sum.f[0],
+                    y: t.weighted_sum.f[1],
+                    label: "weighted sum".into(),
+                    colour: RGBColor(213, 94, 0),
+                },
+                Mark {
+                    x: t.desirability.f[0],
+                    y: t.desirability.f[1],
+                    label: "desirability".into(),
+                    colour: RGBColor(0, 158, 115),
+                },
+            ];
+            let fl = |k: usize| {
+                let s = &o.objectives[k].0;
+                let out =
+                    a.surfaces.iter().find(|x| &x.name == s).map(|x| x.output.clone()).unwrap_or_default();
+                format!("{s}: {out} {} ({})", out_unit(study, &out), o.objectives[k].1)
+            };
+            match plot::pareto(&file, &format!("Pareto front — {}", o.name), &fl(0), &fl(1), &front, &marks)
+            {
+                Ok(()) => {
+                    let _ = writeln!(w, "\n![Pareto front](plots/pareto_{}.png)", o.name);
+                }
+                Err(e) => notes.push(format!("plot {}: {e}", file.display())),
+            }
+        }
+    }
+
+    for t in &a.trends {
+        let fi = study.factor_index(&t.factor).expect("checked");
+        let _ = writeln!(w, "\n## Trend {}: {} against {}\n", t.name, t.output, var_label(study, fi));
+        let _ = writeln!(
+            w,
+            "{} points (cases {}).\n",
+            t.x.len(),
+            t.cases.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")
+        );
+        let _ = writeln!(w, "| model | fit | R² |\n|---|---|---|");
+        let mut curves = Vec::new();
+        let (x0, x1) = t.x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        for (m, f) in &t.fits {
+            match f {
+                Ok(f) => {
+                    let _ = writeln!(w, "| {m:?} | {} | {:.4} |", f.formula, f.r2);
+                    let pts: Vec<(f64, f64)> = (0..=100)
+                        .map(|i| x0 + (x1 - x0) * i as f64 / 100.0)
+                        .map(|x| (x, m.eval(&f.params, x)))
+                        .collect();
+                    curves.push((format!("{m:?} (R² = {:.3})", f.r2).to_lowercase(), pts));
+                }
+                Err(e) => {
+                    let _ = writeln!(w, "| {m:?} | not fitted: {e} | — |");
+                }
+            }
+        }
+        let file = plots.join(format!("trend_{}.png", t.name));
+        let pts: Vec<(f64, f64)> = t.x.iter().copied().zip(t.y.iter().copied()).collect();
+        if pts.len() >= 2 {
+            match plot::trend(
+                &file,
+                &format!("{} — {}", t.name, t.output),
+                &var_label(study, fi),
+                &format!("{} {}", t.output, out_unit(study, &t.output)),
+                &pts,
+                &curves,
+            ) {
+                Ok(()) => {
+                    let _ = writeln!(w, "\n![trend](plots/trend_{}.png)", t.name);
+                }
+                Err(e) => notes.push(format!("plot {}: {e}", file.display())),
+            }
+        }
+    }
+
+    if !notes.is_empty() {
+        let _ = writeln!(w, "\n## Notes\n");
+        for n in &notes {
+            let _ = writeln!(w, "- {n}");
+        }
+    }
+    let path = out.join("study_report.md");
+    write_atomic(&path, md.as_bytes())?;
+    write_atomic(&out.join("analysis.json"), serde_json::to_string_pretty(a).expect("json").as_bytes())?;
+    Ok(path)
+}
+
+fn surface_section(
+    study: &Study,
+    s: &SurfaceResult,
+    a: &AnalysisOutput,
+    w: &mut String,
+    plots: &std::path::Path,
+    notes: &mut Vec<String>,
+) {
+    let f = &s.fit;
+    let _ = writeln!(w, "\n## Surface {}: {}\n", s.name, s.output);
+    let vars: Vec<String> =
+        s.used.iter().map(|&u| format!("{} = {}", study.factors[u].name, var_label(study, u))).collect();
+    let _ = writeln!(w, "Variables: {}. Least squares (QR) over {} cases.\n", vars.join(", "), f.n);
+    let _ = writeln!(w, "    {}\n", f.equation(&s.output));
+    let _ = writeln!(
+        w,
+        "R² = {:.6}, adjusted R² = {}, residual df = {}.\n",
+        f.r2,
+        f.adj_r2.map_or("—".into(), |v| format!("{v:.6}")),
+        f.df_residual
+    );
+    let _ = writeln!(w, "| term | coefficient | std. error | t | p |\n|---|---|---|---|---|");
+    for k in 0..f.terms.len() {
+        let _ = writeln!(
+            w,
+            "| {} | {} | {} | {} | {} |",
+            f.terms[k].label,
+            fmt_sig(f.coef[k]),
+            opt(f.se[k]),
+            opt(f.t[k]),
+            pval(f.p[k])
+        );
+    }
+    let _ = writeln!(w, "\nANOVA (sequential, type I: each term after those above it):\n\n| source | df | SS | MS | F | p |\n|---|---|---|---|---|---|");
+    for r in &f.anova {
+        let _ = writeln!(
+            w,
+            "| {} | {} | {} | {} | {} | {} |",
+            r.source,
+            r.df,
+            fmt_sig(r.ss),
+            opt(r.ms),
+            opt(r.f),
+            pval(r.p)
+        );
+    }
+    let unit = out_unit(study, &s.output);
+    let file = plots.join(format!("parity_{}.png", s.name));
+    match plot::parity(
+        &file,
+        &format!("{} — fitted against simulated", s.name),
+        &format!("{} {unit}", s.output),
+        &f.observed,
+        &f.fitted,
+    ) {
+        Ok(()) => {
+            let _ = writeln!(w, "\n![fitted vs simulated](plots/parity_{}.png)", s.name);
+        }
+        Err(e) => notes.push(format!("plot {}: {e}", file.display())),
+    }
+    if s.used.len() == 2 {
+        let (u, v) = (s.used[0], s.used[1]);
+        let pts: Vec<(f64, f64)> = s.x.iter().map(|x| (x[u], x[v])).collect();
+        let (mut xr, mut yr) =
+            (crate::plot_span(pts.iter().map(|p| p.0)), crate::plot_span(pts.iter().map(|p| p.1)));
+        // include inverse roots and optima that use this surface
+        let mut marks = Vec::new();
+        for inv in a.inverses.iter().filter(|i| i.surfaces.contains(&s.name)) {
+            for (k, r) in inv.roots.iter().enumerate() {
+                let iu = inv.variables.iter().position(|n| *n == study.factors[u].name);
+                let iv = inv.variables.iter().position(|n| *n == study.factors[v].name);
+                if let (Some(iu), Some(iv)) = (iu, iv) {
+                    marks.push(Mark {
+                        x: r.root.x[iu],
+                        y: r.root.x[iv],
+                        label: format!("{} root {k}", inv.name),
+                        colour: RGBColor(213, 94, 0),
+                    });
+                }
+            }
+        }
+        for m in &marks {
+            xr = (xr.0.min(m.x), xr.1.max(m.x));
+            yr = (yr.0.min(m.y), yr.1.max(m.y));
+        }
+        let pad = |(a, b): (f64, f64)| {
+            let d = if b > a { 0.05 * (b - a) } else { 1.0 };
+            (a - d, b + d)
+        };
+        let (xr, yr) = (pad(xr), pad(yr));
+        let nf = study.factors.len();
+        let eval = |x: f64, y: f64| {
+            let mut p = vec![0.0; nf];
+            p[u] = x;
+            p[v] = y;
+            f.eval(&p)
+        };
+        let file = plots.join(format!("contour_{}.png", s.name));
+        match plot::contour(
+            &file,
+            &format!("{} — {} {unit}", s.name, s.output),
+            &var_label(study, u),
+            &var_label(study, v),
+            &eval,
+            xr,
+            yr,
+            &pts,
+            &marks,
+        ) {
+            Ok(()) => {
+                let _ = writeln!(w, "\n![response surface](plots/contour_{}.png)", s.name);
+            }
+            Err(e) => notes.push(format!("plot {}: {e}", file.display())),
+        }
+    }
+}

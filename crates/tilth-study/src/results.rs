@@ -1,0 +1,328 @@
+//! Outputs picked from each case's `summary.json` by path, gathered into `results.csv` and
+//! `results.json` in the study folder.
+//!
+//! Paths: dotted keys; `[i]` indexes an array; a key applied to an array selects the
+//! element whose `"name"` equals it — `tools.disc.draft_n.mean`. Names with dots
+//! (`final_walls.bin.zmin.force_n[2]`) work: the longest run of segments that names an
+//! element is taken.
+
+use crate::cases::{self, CasePlan, Status};
+use crate::spec::Study;
+use crate::{write_atomic, StudyError};
+use serde::Serialize;
+use serde_json::Value;
+use std::collections::BTreeMap;
+
+enum Part {
+    Key(String),
+    Index(usize),
+}
+
+fn parts(path: &str) -> Result<Vec<Part>, String> {
+    let mut out = Vec::new();
+    for seg in path.split('.') {
+        let (key, rest) = match seg.find('[') {
+            Some(i) => (&seg[..i], &seg[i..]),
+            None => (seg, ""),
+        };
+        if !key.is_empty() {
+            out.push(Part::Key(key.to_string()));
+        } else if rest.is_empty() {
+            return Err(format!("output path \"{path}\" has an empty segment"));
+        }
+        let mut r = rest;
+        while !r.is_empty() {
+            let close = r.find(']').ok_or_else(|| format!("output path \"{path}\": '[' without ']'"))?;
+            let i: usize = r[1..close]
+                .trim()
+                .parse()
+                .map_err(|_| format!("output path \"{path}\": [{}] is not an index", &r[1..close]))?;
+            out.push(Part::Index(i));
+            r = &r[close + 1..];
+            if !r.is_empty() && !r.starts_with('[') {
+                return Err(format!("output path \"{path}\": unexpected \"{r}\""));
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn describe(v: &Value) -> String {
+    match v {
+        Value::Object(m) => {
+            format!("an object with keys {}", m.keys().cloned().collect::<Vec<_>>().join(", "))
+        }
+        Value::Array(a) => {
+            let names: Vec<&str> = a.iter().filter_map(|e| e.get("name").and_then(Value::as_str)).collect();
+            if names.is_empty() {
+                format!("an array of {} elements", a.len())
+            } else {
+                format!("an array of {} elements named {}", a.len(), names.join(", "))
+            }
+        }
+        Value::Null => "null (not computed for this run)".into(),
+        v => format!("the value {v}"),
+    }
+}
+
+/// The number at `path` in `json`; errors say where the path stopped and what is there.
+pub fn extract(json: &Value, path: &str) -> Result<f64, String> {
+    let ps = parts(path)?;
+    let mut cur = json;
+    let mut at = String::from("(top)");
+    let mut k = 0;
+    while k < ps.len() {
+        match (&ps[k], cur) {
+            (Part::Index(i), Value::Array(a)) => {
+                cur =
+                    a.get(*i).ok_or_else(|| format!("{at} has no element [{i}]: it is {}", describe(cur)))?;
+                at.push_str(&format!("[{i}]"));
+                k += 1;
+            }
+            (Part::Key(key), Value::Object(m)) => {
+                cur = m
+                    .get(key)
+                    .ok_or_else(|| format!("{at} has no key \"{key}\": it is {}", describe(cur)))?;
+                at = if at == "(top)" { key.clone() } else { format!("{at}.{key}") };
+                k += 1;
+            }
+            (Part::Key(_), Value::Array(a)) => {
+                // the longest run of key segments naming an element
+                let mut found = None;
+                let mut name = String::new();
+                for (j, p) in ps.iter().enumerate().skip(k) {
+                    let Part::Key(s) = p else { break };
+                    if j > k {
+                        name.push('.');
+                    }
+                    name.push_str(s);
+                    if let Some(e) =
+                        a.iter().find(|e| e.get("name").and_then(Value::as_str) == Some(name.as_str()))
+                    {
+                        found = Some((e, j + 1, name.clone()));
+                    }
+                }
+                let Some((e, next, name)) = found else {
+                    return Err(format!(
+                        "{at} has no element named \"{}\": it is {}",
+                        match &ps[k] {
+                            Part::Key(s) => s.as_str(),
+                            _ => "",
+                        },
+                        describe(cur)
+                    ));
+                };
+                cur = e;
+                at.push_str(&format!(".{name}"));
+                k = next;
+            }
+            (Part::Index(i), v) => {
+                return Err(format!("{at} is not an array (for [{i}]): it is {}", describe(v)))
+            }
+            (Part::Key(key), v) => return Err(format!("{at} has no key \"{key}\": it is {}", describe(v))),
+        }
+    }
+    match cur {
+        Value::Number(n) => n.as_f64().ok_or_else(|| format!("{at} is not a finite number")),
+        v => Err(format!("{at} is {}, not a number", describe(v))),
+    }
+}
+
+/// One case's row of results.
+#[derive(Clone, Debug, Serialize)]
+pub struct ResultRow {
+    pub case: usize,
+    pub seed: Option<u64>,
+    pub status: Status,
+    /// Raw factor values.
+    pub factors: BTreeMap<String, f64>,
+    /// `None` where the case is not done or the value is missing.
+    pub outputs: BTreeMap<String, Option<f64>>,
+    pub wall_time_s: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Results {
+    pub study: String,
+    pub factors: Vec<String>,
+    pub outputs: Vec<String>,
+    pub rows: Vec<ResultRow>,
+    /// Values that could not be read: "case 3, F_D: …".
+    pub missing: Vec<String>,
+}
+
+/// Reads every case's outputs and writes `results.csv` and `results.json`.
+pub fn collect(study: &Study, plans: &[CasePlan]) -> Result<Results, StudyError> {
+    cases::write_manifest(study, plans)?;
+    let mut rows = Vec::new();
+    let mut missing = Vec::new();
+    for p in plans {
+        let st = cases::read_status(&p.dir).filter(|s| s.scenario_hash == p.hash);
+        let done = cases::is_done(p);
+        let status = if done { Status::Done } else { st.as_ref().map_or(Status::Pending, |s| s.status) };
+        let mut outputs = BTreeMap::new();
+        let mut files: BTreeMap<String, Result<Value, String>> = BTreeMap::new();
+        for o in &study.outputs {
+            let v = if done {
+                let j = files.entry(o.file.clone()).or_insert_with(|| {
+                    let path = p.dir.join(&o.file);
+                    std::fs::read_to_string(&path)
+                        .map_err(|e| format!("cannot read {}: {e}", path.display()))
+                        .and_then(|t| {
+                            serde_json::from_str(&t).map_err(|e| format!("{}: {e}", path.display()))
+                        })
+                });
+                match j {
+                    Ok(j) => match extract(j, &o.path) {
+                        Ok(v) => Some(v),
+                        Err(e) => {
+                            missing.push(format!(
+                                "case {}, {} ({} in {}): {e}",
+                                p.index, o.name, o.path, o.file
+                            ));
+                            None
+                        }
+                    },
+                    Err(e) => {
+                        missing.push(format!("case {}, {}: {e}", p.index, o.name));
+                        None
+                    }
+                }
+            } else {
+                None
+            };
+            outputs.insert(o.name.clone(), v);
+        }
+        rows.push(ResultRow {
+            case: p.index,
+            seed: p.seed,
+            status,
+            factors: study.factors.iter().zip(&p.values).map(|(f, v)| (f.name.clone(), *v)).collect(),
+            outputs,
+            wall_time_s: st.and_then(|s| s.wall_time_s),
+        });
+    }
+    let res = Results {
+        study: study.name.clone(),
+        factors: study.factors.iter().map(|f| f.name.clone()).collect(),
+        outputs: study.outputs.iter().map(|o| o.name.clone()).collect(),
+        rows,
+        missing,
+    };
+    let out = study.out_dir();
+    write_atomic(&out.join("results.json"), serde_json::to_string_pretty(&res).expect("json").as_bytes())?;
+    write_atomic(&out.join("results.csv"), csv(study, &res).as_bytes())?;
+    Ok(res)
+}
+
+/// `results.csv`: case, seed, status, factor values (with units in the header), outputs.
+/// No timings, so runs on different machines give the same file.
+pub fn csv(study: &Study, r: &Results) -> String {
+    let mut s = String::from("case,seed,status");
+    for f in &study.factors {
+        s.push(',');
+        s.push_str(&f.name);
+        if let Some(u) = &f.unit {
+            s.push_str(&format!(" [{u}]"));
+        }
+    }
+    for o in &study.outputs {
+        s.push(',');
+        s.push_str(&o.name);
+        if let Some(u) = &o.unit {
+            s.push_str(&format!(" [{u}]"));
+        }
+    }
+    s.push('\n');
+    for row in &r.rows {
+        s.push_str(&format!(
+            "{},{},{}",
+            row.case,
+            row.seed.map_or(String::new(), |x| x.to_string()),
+            serde_json::to_value(row.status)
+                .ok()
+                .and_then(|v| v.as_str().map(str::to_string))
+                .unwrap_or_default()
+        ));
+        for f in &study.factors {
+            s.push_str(&format!(",{}", row.factors[&f.name]));
+        }
+        for o in &study.outputs {
+            s.push(',');
+            if let Some(v) = row.outputs[&o.name] {
+                s.push_str(&format!("{v}"));
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Reads `results.json` of the study (written by `collect`).
+pub fn read(study: &Study) -> Result<Results, StudyError> {
+    let path = study.out_dir().join("results.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        StudyError::Invalid(format!(
+            "cannot read {} ({e}); run `tilth study collect` (or run) first",
+            path.display()
+        ))
+    })?;
+    let v: Value =
+        serde_json::from_str(&text).map_err(|e| StudyError::Invalid(format!("{}: {e}", path.display())))?;
+    let rows = v["rows"]
+        .as_array()
+        .ok_or_else(|| StudyError::Invalid(format!("{}: no rows", path.display())))?
+        .iter()
+        .map(|r| -> Result<ResultRow, StudyError> {
+            let bad = || StudyError::Invalid(format!("{}: a row is malformed: {r}", path.display()));
+            Ok(ResultRow {
+                case: r["case"].as_u64().ok_or_else(bad)? as usize,
+                seed: r["seed"].as_u64(),
+                status: serde_json::from_value(r["status"].clone()).map_err(|_| bad())?,
+                factors: serde_json::from_value(r["factors"].clone()).map_err(|_| bad())?,
+                outputs: serde_json::from_value(r["outputs"].clone()).map_err(|_| bad())?,
+                wall_time_s: r["wall_time_s"].as_f64(),
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let strings = |k: &str| -> Vec<String> {
+        v[k].as_array()
+            .map(|a| a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect())
+            .unwrap_or_default()
+    };
+    Ok(Results {
+        study: study.name.clone(),
+        factors: strings("factors"),
+        outputs: strings("outputs"),
+        rows,
+        missing: strings("missing"),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_select_by_name_index_and_dotted_names() {
+        let j: Value = serde_json::json!({
+            "tools": [{"name": "disc", "draft_n": {"mean": 168.4, "std": 2.0}, "lateral_n": null}],
+            "final_walls": [{"name": "bin.zmin", "force_n": [0.0, 1.0, 42.5]}],
+            "contacts": 12
+        });
+        assert_eq!(extract(&j, "tools.disc.draft_n.mean").unwrap(), 168.4);
+        assert_eq!(extract(&j, "tools[0].draft_n.std").unwrap(), 2.0);
+        assert_eq!(extract(&j, "final_walls.bin.zmin.force_n[2]").unwrap(), 42.5);
+        assert_eq!(extract(&j, "contacts").unwrap(), 12.0);
+        let e = extract(&j, "tools.plate.draft_n.mean").unwrap_err();
+        assert!(e.contains("no element named \"plate\"") && e.contains("named disc"), "{e}");
+        let e = extract(&j, "tools.disc.lateral_n.mean").unwrap_err();
+        assert!(e.contains("null"), "{e}");
+        let e = extract(&j, "residue.incorporation_rate_percent").unwrap_err();
+        assert!(
+            e.contains("(top) has no key \"residue\"") && e.contains("keys contacts, final_walls, tools"),
+            "{e}"
+        );
+        assert!(extract(&j, "tools[3]").unwrap_err().contains("no element [3]"));
+    }
+}
