@@ -166,7 +166,10 @@ pub fn check(path: &Path) -> Result<()> {
     let sc = tilth_scene::load(path).map_err(scene_error)?;
     let mut world = tilth_scene::build_world(&sc).map_err(scene_error)?;
     world.prepare()?;
-    println!(
+    // stdout may be a closed pipe (`| head`): that is not an error worth a panic
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(
+        out,
         "{}: ok — {} spheres, {} walls ({} tool(s)), {} materials, {} stages; timestep {:.3e} s, planned {:.4} s simulated",
         path.display(),
         world.spheres.len(),
@@ -177,7 +180,72 @@ pub fn check(path: &Path) -> Result<()> {
         world.dt,
         sc.planned_duration()
     );
+    if let Some(e) = expected_runtime(&sc, &mut world)? {
+        let _ = writeln!(out, "{e}");
+    }
     Ok(())
+}
+
+/// An estimate of the run's wall time on this machine: the packed timestep (each sphere
+/// touching four bodies through the stiffest model of its material, times the safety
+/// factor) over the planned duration, times the spheres, over the speed of a few steps of
+/// the freshly built world. Spheres trimmed later are still counted, so it errs long.
+fn expected_runtime(sc: &Scenario, world: &mut World) -> Result<Option<String>> {
+    let n = world.spheres.len();
+    if n == 0 || !(sc.planned_duration() > 0.0) {
+        return Ok(None);
+    }
+    let dt = match sc.simulation.timestep {
+        tilth_scene::TimestepDef::Fixed { dt } => dt,
+        tilth_scene::TimestepDef::Auto { safety } => {
+            let mats = &world.materials;
+            let s = &world.spheres;
+            let mut dt = f64::INFINITY;
+            for k in 0..n {
+                let m = s.material[k];
+                let k_max = (0..mats.len() as u16)
+                    .filter_map(|o| mats.model_index(m, o))
+                    .map(|i| {
+                        let (kn, ks) = mats.model(i).linear.stiffness_for(s.radius[k], s.radius[k]);
+                        kn + ks
+                    })
+                    .fold(0.0, f64::max);
+                if k_max > 0.0 {
+                    dt = dt.min((s.mass[k] / (4.0 * k_max)).sqrt());
+                }
+            }
+            safety * dt
+        }
+    };
+    if !dt.is_finite() {
+        return Ok(None);
+    }
+    let steps = 20;
+    let t0 = Instant::now();
+    world.run_steps(steps)?;
+    let rate = n as f64 * steps as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+    let total_steps = sc.planned_duration() / dt;
+    let secs = total_steps * n as f64 / rate;
+    Ok(Some(format!(
+        "expected runtime ≈ {} on {} thread(s) (estimate: about {:.3e} steps of Δt ≈ {:.2e} s for {} spheres at \
+         {:.2e} particle-steps/s measured over {steps} steps here)",
+        human_duration(secs),
+        rayon::current_num_threads(),
+        total_steps,
+        dt,
+        n,
+        rate
+    )))
+}
+
+fn human_duration(secs: f64) -> String {
+    if secs < 120.0 {
+        format!("{secs:.0} s")
+    } else if secs < 7200.0 {
+        format!("{:.0} min", secs / 60.0)
+    } else {
+        format!("{:.1} h", secs / 3600.0)
+    }
 }
 
 fn tool_specs(sc: &Scenario) -> Vec<ToolSpec> {
@@ -284,6 +352,14 @@ pub fn run(
             },
             crit.dt
         ))?;
+        if reused_bin.is_none() {
+            // a second, throw-away world measures this machine's speed for the estimate
+            let mut probe = tilth_scene::build_world(&sc).map_err(scene_error)?;
+            probe.prepare()?;
+            if let Some(e) = expected_runtime(&sc, &mut probe)? {
+                log.line(&e)?;
+            }
+        }
     }
 
     // probes
