@@ -4,6 +4,7 @@ mod bench;
 mod checkpoint;
 mod residue;
 mod run;
+mod study;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -61,6 +62,12 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Studies: many runs of one scenario over factors and a design, then analysis
+    /// (`tilth study run | run-case | emit-slurm | collect | analyse`).
+    Study {
+        #[command(subcommand)]
+        action: study::StudyAction,
+    },
 }
 
 #[derive(Subcommand)]
@@ -98,6 +105,7 @@ fn main() -> Result<()> {
             pool.install(|| run::run(start, out, n, quiet, stop_at))?;
         }
         Command::Check { scenario } => run::check(&scenario)?,
+        Command::Study { action } => study::main(action)?,
         Command::Bin { action: BinAction::Build { scenario, threads, quiet } } => {
             let pool = thread_pool(threads)?;
             let n = pool.current_num_threads();

@@ -260,6 +260,9 @@ pub fn fmt_sig(v: f64) -> String {
         return format!("{v}");
     }
     let a = v.abs();
+    if v.fract() == 0.0 && a < 1e6 {
+        return format!("{v}");
+    }
     if a != 0.0 && !(1e-3..1e6).contains(&a) {
         format!("{v:.5e}")
     } else {

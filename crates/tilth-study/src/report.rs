@@ -92,7 +92,7 @@ pub fn write(study: &Study, res: &Results, a: &AnalysisOutput) -> Result<PathBuf
         let lv = if f.levels.is_empty() {
             f.range.map_or(String::new(), |(a, b)| format!("{a} … {b}"))
         } else {
-            f.levels.iter().map(|v| fmt_sig(*v)).collect::<Vec<_>>().join(", ")
+            f.levels.iter().map(|v| crate::keypath::fmt_number(*v)).collect::<Vec<_>>().join(", ")
         };
         let _ = writeln!(
             w,
@@ -125,7 +125,7 @@ pub fn write(study: &Study, res: &Results, a: &AnalysisOutput) -> Result<PathBuf
     for r in &res.rows {
         let mut line = format!("| {} | {:?} |", r.case, r.status);
         for f in &study.factors {
-            line.push_str(&format!(" {} |", fmt_sig(r.factors[&f.name])));
+            line.push_str(&format!(" {} |", crate::keypath::fmt_number(r.factors[&f.name])));
         }
         for o in &study.outputs {
             line.push_str(&format!(" {} |", opt(r.outputs.get(&o.name).copied().flatten())));

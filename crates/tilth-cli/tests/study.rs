@@ -1,0 +1,127 @@
+//! `tilth study` with the real simulator on the tiny study (studies/tiny.toml, seconds):
+//! local jobs, resuming, the Slurm array run task by task, collect and analyse.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn tilth() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tilth"))
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// studies/tiny.toml and its scenario copied to a fresh folder; returns the study file.
+fn tiny(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tilth-cli-study-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(d.join("tiny")).unwrap();
+    std::fs::copy(repo().join("studies/tiny/drop.toml"), d.join("tiny/drop.toml")).unwrap();
+    std::fs::copy(repo().join("studies/tiny.toml"), d.join("tiny.toml")).unwrap();
+    d.join("tiny.toml")
+}
+
+fn ok(c: &mut Command) -> String {
+    let o = c.output().unwrap();
+    assert!(
+        o.status.success(),
+        "failed: {}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr)
+}
+
+#[test]
+fn local_jobs_and_slurm_tasks_give_the_same_results_and_reruns_skip_done_cases() {
+    // serial-ish: two jobs of one thread
+    let a = tiny("local");
+    let out = ok(tilth().args(["study", "run", a.to_str().unwrap(), "--jobs", "2", "--threads", "2"]));
+    assert!(out.contains("ran 6 case(s)"), "{out}");
+    let dir_a = a.parent().unwrap().join("tiny_drop");
+    let csv_a = std::fs::read_to_string(dir_a.join("results.csv")).unwrap();
+    assert_eq!(csv_a.lines().count(), 7, "{csv_a}");
+    assert!(csv_a.lines().skip(1).all(|l| l.contains(",done,") && !l.ends_with(',')), "{csv_a}");
+    let case0 = dir_a.join("cases/case_000");
+    for f in ["scenario.toml", "summary.json", "status.json", "log.txt"] {
+        assert!(case0.join(f).is_file(), "{f}");
+    }
+    // a rerun repeats nothing; after deleting one case's status it reruns just that one
+    let out = ok(tilth().args(["study", "run", a.to_str().unwrap()]));
+    assert!(out.contains("6 of 6 case(s) already done") && out.contains("ran 0 case(s)"), "{out}");
+    std::fs::remove_file(dir_a.join("cases/case_004/status.json")).unwrap();
+    let before = std::fs::metadata(case0.join("summary.json")).unwrap().modified().unwrap();
+    let out = ok(tilth().args(["study", "run", a.to_str().unwrap()]));
+    assert!(out.contains("5 of 6 case(s) already done") && out.contains("case 4 done"), "{out}");
+    assert_eq!(std::fs::metadata(case0.join("summary.json")).unwrap().modified().unwrap(), before);
+    assert_eq!(
+        std::fs::read_to_string(dir_a.join("results.csv")).unwrap(),
+        csv_a,
+        "same seeds, same results"
+    );
+
+    // the Slurm array: emit, then run each task's command as Slurm would
+    let b = tiny("slurm");
+    let script_path = ok(tilth().args(["study", "emit-slurm", b.to_str().unwrap(), "--cpus-per-task", "1"]));
+    let script_path = PathBuf::from(script_path.lines().next().unwrap().trim());
+    let script = std::fs::read_to_string(&script_path).unwrap();
+    assert!(
+        script.contains("#SBATCH --array=0-5\n") && script.contains("#SBATCH --cpus-per-task=1\n"),
+        "{script}"
+    );
+    let cmd = script.lines().find(|l| l.contains(" study run-case ")).unwrap();
+    let manifest = b.parent().unwrap().join("tiny_drop/manifest.json");
+    assert!(manifest.is_file(), "emit-slurm writes the manifest");
+    for task in 0..6 {
+        let st = Command::new("bash")
+            .args(["-c", cmd])
+            .env("SLURM_ARRAY_TASK_ID", task.to_string())
+            .env("SLURM_CPUS_PER_TASK", "1")
+            .current_dir(b.parent().unwrap())
+            .output()
+            .unwrap();
+        assert!(st.status.success(), "task {task}: {}", String::from_utf8_lossy(&st.stderr));
+    }
+    ok(tilth().args(["study", "collect", b.to_str().unwrap()]));
+    let csv_b = std::fs::read_to_string(b.parent().unwrap().join("tiny_drop/results.csv")).unwrap();
+    assert_eq!(csv_a, csv_b, "Slurm tasks and local jobs agree");
+    // a task for a finished case does nothing; one past the end is a clear error
+    let out = ok(tilth().args(["study", "run-case", b.to_str().unwrap(), "--case", "2"]));
+    assert!(out.contains("already done"), "{out}");
+    let o = tilth().args(["study", "run-case", b.to_str().unwrap(), "--case", "6"]).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the study has 6 cases (0 to 5)"));
+
+    // analyse writes the report
+    let out = ok(tilth().args(["study", "analyse", b.to_str().unwrap()]));
+    let report = PathBuf::from(out.lines().last().unwrap().trim());
+    let md = std::fs::read_to_string(report).unwrap();
+    assert!(md.contains("## Surface floor_load") && md.contains("| residual | 2 |"), "{md}");
+}
+
+#[test]
+fn dry_run_lists_the_cases_and_checks_their_scenarios() {
+    let a = tiny("dry");
+    let out = ok(tilth().args(["study", "run", a.to_str().unwrap(), "--dry-run"]));
+    assert!(
+        out.contains("6 cases") && out.contains("case_005 [to run]: kn = 80000 N/m, damp = 0.7"),
+        "{out}"
+    );
+    assert!(
+        out.contains("contact[materials=soil,soil].ks = \"80000 N/m\"\n")
+            && out.contains("all 6 case scenarios load"),
+        "{out}"
+    );
+    assert!(!a.parent().unwrap().join("tiny_drop/cases").exists(), "a dry run writes no cases");
+    // a level the scene loader refuses (damping must be below 1) is reported per case
+    let t = std::fs::read_to_string(&a).unwrap().replace("levels = [0.2, 0.7]", "levels = [0.2, 1.5]");
+    std::fs::write(&a, t).unwrap();
+    let o = tilth().args(["study", "run", a.to_str().unwrap(), "--dry-run"]).output().unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("3 case scenario(s) do not load") && e.contains("case 1:") && e.contains("damp"),
+        "{e}"
+    );
+}
