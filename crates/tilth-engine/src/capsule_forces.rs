@@ -517,15 +517,16 @@ pub(crate) fn critical_timestep(w: &World, kt: &mut [f64], kr: &mut [f64]) -> f6
     for c in 0..nc {
         let (mut t, mut r, mut a) = (ct[c], cr[c], ca[c]);
         if t == 0.0 {
-            // a free capsule: as if touching one body through its stiffest model
+            // a free capsule: as if touching one body of its own kind (as for spheres),
+            // or, without such a model, through its material's stiffest model
             let m = caps.material[c];
-            let (k_lin, k_sh) = mats
-                .models()
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| (0..mats.len() as u16).any(|o| mats.model_index(m, o) == Some(*i as u16)))
-                .map(|(i, _)| lin_k(i as u16, caps.radius[c], caps.radius[c]))
-                .fold((0.0, 0.0), |x, y| if y.0 > x.0 { y } else { x });
+            let (k_lin, k_sh) = match mats.model_index(m, m) {
+                Some(own) => lin_k(own, caps.radius[c], caps.radius[c]),
+                None => (0..mats.len() as u16)
+                    .filter_map(|o| mats.model_index(m, o))
+                    .map(|i| lin_k(i, caps.radius[c], caps.radius[c]))
+                    .fold((0.0, 0.0), |x, y| if y.0 > x.0 { y } else { x }),
+            };
             let lever = caps.half_length[c] + caps.radius[c];
             t = k_lin;
             r = k_lin * lever * lever;
