@@ -279,3 +279,31 @@ fn slurm_script_has_one_array_task_per_case() {
     )));
     assert!(!s.contains("--partition"));
 }
+
+/// Every shipped study loads, plans and passes the scene loader (what `--dry-run` does),
+/// with the case counts of §2.10.
+#[test]
+fn shipped_studies_plan_and_their_case_scenarios_load() {
+    for (name, n) in [("tiny", 6), ("ch3_calibration", 25), ("ch3_angles", 11), ("ch3_ofat", 10)] {
+        let file = repo().join(format!("studies/{name}.toml"));
+        let study = Study::load(&file).unwrap_or_else(|e| panic!("{e}"));
+        let plans = cases::plan(&study).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(plans.len(), n, "{name}");
+        cases::validate(&plans).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    // Table 3.4 run 3 is (α, β) = (10°, 25°)
+    let study = Study::load(&repo().join("studies/ch3_angles.toml")).unwrap();
+    let p = &cases::plan(&study).unwrap()[2];
+    assert!(
+        p.scenario_text.contains("tilt_angle = \"10 deg\"")
+            && p.scenario_text.contains("disc_angle = \"25 deg\"")
+    );
+    // K_rs sets the residue–soil pair, ks at half of kn
+    let study = Study::load(&repo().join("studies/ch3_calibration.toml")).unwrap();
+    let p = &cases::plan(&study).unwrap()[0];
+    assert!(
+        p.overrides.contains(&("contact[materials=residue,soil].ks".into(), "\"4.85 N/m\"".into())),
+        "{:?}",
+        p.overrides
+    );
+}
