@@ -41,10 +41,10 @@ fn cubic_surface_recovers_known_coefficients_on_the_log_stiffness_grid() {
     }
 }
 
-/// Montgomery & Runger, Applied Statistics and Probability for Engineers (3rd ed.),
-/// Example 11-1 (oxygen purity y [%] against hydrocarbon level x [%], n = 20) and its
-/// ANOVA, Example 11-7 / Table 11-2: β̂₁ = 14.947, β̂₀ = 74.283, SS_R = 152.13,
-/// SS_E = 21.25, SS_T = 173.38, σ̂² = 1.18, F₀ = 128.86, se(β̂₁) = 1.317 (Example 11-4).
+/// Montgomery & Runger, Applied Statistics and Probability for Engineers, Chapter 11:
+/// the oxygen-purity data of Example 11-1 (purity y [%] against hydrocarbon level x [%],
+/// n = 20) and the book's numbers for it: β̂₁ = 14.947, β̂₀ = 74.283, SS_R = 152.13,
+/// SS_E = 21.25, SS_T = 173.38, σ̂² = 1.18, F₀ = 128.86, se(β̂₁) = 1.317, R² = 0.877.
 #[test]
 fn anova_matches_montgomery_runger_example_11_1() {
     let x = [
@@ -74,7 +74,7 @@ fn anova_matches_montgomery_runger_example_11_1() {
     // with one regressor, t² = F and both tests give the same p
     assert!((f.t[1].unwrap().powi(2) - model.f.unwrap()).abs() < 1e-9 * model.f.unwrap());
     assert!((f.p[1].unwrap() - model.p.unwrap()).abs() < 1e-12);
-    // R² = SS_R / SS_T = 0.877 (Example 11-9)
+    // R² = SS_R / SS_T = 0.877
     assert!(near(f.r2, 0.877, 5e-4), "R² {}", f.r2);
 }
 
