@@ -107,11 +107,30 @@ pub fn write_particles_vtu(
     check_len("radius", radius.len(), n, "point")?;
     check_arrays(point_data, n, "point", &["radius"])?;
 
+    vertex_grid(
+        path,
+        points,
+        "Scalars=\"radius\"",
+        |doc| doc.array(8, "Float64", Some("radius"), 1, Block::F64(radius)),
+        point_data,
+    )
+}
+
+/// An UnstructuredGrid with one vertex cell per point. `active` names the active arrays
+/// in the PointData tag; `own` writes the writer's own point arrays before the caller's.
+fn vertex_grid<'a>(
+    path: &Path,
+    points: &'a [[f64; 3]],
+    active: &str,
+    own: impl FnOnce(&mut Doc<'a>),
+    point_data: &'a [DataArray],
+) -> Result<(), MeasureError> {
+    let n = points.len();
     let mut doc = Doc::new("UnstructuredGrid");
     let _ = writeln!(doc.xml, "  <UnstructuredGrid>");
     let _ = writeln!(doc.xml, "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">");
-    let _ = writeln!(doc.xml, "      <PointData Scalars=\"radius\">");
-    doc.array(8, "Float64", Some("radius"), 1, Block::F64(radius));
+    let _ = writeln!(doc.xml, "      <PointData {active}>");
+    own(&mut doc);
     for a in point_data {
         doc.data_array(8, a);
     }
@@ -219,28 +238,17 @@ pub fn write_capsules_vtu(
         }
     }
 
-    let mut doc = Doc::new("UnstructuredGrid");
-    let _ = writeln!(doc.xml, "  <UnstructuredGrid>");
-    let _ = writeln!(doc.xml, "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">");
-    let _ = writeln!(doc.xml, "      <PointData Scalars=\"radius\" Vectors=\"axis\">");
-    doc.array(8, "Float64", Some("axis"), 3, Block::Vec3(axes));
-    doc.array(8, "Float64", Some("length"), 1, Block::F64(lengths));
-    doc.array(8, "Float64", Some("radius"), 1, Block::F64(radii));
-    for a in point_data {
-        doc.data_array(8, a);
-    }
-    let _ = writeln!(doc.xml, "      </PointData>");
-    let _ = writeln!(doc.xml, "      <Points>");
-    doc.array(8, "Float64", Some("Points"), 3, Block::Vec3(centres));
-    let _ = writeln!(doc.xml, "      </Points>");
-    let _ = writeln!(doc.xml, "      <Cells>");
-    doc.array(8, "Int64", Some("connectivity"), 1, Block::Iota64 { first: 0, count: n });
-    doc.array(8, "Int64", Some("offsets"), 1, Block::Iota64 { first: 1, count: n });
-    doc.array(8, "UInt8", Some("types"), 1, Block::U8Const { value: VTK_VERTEX, count: n });
-    let _ = writeln!(doc.xml, "      </Cells>");
-    let _ = writeln!(doc.xml, "    </Piece>");
-    let _ = writeln!(doc.xml, "  </UnstructuredGrid>");
-    doc.write(path)
+    vertex_grid(
+        path,
+        centres,
+        "Scalars=\"radius\" Vectors=\"axis\"",
+        |doc| {
+            doc.array(8, "Float64", Some("axis"), 3, Block::Vec3(axes));
+            doc.array(8, "Float64", Some("length"), 1, Block::F64(lengths));
+            doc.array(8, "Float64", Some("radius"), 1, Block::F64(radii));
+        },
+        point_data,
+    )
 }
 
 /// Tessellates the capsule of radius `r` around segment `p`–`q`: `segments` vertices around
