@@ -1,19 +1,10 @@
 //! The `tilth` binary from outside: run directories, thread-count determinism through
 //! `summary.json`, and error messages.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn tilth() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tilth"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tilth-cli-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod common;
+use common::{temp_dir, tilth};
 
 /// A small version of the quickstart: settle, trim and bond, push a plate.
 const SMALL: &str = r#"

@@ -2,19 +2,10 @@
 //! tracer trajectories, top views before and after, R_I and capsule frames, and a run
 //! stopped mid-pass and resumed ends bit-identically with the same residue results.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn tilth() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tilth"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tilth-residue-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod common;
+use common::{temp_dir, tilth};
 
 const SCENARIO: &str = r#"
 [simulation]
@@ -141,7 +132,7 @@ fn run(args: &[&str]) {
 
 #[test]
 fn residue_outputs_and_restart() {
-    let dir = temp_dir("run");
+    let dir = temp_dir("residue-run");
     let scenario = dir.join("residue_small.toml");
     std::fs::write(&scenario, SCENARIO).unwrap();
     let whole = dir.join("whole");

@@ -4,9 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn tilth() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tilth"))
-}
+mod common;
+use common::tilth;
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
