@@ -445,7 +445,8 @@ pub(crate) fn advance(w: &mut World) -> CapsuleMotion {
 /// Critical timestep of the capsules (before the safety factor): translation √(m/Σk),
 /// tumbling √(I_t/Σk·ℓ²) with ℓ the lever of each contact, axial spin √(I_a/Σk_s r²).
 /// Also adds the capsule contacts to the spheres' stiffness sums `kt`, `kr`.
-pub(crate) fn critical_timestep(w: &World, kt: &mut [f64], kr: &mut [f64]) -> f64 {
+/// `sums` is scratch space (per capsule: translation, tumbling, axial stiffness sums).
+pub(crate) fn critical_timestep(w: &World, kt: &mut [f64], kr: &mut [f64], sums: &mut Vec<[f64; 3]>) -> f64 {
     let caps = &w.capsules;
     if caps.is_empty() {
         return f64::INFINITY;
@@ -458,7 +459,8 @@ pub(crate) fn critical_timestep(w: &World, kt: &mut [f64], kr: &mut [f64]) -> f6
         (crate::law::linear::damped_stiffness(kn, lp.dp_nratio) + ks, ks)
     };
     let nc = caps.len();
-    let (mut ct, mut cr, mut ca) = (vec![0.0; nc], vec![0.0; nc], vec![0.0; nc]);
+    sums.clear();
+    sums.resize(nc, [0.0; 3]);
     let cc = &w.capsule_contacts;
     let s = &w.spheres;
     let l = &cc.spheres;
@@ -472,9 +474,9 @@ pub(crate) fn critical_timestep(w: &World, kt: &mut [f64], kr: &mut [f64]) -> f6
         let (k_lin, k_sh) = lin_k(l.model[k], caps.radius[c], s.radius[j]);
         kt[j] += k_lin;
         kr[j] += k_sh * s.radius[j] * s.radius[j];
-        ct[c] += k_lin;
-        cr[c] += k_lin * (t.point - caps.position[c]).length_squared();
-        ca[c] += k_sh * caps.radius[c] * caps.radius[c];
+        sums[c][0] += k_lin;
+        sums[c][1] += k_lin * (t.point - caps.position[c]).length_squared();
+        sums[c][2] += k_sh * caps.radius[c] * caps.radius[c];
     }
     let l = &cc.pairs;
     for k in 0..l.a.len() {
@@ -496,9 +498,9 @@ pub(crate) fn critical_timestep(w: &World, kt: &mut [f64], kr: &mut [f64]) -> f6
         }
         let (k_lin, k_sh) = lin_k(l.model[k], caps.radius[a], caps.radius[b]);
         for c in [a, b] {
-            ct[c] += k_lin;
-            cr[c] += k_lin * (t.point - caps.position[c]).length_squared();
-            ca[c] += k_sh * caps.radius[c] * caps.radius[c];
+            sums[c][0] += k_lin;
+            sums[c][1] += k_lin * (t.point - caps.position[c]).length_squared();
+            sums[c][2] += k_sh * caps.radius[c] * caps.radius[c];
         }
     }
     let l = &cc.walls;
@@ -508,14 +510,14 @@ pub(crate) fn critical_timestep(w: &World, kt: &mut [f64], kr: &mut [f64]) -> f6
         if n > 0.0 {
             let (k_lin, k_sh) = lin_k(l.model[k], caps.radius[c], f64::INFINITY);
             let lever = caps.half_length[c] + caps.radius[c];
-            ct[c] += n * k_lin;
-            cr[c] += n * k_lin * lever * lever;
-            ca[c] += n * k_sh * caps.radius[c] * caps.radius[c];
+            sums[c][0] += n * k_lin;
+            sums[c][1] += n * k_lin * lever * lever;
+            sums[c][2] += n * k_sh * caps.radius[c] * caps.radius[c];
         }
     }
     let mut dt = f64::INFINITY;
     for c in 0..nc {
-        let (mut t, mut r, mut a) = (ct[c], cr[c], ca[c]);
+        let [mut t, mut r, mut a] = sums[c];
         if t == 0.0 {
             // a free capsule: as if touching one body of its own kind (as for spheres),
             // or, without such a model, through its material's stiffest model

@@ -155,13 +155,18 @@ pub struct CriticalStep {
 /// A body without contacts is taken to touch one body of its own kind through its
 /// stiffest model, so a loose cloud still gets a safe step.
 pub fn critical_timestep(w: &World) -> CriticalStep {
-    critical_timestep_with(w, &mut Vec::new(), &mut Vec::new())
+    critical_timestep_with(w, &mut Vec::new(), &mut Vec::new(), &mut Vec::new())
 }
 
 /// `critical_timestep` with caller-owned scratch buffers (no allocation in the step loop).
 /// Contacts count when they touch now (gap ≤ rgap, or bonded), so the estimate is right
 /// before the first force evaluation too.
-pub(crate) fn critical_timestep_with(w: &World, kt: &mut Vec<f64>, kr: &mut Vec<f64>) -> CriticalStep {
+pub(crate) fn critical_timestep_with(
+    w: &World,
+    kt: &mut Vec<f64>,
+    kr: &mut Vec<f64>,
+    capsule_k: &mut Vec<[f64; 3]>,
+) -> CriticalStep {
     let s = &w.spheres;
     let n = s.len();
     kt.clear();
@@ -215,7 +220,7 @@ pub(crate) fn critical_timestep_with(w: &World, kt: &mut Vec<f64>, kr: &mut Vec<
             kr[b] += touching * k_shear * s.radius[b] * s.radius[b];
         }
     }
-    let capsule_dt = crate::capsule_forces::critical_timestep(w, kt, kr);
+    let capsule_dt = crate::capsule_forces::critical_timestep(w, kt, kr, capsule_k);
     let mut best = CriticalStep { dt: capsule_dt, slot: usize::MAX };
     for b in 0..n {
         let (mut t, mut r) = (kt[b], kr[b]);

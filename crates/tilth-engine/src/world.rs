@@ -82,7 +82,8 @@ pub struct World {
     pub(crate) skin: f64,
     pub(crate) speed_limit: f64,
     pub(crate) next_id: u32,
-    pub(crate) scratch: (Vec<f64>, Vec<f64>),
+    /// Stiffness sums of the timestep estimate (spheres: translation, rotation; capsules).
+    pub(crate) scratch: (Vec<f64>, Vec<f64>, Vec<[f64; 3]>),
     pub(crate) bond_listed: Vec<bool>,
     pub(crate) mesh_scratch: Vec<u32>,
     pub(crate) capsule_contacts: CapsuleContacts,
@@ -121,7 +122,7 @@ impl World {
             skin: 0.0,
             speed_limit: f64::INFINITY,
             next_id: 0,
-            scratch: (Vec::new(), Vec::new()),
+            scratch: (Vec::new(), Vec::new(), Vec::new()),
             bond_listed: Vec::new(),
             mesh_scratch: Vec::new(),
             capsule_contacts: CapsuleContacts::default(),
@@ -338,9 +339,9 @@ impl World {
         self.dt = match self.settings.timestep {
             Timestep::Fixed(dt) => dt,
             Timestep::Auto { safety } => {
-                let (mut kt, mut kr) = std::mem::take(&mut self.scratch);
-                let c = crate::integrate::critical_timestep_with(self, &mut kt, &mut kr);
-                self.scratch = (kt, kr);
+                let (mut kt, mut kr, mut ck) = std::mem::take(&mut self.scratch);
+                let c = crate::integrate::critical_timestep_with(self, &mut kt, &mut kr, &mut ck);
+                self.scratch = (kt, kr, ck);
                 safety * c.dt
             }
         };
