@@ -161,14 +161,15 @@ fn capsule_wall_hits(
         return (n, false);
     };
     let (pl, ql) = (m.to_local(p), m.to_local(q));
-    let mut best: Option<(FeatureKey, crate::body::segment::SegmentTriangle, u32)> = None;
+    let mut best: Option<(FeatureKey, crate::body::segment::SegmentTriangle)> = None;
     for &t in tris {
         let [a, b, c] = m.data.triangle(t);
         let st = closest_segment_triangle(pl, ql, a, b, c);
         if st.pierces {
             // deep penetration: push the capsule back to the side of its centre
             let nt = (b - a).cross(c - a).normalize();
-            let front = nt.dot(m.to_local(centre) - a).signum();
+            // (a centre exactly on the plane counts as in front of it)
+            let front = if nt.dot(m.to_local(centre) - a) < 0.0 { -1.0 } else { 1.0 };
             let back = if nt.dot(pl - a) * front < 0.0 { pl } else { ql };
             let depth = (nt.dot(back - a)).abs();
             let normal = -(m.rotation * (nt * front));
@@ -185,11 +186,11 @@ fn capsule_wall_hits(
         if st.feature == Feature::Face || st.t <= 1e-9 || st.t >= 1.0 - 1e-9 || st.distance - r > rgap {
             continue;
         }
-        if best.as_ref().map_or(true, |(_, b, _)| st.distance < b.distance) {
-            best = Some((FeatureKey::of(st.feature, t, m.data.triangles[t as usize]), st, t));
+        if best.as_ref().map_or(true, |(_, b)| st.distance < b.distance) {
+            best = Some((FeatureKey::of(st.feature, t, m.data.triangles[t as usize]), st));
         }
     }
-    if let Some((key, st, _)) = best {
+    if let Some((key, st)) = best {
         let tris_of = |t: u32| m.data.triangles[t as usize];
         let covered = out[..n].iter().any(|h| h.key == key || key.covered_by(h.key, tris_of));
         if !covered && st.distance > 1e-12 * r {
