@@ -350,3 +350,25 @@ fn capsules_are_deterministic_and_restart_bit_identically() {
     assert_eq!(a.state_hash(), b.state_hash());
     assert_eq!(a.state_hash(), one.state_hash());
 }
+
+/// An axis through a mesh triangle (deep penetration, §6.3 step 1) is pushed back to the
+/// side of the capsule's centre with overlap r + depth of the end behind, and counted.
+#[test]
+fn a_capsule_axis_through_a_mesh_is_pushed_back_and_counted() {
+    let k = LinearParams::stiff(1e5, 5e4);
+    let (t, [_, wm, r]) = residue_table(0.0, k, k, k);
+    let mut w = World::new(t, settings(DVec3::ZERO, 1e-7));
+    w.add_wall(flat_mesh(wm, glam::DQuat::IDENTITY)).unwrap();
+    // tilted 30° down: the P end is 0.02 m below the surface, the centre above it
+    let (a, hl) = (30f64.to_radians(), 0.05);
+    let axis = DVec3::new(a.cos(), 0.0, a.sin());
+    let centre = DVec3::new(0.0, 0.0, hl * a.sin() - 0.02);
+    w.add_capsule(CapsuleInit::at(centre, axis, RC, 2.0 * (hl + RC), r)).unwrap();
+    w.step().unwrap();
+    assert_eq!(w.capsule_piercings(), 1);
+    let slots = w.capsule_wall_normal_forces(0);
+    assert_eq!(slots.len(), 1, "{slots:?}");
+    assert_eq!(slots[0].0, 2);
+    assert!(rel(slots[0].1, 1e5 * (RC + 0.02)) < 1e-9, "k_n (r + depth): {}", slots[0].1);
+    assert!(w.capsules.force[0].z > 0.0, "pushed up, toward its centre's side");
+}
