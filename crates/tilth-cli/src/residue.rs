@@ -80,11 +80,9 @@ pub struct ResidueProbe {
     travel: DVec3,
     at_travel: f64,
     distances: Vec<f64>,
+    /// Samples on the grid of the sampling interval (the stage calls back at each grid
+    /// point), so a resumed run samples at the same times.
     tracers: Option<TracerLog>,
-    /// Tracer samples fall on the grid of `interval` (index of the last one taken), as the
-    /// stage calls back at each grid point: a resumed run samples at the same times.
-    interval: f64,
-    last_index: i64,
     before: Option<ViewSummary>,
     before_view: Option<TopView>,
     after: Option<ViewSummary>,
@@ -106,11 +104,6 @@ fn view_of(w: &World, sc: &Scenario) -> Result<Option<TopView>> {
         .collect();
     let area = ViewArea::new(tv.min[0], tv.max[0], tv.min[1], tv.max[1]);
     Ok(Some(TopView::render(area, tv.pixel, &spheres, &capsules)?))
-}
-
-/// Which multiple of `interval` the time `t` has passed.
-fn grid_index(t: f64, interval: f64) -> i64 {
-    (t / interval * (1.0 + 1e-12) + 1e-9).floor() as i64
 }
 
 impl ResidueProbe {
@@ -142,10 +135,6 @@ impl ResidueProbe {
                 _ => TracerLog::create(&path, names, interval)?,
             })
         };
-        let last_index = tracers
-            .as_ref()
-            .and_then(|t| t.samples(0).last())
-            .map_or(i64::MIN, |s| grid_index(s.time, interval));
         let before = match resumed_at {
             Some(_) => fs::read_to_string(dir.join("topview_before.json"))
                 .ok()
@@ -161,8 +150,6 @@ impl ResidueProbe {
             at_travel: sc.tracers.as_ref().map_or(0.0, |t| t.at_travel),
             distances,
             tracers,
-            interval,
-            last_index,
             before,
             before_view: None,
             after: None,
@@ -198,12 +185,12 @@ impl ResidueProbe {
             return Ok(());
         }
         let travel = self.travel(w);
-        let index = grid_index(w.time, self.interval);
         if let Some(t) = self.tracers.as_mut() {
-            if force || index > self.last_index {
-                let n = t.tracers().len();
+            let n = t.tracers().len();
+            if force {
                 t.record(w.time, travel, &Self::tracer_positions(w, n))?;
-                self.last_index = index;
+            } else {
+                t.sample(w.time, travel, || Self::tracer_positions(w, n))?;
             }
         }
         Ok(())

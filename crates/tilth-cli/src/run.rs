@@ -88,7 +88,7 @@ impl History {
         if !force && w.time + 1e-12 < self.next {
             return Ok(());
         }
-        self.next = w.time + self.interval;
+        self.next = tilth_measure::next_on_grid(w.time, self.interval);
         let (pairs, walls) = w.active_contacts();
         let intact = w.bonds.intact();
         write!(

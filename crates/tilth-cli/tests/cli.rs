@@ -248,6 +248,19 @@ fn saved_soil_bins_are_reused_by_content() {
     assert!(log2.contains("reusing the saved soil bin"), "{log2}");
     assert_eq!(second["state_hash"], first["state_hash"]);
     assert_eq!(second["stages"].as_array().unwrap().len(), 1, "only the push stage ran");
+    // and its samples fall at the same times, with the same values, as the first run's
+    // (probes sample on a fixed time grid, not from where the run happened to start)
+    let rows = |out: &str| -> Vec<String> {
+        let text = std::fs::read_to_string(dir.join(out).join("history.csv")).unwrap();
+        text.lines().skip(1).map(str::to_string).collect()
+    };
+    let (a, b) = (rows("first"), rows("second"));
+    let t = |row: &str| row.split(',').next().unwrap().parse::<f64>().unwrap();
+    let from = t(&b[1]);
+    let a_push: Vec<&String> = a.iter().filter(|r| t(r) >= from).collect();
+    let b_push: Vec<&String> = b.iter().filter(|r| t(r) >= from).collect();
+    assert!(b_push.len() > 10);
+    assert_eq!(a_push, b_push, "history after the bin differs between a fresh and a reused bin");
     // a faster plate is not part of the bin: still reused
     std::fs::write(
         dir.join("faster.toml"),

@@ -46,7 +46,7 @@ impl FrameWriter {
         let spheres: Vec<_> = f.pvd.entries().iter().filter(|e| e.part == 0).collect();
         f.count = spheres.len();
         if let Some(last) = spheres.last() {
-            f.next = last.time + interval;
+            f.next = crate::next_on_grid(last.time, interval);
         }
         Ok(f)
     }
@@ -60,7 +60,7 @@ impl FrameWriter {
         if !force && w.time + 1e-12 * self.interval < self.next {
             return Ok(false);
         }
-        self.next = w.time + self.interval;
+        self.next = crate::next_on_grid(w.time, self.interval);
         let k = self.count;
         let s = &w.spheres;
         let pts: Vec<[f64; 3]> = s.position.iter().map(|p| p.to_array()).collect();

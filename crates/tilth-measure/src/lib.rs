@@ -77,4 +77,12 @@ pub use topview::{
 pub use tracers::{Tracer, TracerDisplacement, TracerLog, TracerSample, TRACER_HEADER};
 
 pub use frames::FrameWriter;
+
+/// The first multiple of `interval` after `t` (with a little tolerance for rounding).
+/// Probes sample on this fixed grid of simulated time, not at "last sample + interval",
+/// so a run's samples fall at the same times however it got there (fresh, from a saved
+/// bin, or resumed from a checkpoint).
+pub fn next_on_grid(t: f64, interval: f64) -> f64 {
+    ((t / interval * (1.0 + 1e-12) + 1e-9).floor() + 1.0) * interval
+}
 pub use tool_forces::{ToolForceRecorder, ToolSpec, ToolSummary};

@@ -128,7 +128,7 @@ impl ToolForceRecorder {
             }
         }
         if let Some(last) = rows.last() {
-            r.next = last[0] + interval;
+            r.next = crate::next_on_grid(last[0], interval);
         }
         Ok(r)
     }
@@ -152,11 +152,7 @@ impl ToolForceRecorder {
         if world.time + 1e-12 * self.interval < self.next {
             return Ok(false);
         }
-        self.next =
-            if self.next.is_finite() { self.next + self.interval } else { world.time + self.interval };
-        if self.next <= world.time {
-            self.next = world.time + self.interval;
-        }
+        self.next = crate::next_on_grid(world.time, self.interval);
         let mut row = vec![world.time];
         for (k, t) in self.tools.iter().enumerate() {
             let w = &world.walls[t.wall];

@@ -175,7 +175,9 @@ impl TracerLog {
         write_atomic(&path, true, |w| w.write_all(keep.as_bytes()))?;
         let file =
             std::fs::OpenOptions::new().append(true).open(&path).map_err(|e| MeasureError::io(&path, e))?;
-        let next = samples[0].last().map_or(f64::NEG_INFINITY, |s: &TracerSample| s.time + interval);
+        let next = samples[0]
+            .last()
+            .map_or(f64::NEG_INFINITY, |s: &TracerSample| crate::next_on_grid(s.time, interval));
         Ok(TracerLog {
             path,
             tracers,
@@ -228,7 +230,7 @@ impl TracerLog {
         for (s, p) in self.samples.iter_mut().zip(positions) {
             s.push(TracerSample { time, travel, position: *p });
         }
-        self.next = time + self.interval;
+        self.next = crate::next_on_grid(time, self.interval);
         Ok(())
     }
 
