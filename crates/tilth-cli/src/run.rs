@@ -189,7 +189,10 @@ pub fn check(path: &Path) -> Result<()> {
 /// An estimate of the run's wall time on this machine: the packed timestep (each sphere
 /// touching four bodies through the stiffest model of its material, times the safety
 /// factor) over the planned duration, times the spheres, over the speed of a few steps of
-/// the freshly built world. Spheres trimmed later are still counted, so it errs long.
+/// the freshly built world. That world is a loose cloud with few contacts, which steps
+/// 2–4 times faster than settled, bonded soil (measured here: 2.1× for the quickstart,
+/// 2.9× for the scaled Chapter 3 run, trimmed spheres counted), so the estimate is given
+/// as that range.
 fn expected_runtime(sc: &Scenario, world: &mut World) -> Result<Option<String>> {
     let n = world.spheres.len();
     if n == 0 || !(sc.planned_duration() > 0.0) {
@@ -227,9 +230,11 @@ fn expected_runtime(sc: &Scenario, world: &mut World) -> Result<Option<String>> 
     let total_steps = sc.planned_duration() / dt;
     let secs = total_steps * n as f64 / rate;
     Ok(Some(format!(
-        "expected runtime ≈ {} on {} thread(s) (estimate: about {:.3e} steps of Δt ≈ {:.2e} s for {} spheres at \
-         {:.2e} particle-steps/s measured over {steps} steps here)",
-        human_duration(secs),
+        "expected runtime {} to {} on {} thread(s) (estimate: about {:.3e} steps of Δt ≈ {:.2e} s for {} spheres; \
+         {:.2e} particle-steps/s measured over {steps} steps of the unsettled world here, which packed soil \
+         runs 2–4 times slower than)",
+        human_duration(2.0 * secs),
+        human_duration(4.0 * secs),
         rayon::current_num_threads(),
         total_steps,
         dt,
