@@ -282,6 +282,7 @@ pub fn run(
 ) -> Result<PathBuf> {
     let started = Instant::now();
     let mut reused_bin = None;
+    let mut unusable_bin = None;
     // the scenario, the world, and where to begin
     let (sc, mut world, dir, first_stage, resume, next_history) = match &start {
         Start::Scenario(path) => {
@@ -296,9 +297,21 @@ pub fn run(
             let mut first = 0;
             if let Some(bin) = bin_path(&sc) {
                 if bin.exists() {
-                    restore_bin(&mut world, &sc, &bin)?;
-                    first = sc.bin_stages();
-                    reused_bin = Some(bin.display().to_string());
+                    // a bin from another tilth version (or a damaged one) is rebuilt, not fatal;
+                    // a failed restore leaves the world untouched
+                    match restore_bin(&mut world, &sc, &bin) {
+                        Ok(()) => {
+                            first = sc.bin_stages();
+                            reused_bin = Some(bin.display().to_string());
+                        }
+                        Err(e) => {
+                            unusable_bin = Some(format!(
+                                "the saved soil bin {} cannot be used ({e:#}): building the bin afresh; \
+                                 it replaces the file when done",
+                                bin.display()
+                            ))
+                        }
+                    }
                 }
             }
             (sc, world, dir, first, None, 0.0)
@@ -335,6 +348,9 @@ pub fn run(
                 "reusing the saved soil bin {bin} ({} bin stage(s) skipped; delete the file to rebuild it)",
                 sc.bin_stages()
             ))?;
+        }
+        if let Some(note) = &unusable_bin {
+            log.line(note)?;
         }
         let crit = tilth_engine::integrate::critical_timestep(&world);
         log.line(&format!(

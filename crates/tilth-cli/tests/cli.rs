@@ -278,4 +278,13 @@ fn saved_soil_bins_are_reused_by_content() {
     let st = tilth().current_dir(&dir).args(["bin", "build", "binned.toml", "--quiet"]).output().unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     assert!(String::from_utf8_lossy(&st.stdout).trim().starts_with("bins/"));
+    // a saved bin that cannot be used (another version, damaged) is rebuilt and replaced
+    let bin = dir.join(String::from_utf8_lossy(&st.stdout).trim());
+    std::fs::write(&bin, b"not a checkpoint").unwrap();
+    let (rebuilt, log5) = run("binned.toml", "rebuilt");
+    assert!(log5.contains("cannot be used") && log5.contains("building the bin afresh"), "{log5}");
+    assert!(log5.contains("soil bin saved"), "{log5}");
+    assert_eq!(rebuilt["state_hash"], first["state_hash"]);
+    let (_, log6) = run("binned.toml", "after");
+    assert!(log6.contains("reusing the saved soil bin"), "{log6}");
 }
