@@ -749,9 +749,8 @@ pub fn save_bin(w: &World, sc: &Scenario, path: &Path, threads: usize) -> Result
 /// Loads a saved bin into a freshly built world; the tools keep the scenario's poses.
 fn restore_bin(w: &mut World, sc: &Scenario, path: &Path) -> Result<()> {
     let (_, state) = checkpoint::read(path)?;
-    w.restore_state_keeping_walls(&state, &tool_walls(sc)).with_context(|| {
-        format!("the saved bin {} does not fit this scenario; delete it to rebuild", path.display())
-    })
+    w.restore_state_keeping_walls(&state, &tool_walls(sc))
+        .with_context(|| format!("{} does not fit this scenario", path.display()))
 }
 
 /// `tilth bin build`: run the bin stages and save the bin (replacing a saved one).
