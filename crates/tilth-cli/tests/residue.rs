@@ -7,60 +7,18 @@ use std::path::Path;
 mod common;
 use common::{temp_dir, tilth};
 
-const SCENARIO: &str = r#"
+/// The residue scenario: a small bin, a disc, twelve pieces and three tracers.
+fn scenario_text() -> String {
+    let materials =
+        include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/residue_materials.toml"));
+    format!(
+        r#"
 [simulation]
 name = "residue_small"
 seed = 5
 timestep = "auto"
 
-[[material]]
-name = "soil"
-density = "2650 kg/m3"
-damp = 0.3
-
-[[material]]
-name = "residue"
-density = "178.3 kg/m3"
-damp = 0.5
-
-[[material]]
-name = "steel"
-
-[[contact]]
-materials = ["soil", "soil"]
-model = "linear"
-kn = "1e5 N/m"
-ks = "1e5 N/m"
-fric = 0.36
-
-[[contact]]
-materials = ["residue", "soil"]
-model = "linear"
-kn = "1e4 N/m"
-ks = "5e3 N/m"
-fric = 0.05
-
-[[contact]]
-materials = ["residue", "residue"]
-model = "linear"
-kn = "5e4 N/m"
-ks = "5e4 N/m"
-fric = 0.05
-
-[[contact]]
-materials = ["soil", "steel"]
-model = "linear"
-kn = "1e6 N/m"
-ks = "1e6 N/m"
-fric = 0.5
-
-[[contact]]
-materials = ["residue", "steel"]
-model = "linear"
-kn = "1e6 N/m"
-ks = "1e6 N/m"
-fric = 0.5
-
+{materials}
 [[wall]]
 name = "bin"
 material = "steel"
@@ -118,8 +76,10 @@ duration = "0.2 s"
 [output]
 interval = "2 ms"
 frame_interval = "0.1 s"
-topview = { pixel = "2 mm" }
-"#;
+topview = {{ pixel = "2 mm" }}
+"#
+    )
+}
 
 fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
@@ -134,7 +94,7 @@ fn run(args: &[&str]) {
 fn residue_outputs_and_restart() {
     let dir = temp_dir("residue-run");
     let scenario = dir.join("residue_small.toml");
-    std::fs::write(&scenario, SCENARIO).unwrap();
+    std::fs::write(&scenario, scenario_text()).unwrap();
     let whole = dir.join("whole");
     run(&["run", scenario.to_str().unwrap(), "--quiet", "--out", whole.to_str().unwrap()]);
     let s = summary(&whole);

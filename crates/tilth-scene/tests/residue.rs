@@ -8,6 +8,8 @@ use tilth_scene::{build_world, parse, run_stage};
 
 /// A bed of 20 mm spheres in a 0.6 m × 0.4 m box, a disc, and a residue layer.
 fn scenario(residue: &str, tilt: &str, beta: &str) -> String {
+    let materials =
+        include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/residue_materials.toml"));
     format!(
         r#"
 [simulation]
@@ -15,54 +17,7 @@ name = "residue_test"
 seed = 7
 timestep = "2e-5 s"
 
-[[material]]
-name = "soil"
-density = "2650 kg/m3"
-damp = 0.7
-
-[[material]]
-name = "residue"
-density = "178.3 kg/m3"
-damp = 0.5
-
-[[material]]
-name = "steel"
-
-[[contact]]
-materials = ["soil", "soil"]
-model = "linear"
-kn = "1e5 N/m"
-ks = "1e5 N/m"
-fric = 0.3
-
-[[contact]]
-materials = ["residue", "soil"]
-model = "linear"
-kn = "1e4 N/m"
-ks = "5e3 N/m"
-fric = 0.05
-
-[[contact]]
-materials = ["residue", "residue"]
-model = "linear"
-kn = "5e4 N/m"
-ks = "5e4 N/m"
-fric = 0.05
-
-[[contact]]
-materials = ["soil", "steel"]
-model = "linear"
-kn = "1e6 N/m"
-ks = "1e6 N/m"
-fric = 0.5
-
-[[contact]]
-materials = ["residue", "steel"]
-model = "linear"
-kn = "1e6 N/m"
-ks = "1e6 N/m"
-fric = 0.5
-
+{materials}
 [[wall]]
 name = "bin"
 material = "steel"
