@@ -5,6 +5,7 @@
 //! DejaVu Sans or Liberation Sans from the usual system folders (Debian:
 //! `fonts-dejavu-core`). Without one the plots are skipped with a note.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -50,6 +51,21 @@ type R = Result<(), String>;
 
 fn e<E: std::fmt::Display>(x: E) -> String {
     x.to_string()
+}
+
+/// The legend box every plot draws, at `position`.
+fn legend<'a>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    position: SeriesLabelPosition,
+) -> R {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font((FONT, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)
 }
 
 /// Viridis-like colour map, t in [0, 1].
@@ -199,14 +215,7 @@ pub fn contour(
             .label(m.label.as_str())
             .legend(move |(x, y)| TriangleMarker::new((x, y), 7, c.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FONT, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     colour_bar(&bar, zmin, zmax)?;
     root.present().map_err(e)
 }
@@ -269,14 +278,7 @@ pub fn parity(path: &Path, title: &str, unit_label: &str, observed: &[f64], fitt
         .map_err(e)?
         .label("cases")
         .legend(|(x, y)| Circle::new((x, y), 5, RGBColor(0, 114, 178).filled()));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font((FONT, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present().map_err(e)
 }
 
@@ -317,14 +319,7 @@ pub fn pareto(
             .label(m.label.as_str())
             .legend(move |(x, y)| TriangleMarker::new((x, y), 7, c.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FONT, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(e)
 }
 
@@ -369,14 +364,7 @@ pub fn trend(
         .map_err(e)?
         .label("simulated")
         .legend(|(x, y)| Circle::new((x, y), 5, BLACK.filled()));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font((FONT, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present().map_err(e)
 }
 
