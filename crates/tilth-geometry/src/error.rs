@@ -71,6 +71,9 @@ pub enum GeometryError {
     )]
     AllDegenerate { source_name: String, count: usize, threshold: f64 },
 
+    #[error("{source_name}, line {line}: {message}.")]
+    Points { source_name: String, line: usize, message: String },
+
     #[error("invalid {what}: {message}")]
     InvalidParameter { what: &'static str, message: String },
 }

@@ -11,6 +11,7 @@
 //!   on the axis in the plane z = 0; see [`disc`]); [`open_box`], [`box_walls`],
 //!   [`rectangle`], [`plate`].
 //! * [`pose`]: placing a disc in the world by tilt and disc angle (studies.md §1.5).
+//! * [`points`]: sphere packings from other codes (`x y z [r]` text, LAMMPS data files).
 //! * [`measure`]: rim radius, depth, thickness and notches measured on a mesh.
 //!
 //! Contact detection against meshes is not here; it belongs to the engine.
@@ -20,6 +21,7 @@ pub mod error;
 pub mod io;
 pub mod measure;
 pub mod mesh;
+pub mod points;
 pub mod pose;
 pub mod shapes;
 pub mod validate;
@@ -29,5 +31,6 @@ pub use error::GeometryError;
 pub use glam::{DQuat, DVec3};
 pub use io::{load, load_scaled, load_with, parse_stl, write_stl_ascii, write_stl_binary, LoadOptions};
 pub use mesh::{Edge, EdgeUse, TriMesh};
+pub use points::{load_points, parse_points, PointSphere};
 pub use shapes::{box_walls, open_box, plate, rectangle, BoxWall};
 pub use validate::{validate, validate_and_clean, MeshFormat, MeshReport, IN_MEMORY};
