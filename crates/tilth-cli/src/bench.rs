@@ -13,14 +13,18 @@ pub struct BenchResult {
     pub particles: usize,
     pub steps: u64,
     pub threads: usize,
-    /// Mean coordination number: (2 × sphere–sphere + sphere–wall contacts + 2 × intact
-    /// bonds not already touching, counted as contacts) / particles, at the end.
+    /// Sphere pairs in contact (overlapping), mean of the counts at timed steps 0, 1000
+    /// and 2000 (how the LAMMPS reference counts them).
+    pub sphere_pairs_in_contact: f64,
+    /// Sphere–wall contacts, counted the same way.
+    pub wall_contacts: f64,
+    /// Mean coordination number (2 × sphere pairs + wall contacts) / particles.
     pub contacts_per_particle: f64,
     /// Pairs in the Verlet list per particle (touching or within the skin).
     pub listed_pairs_per_particle: f64,
     pub wall_s: f64,
     pub particle_steps_per_s: f64,
-    /// Wall time per step per active interaction (contact or intact bond).
+    /// Wall time per step per active interaction (contact, wall contact or intact bond).
     pub ns_per_contact: f64,
     pub setup_s: f64,
     pub neighbour_rebuilds: u64,
@@ -41,7 +45,6 @@ pub struct Phases {
 pub const WORKLOADS: &[&str] = &["granular", "bonded", "disc"];
 
 const TIMED_STEPS: u64 = 2000;
-const SETTLE_STEPS: u64 = 3000;
 
 pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
     let t0 = Instant::now();
@@ -54,19 +57,29 @@ pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
     let setup_s = t0.elapsed().as_secs_f64();
     let rebuilds0 = world.rebuilds();
     world.timings = Default::default();
-    let t1 = Instant::now();
-    world.run_steps(TIMED_STEPS)?;
-    let wall_s = t1.elapsed().as_secs_f64();
+    // contacts are counted (untimed) at timed steps 0, half-way and the end, as the LAMMPS
+    // reference counts them from its dumps
+    let mut counts = vec![world.active_contacts()];
+    let mut wall_s = 0.0;
+    for _ in 0..2 {
+        let t1 = Instant::now();
+        world.run_steps(TIMED_STEPS / 2)?;
+        wall_s += t1.elapsed().as_secs_f64();
+        counts.push(world.active_contacts());
+    }
     let n = world.spheres.len();
-    let (pairs, walls) = world.active_contacts();
-    let bonds = world.bonds.intact();
-    let interactions = (pairs + walls + bonds) as f64;
+    let mean = |f: fn(&(usize, usize)) -> usize| counts.iter().map(f).sum::<usize>() as f64 / counts.len() as f64;
+    let (pairs, walls) = (mean(|c| c.0), mean(|c| c.1));
+    let bonds = world.bonds.intact() as f64;
+    let interactions = pairs + walls + bonds;
     Ok(BenchResult {
         workload: name.to_string(),
         particles: n,
         steps: TIMED_STEPS,
         threads,
-        contacts_per_particle: (2 * pairs + walls) as f64 / n as f64,
+        sphere_pairs_in_contact: pairs,
+        wall_contacts: walls,
+        contacts_per_particle: (2.0 * pairs + walls) / n as f64,
         listed_pairs_per_particle: world.neighbour_pairs() as f64 / n as f64,
         wall_s,
         particle_steps_per_s: n as f64 * TIMED_STEPS as f64 / wall_s,
@@ -123,8 +136,16 @@ fn add_box(w: &mut World, m: MaterialId, max: DVec3) -> Result<()> {
     Ok(())
 }
 
-/// 32,768 spheres of 10 mm, 2650 kg/m³, kn = ks = 1e5 N/m, μ = 0.5, β_n = 0.2, settled
-/// under gravity in a box, then timed at Δt = 1e-5 s.
+/// The settled state of `granular`, shared with the LAMMPS and LIGGGHTS decks
+/// (`../shared/bench/granular/settled.xyz`: 32,768 centres, made by LAMMPS).
+const GRANULAR_SETTLED: &str = include_str!("../../../bench/granular/settled.xyz");
+/// Untimed steps from the settled state (the decks' re-settle: shear histories build up).
+const GRANULAR_RESETTLE_STEPS: u64 = 5000;
+
+/// The `granular` workload of the LAMMPS/LIGGGHTS comparison: 32,768 spheres of 10 mm,
+/// 2650 kg/m³, from the common settled state in the closed 0.32 × 0.32 × 0.60 m box; Hooke
+/// with kn = ks = 1e5 N/m, μ = 0.5, β_n = 0.2 (pair reduced mass; sphere mass at walls), no
+/// shear or local damping, Δt = 1e-5 s, skin 1 mm; 5,000 untimed steps, then the timed ones.
 fn granular() -> Result<World> {
     let mut t = MaterialTable::new();
     let soil = t.add_material(Material { name: "grain".into(), density: 2650.0, local_damping: 0.0 })?;
@@ -134,16 +155,14 @@ fn granular() -> Result<World> {
     p.dp_nratio = 0.2;
     t.set_model(soil, soil, ContactModel { linear: p, bond: None });
     t.set_model(soil, wall, ContactModel { linear: p, bond: None });
-    let mut w = World::new(t, Settings { timestep: Timestep::Fixed(2e-5), ..Settings::default() });
+    let settings = Settings { timestep: Timestep::Fixed(1e-5), skin: Some(1e-3), ..Settings::default() };
+    let mut w = World::new(t, settings);
     let r = 5e-3;
-    let size = fill_stacked(&mut w, soil, r, [32, 32, 32], 1)?;
-    add_box(&mut w, wall, DVec3::new(size.x, size.y, 1.0))?;
-    // settle with local damping 0.7 at a larger step (not timed), then time at 1e-5 s undamped
-    w.set_local_damping(soil, 0.7)?;
-    w.run_steps(SETTLE_STEPS)?;
-    w.set_local_damping(soil, 0.0)?;
-    w.settings.timestep = Timestep::Fixed(1e-5);
-    w.prepare()?;
+    for s in tilth_geometry::parse_points(GRANULAR_SETTLED, "bench/granular/settled.xyz")? {
+        w.add_sphere(SphereInit::at(s.centre, s.radius.unwrap_or(r), soil))?;
+    }
+    add_box(&mut w, wall, DVec3::new(0.32, 0.32, 0.60))?;
+    w.run_steps(GRANULAR_RESETTLE_STEPS)?;
     Ok(w)
 }
 

@@ -39,7 +39,7 @@ fn lammps_atomic_style_from_the_column_count() {
 
 #[test]
 fn the_shipped_benchmark_state_reads_whole() {
-    let text = include_str!("../../tilth-cli/bench/granular_settled.xyz");
+    let text = include_str!("../../../bench/granular/settled.xyz");
     let p = parse_points(text, "settled.xyz").unwrap();
     assert_eq!(p.len(), 32_768);
     assert!(p.iter().all(|s| s.radius.is_none() && s.centre.z > 0.004 && s.centre.x < 0.32));
