@@ -1,0 +1,264 @@
+//! `[[contact]]`: the contact model of each material pair (linear, linear parallel bond),
+//! and the check that every pair that can touch has one.
+
+use crate::resolve::{Ctx, R};
+use crate::scenario::*;
+use crate::schema::*;
+use crate::units::{PositiveNum, PositivePressure, Quantity};
+use std::ops::Range;
+use toml::Spanned;
+
+/// A pair of springs as given: (normal, shear) stiffness, or (modulus, ratio).
+enum Springs {
+    Fixed(f64, f64),
+    Modulus(f64, f64),
+}
+
+impl Ctx<'_> {
+    pub(super) fn contacts(&self, raw: &[RawContact], names: &[&str]) -> R<Vec<ContactDef>> {
+        let mut out: Vec<ContactDef> = Vec::new();
+        for (i, c) in raw.iter().enumerate() {
+            let key = |k: &str| format!("contact[{i}].{k}");
+            let mats = c.materials.get_ref();
+            if mats.len() != 2 {
+                return Err(self.at(
+                    c.materials.span(),
+                    key("materials"),
+                    format!(
+                        "expected the two materials of the pair, such as [\"soil\", \"steel\"], got {} name(s)",
+                        mats.len()
+                    ),
+                ));
+            }
+            for (k, m) in mats.iter().enumerate() {
+                if !names.contains(&m.get_ref().as_str()) {
+                    return Err(self.unknown_material(m, format!("contact[{i}].materials[{k}]"), names));
+                }
+            }
+            let pair = [mats[0].get_ref().clone(), mats[1].get_ref().clone()];
+            if let Some(prev) = out.iter().find(|p| {
+                (p.materials[0] == pair[0] && p.materials[1] == pair[1])
+                    || (p.materials[0] == pair[1] && p.materials[1] == pair[0])
+            }) {
+                return Err(self.at(
+                    c.materials.span(),
+                    key("materials"),
+                    format!(
+                        "the pair '{}'–'{}' already has a [[contact]] at line {}; give each pair once",
+                        pair[0], pair[1], prev.line
+                    ),
+                ));
+            }
+            let model_span = c.model.span();
+            let keys = ["kn", "ks", "emod", "kratio"].map(|k| key(k));
+            let stiffness = match self.spring_pair(&keys, &c.kn, &c.ks, &c.emod, &c.kratio)? {
+                Some(Springs::Fixed(kn, ks)) => LinearStiffnessDef::Fixed { kn, ks },
+                Some(Springs::Modulus(emod, kratio)) => LinearStiffnessDef::Deformability { emod, kratio },
+                None => {
+                    return Err(self.near(
+                        c.materials.span(),
+                        format!("contact[{i}]"),
+                        "no stiffness given: set kn and ks (such as \"1e5 N/m\"), or emod (such as \"1e8 Pa\") with kratio",
+                    ))
+                }
+            };
+            let bond_keys: [(&str, Option<Range<usize>>); 9] = [
+                ("pb_kn", c.pb_kn.as_ref().map(|s| s.span())),
+                ("pb_ks", c.pb_ks.as_ref().map(|s| s.span())),
+                ("pb_emod", c.pb_emod.as_ref().map(|s| s.span())),
+                ("pb_kratio", c.pb_kratio.as_ref().map(|s| s.span())),
+                ("pb_rmul", c.pb_rmul.as_ref().map(|s| s.span())),
+                ("pb_mcf", c.pb_mcf.as_ref().map(|s| s.span())),
+                ("pb_ten", c.pb_ten.as_ref().map(|s| s.span())),
+                ("pb_coh", c.pb_coh.as_ref().map(|s| s.span())),
+                ("pb_fa", c.pb_fa.as_ref().map(|s| s.span())),
+            ];
+            let model = *c.model.get_ref();
+            let bond = match model {
+                RawModel::Linear => {
+                    if let Some((k, Some(span))) = bond_keys.iter().find(|(_, s)| s.is_some()) {
+                        return Err(self.at(
+                            span.clone(),
+                            key(k),
+                            format!(
+                                "{k} is a parallel-bond key but this contact's model is \"linear\"; \
+                                 set model = \"linearpbond\" or remove {k}"
+                            ),
+                        ));
+                    }
+                    None
+                }
+                RawModel::LinearPbond => Some(self.bond(c, i, model_span.clone())?),
+            };
+            out.push(ContactDef {
+                materials: pair,
+                model: match model {
+                    RawModel::Linear => ModelKind::Linear,
+                    RawModel::LinearPbond => ModelKind::Linearpbond,
+                },
+                stiffness,
+                fric: c.fric.map(|f| f.value).unwrap_or(0.0),
+                rgap: c.rgap.map(|r| r.si).unwrap_or(0.0),
+                lin_mode: c.lin_mode.map(|m| m.0 as u8).unwrap_or(0),
+                dp_nratio: c.dp_nratio.map(|f| f.value).unwrap_or(0.0),
+                dp_sratio: c.dp_sratio.map(|f| f.value).unwrap_or(0.0),
+                dp_mode: c.dp_mode.map(|m| m.0 as u8).unwrap_or(0),
+                bond,
+                line: self.line(&c.materials.span()),
+            });
+        }
+        Ok(out)
+    }
+
+    /// PFC's two ways to give a pair of springs (linear or bond): normal and shear
+    /// stiffness together, or a modulus with its stiffness ratio (default 1), never both.
+    /// `keys` are the full key paths of (normal, shear, modulus, ratio). `None`: none given.
+    fn spring_pair<D, B>(
+        &self,
+        keys: &[String; 4],
+        kn: &Option<Spanned<Quantity<D, B>>>,
+        ks: &Option<Spanned<Quantity<D, B>>>,
+        modulus: &Option<Spanned<PositivePressure>>,
+        ratio: &Option<Spanned<PositiveNum>>,
+    ) -> R<Option<Springs>> {
+        let name = |k: &String| k.rsplit('.').next().unwrap_or(k).to_string();
+        let [n, sh, m, r] = keys.each_ref().map(name);
+        Ok(Some(match (kn, ks, modulus) {
+            (Some(_), _, Some(e)) | (_, Some(_), Some(e)) => {
+                return Err(self.at(
+                    e.span(),
+                    keys[2].clone(),
+                    format!("give either {n} and {sh}, or {m} (with {r}), not both"),
+                ))
+            }
+            (Some(kn), Some(ks), None) => {
+                if let Some(kr) = ratio {
+                    return Err(self.at(
+                        kr.span(),
+                        keys[3].clone(),
+                        format!(
+                            "{r} only applies with {m} (deformability method); with {n} and {sh} remove it"
+                        ),
+                    ));
+                }
+                Springs::Fixed(kn.get_ref().si, ks.get_ref().si)
+            }
+            (Some(kn), None, None) => {
+                return Err(self.at(
+                    kn.span(),
+                    keys[0].clone(),
+                    format!("{sh} is missing: {n} and {sh} are given together"),
+                ))
+            }
+            (None, Some(ks), None) => {
+                return Err(self.at(
+                    ks.span(),
+                    keys[1].clone(),
+                    format!("{n} is missing: {n} and {sh} are given together"),
+                ))
+            }
+            (None, None, Some(e)) => {
+                Springs::Modulus(e.get_ref().si, ratio.as_ref().map_or(1.0, |k| k.get_ref().value))
+            }
+            (None, None, None) => return Ok(None),
+        }))
+    }
+
+    fn bond(&self, c: &RawContact, i: usize, model_span: Range<usize>) -> R<BondDef> {
+        let key = |k: &str| format!("contact[{i}].{k}");
+        let keys = ["pb_kn", "pb_ks", "pb_emod", "pb_kratio"].map(|k| key(k));
+        let stiffness = match self.spring_pair(&keys, &c.pb_kn, &c.pb_ks, &c.pb_emod, &c.pb_kratio)? {
+            Some(Springs::Fixed(pb_kn, pb_ks)) => BondStiffnessDef::Fixed { pb_kn, pb_ks },
+            Some(Springs::Modulus(pb_emod, pb_kratio)) => {
+                BondStiffnessDef::Deformability { pb_emod, pb_kratio }
+            }
+            None => return Err(self.at(
+                model_span,
+                key("model"),
+                "model \"linearpbond\" needs bond stiffness: set pb_kn and pb_ks (such as \"4.95e7 Pa/m\"), \
+                     or pb_emod (such as \"2.5e7 Pa\") with pb_kratio",
+            )),
+        };
+        let (Some(ten), Some(coh)) = (&c.pb_ten, &c.pb_coh) else {
+            let missing = match (&c.pb_ten, &c.pb_coh) {
+                (None, None) => "pb_ten and pb_coh",
+                (None, _) => "pb_ten",
+                _ => "pb_coh",
+            };
+            return Err(self.at(
+                model_span,
+                key("model"),
+                format!(
+                    "model \"linearpbond\" needs the bond strengths: {missing} missing \
+                     (tensile strength pb_ten and cohesion pb_coh, such as \"3.82e4 Pa\")"
+                ),
+            ));
+        };
+        let pb_fa = c.pb_fa.as_ref().map(|f| f.get_ref().si).unwrap_or(0.0);
+        if pb_fa >= std::f64::consts::FRAC_PI_2 {
+            let span = c.pb_fa.as_ref().map(|f| f.span()).unwrap_or(model_span);
+            return Err(self.at(span, key("pb_fa"), "the bond friction angle must lie in [0 deg, 90 deg)"));
+        }
+        Ok(BondDef {
+            stiffness,
+            pb_rmul: c.pb_rmul.as_ref().map(|v| v.get_ref().value).unwrap_or(1.0),
+            pb_mcf: c.pb_mcf.as_ref().map(|v| v.get_ref().value).unwrap_or(1.0),
+            pb_ten: ten.get_ref().si,
+            pb_coh: coh.get_ref().si,
+            pb_fa,
+        })
+    }
+
+    /// Every pair of materials that can touch (sphere–sphere, sphere–wall) needs a model.
+    pub(super) fn pairs_have_models(
+        &self,
+        spheres: &[RawSpheres],
+        walls: &[RawWall],
+        contacts: &[ContactDef],
+    ) -> R<()> {
+        let has = |a: &str, b: &str| {
+            contacts.iter().any(|c| {
+                (c.materials[0] == a && c.materials[1] == b) || (c.materials[0] == b && c.materials[1] == a)
+            })
+        };
+        let missing = |a: &str, b: &str, who: String| {
+            format!(
+                "materials '{a}' and '{b}' meet ({who}) but no [[contact]] gives their model; \
+                 add [[contact]] with materials = [\"{a}\", \"{b}\"] (pair properties are never combined from per-material values)"
+            )
+        };
+        for (i, g) in spheres.iter().enumerate() {
+            let a = g.material.get_ref().as_str();
+            for (j, h) in spheres.iter().enumerate().take(i + 1) {
+                let b = h.material.get_ref().as_str();
+                if !has(a, b) {
+                    let who = if i == j {
+                        format!("spheres[{i}] touch each other")
+                    } else {
+                        format!("spheres[{j}] and spheres[{i}]")
+                    };
+                    return Err(self.at(
+                        g.material.span(),
+                        format!("spheres[{i}].material"),
+                        missing(b, a, who),
+                    ));
+                }
+            }
+        }
+        for (k, w) in walls.iter().enumerate() {
+            let b = w.material.get_ref().as_str();
+            for (i, g) in spheres.iter().enumerate() {
+                let a = g.material.get_ref().as_str();
+                if !has(a, b) {
+                    let who = format!("spheres[{i}] and wall '{}'", w.name.get_ref());
+                    return Err(self.at(
+                        w.material.span(),
+                        format!("wall[{k}].material"),
+                        missing(a, b, who),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,221 @@
+//! Raw scenario → resolved scenario: defaults, SI, and the checks that involve more than
+//! one value (names that must exist, keys that go together, pairs that need a model).
+
+use crate::error::{line_col, reword, Located, SceneError};
+use crate::scenario::*;
+use crate::schema::*;
+use std::ops::Range;
+use walls::default_bin_area;
+
+/// Parses and validates scenario text; `file` is used in messages.
+pub fn parse(text: &str, file: &str) -> Result<Scenario, SceneError> {
+    let de = toml::Deserializer::new(text);
+    let raw: RawScenario = serde_path_to_error::deserialize(de).map_err(|e| from_toml(e, text, file))?;
+    Ctx { file, text }.resolve(raw)
+}
+
+/// A short, single-line excerpt of the file at `span`, used as "the value".
+fn snippet(text: &str, span: &Range<usize>) -> Option<String> {
+    let s = text.get(span.clone())?.trim();
+    if s.is_empty() || s.contains('\n') || s.chars().count() > 80 {
+        return None;
+    }
+    Some(s.to_string())
+}
+
+fn from_toml(e: serde_path_to_error::Error<toml::de::Error>, text: &str, file: &str) -> SceneError {
+    // `toml::Spanned` shows up in the path as a private field: drop it
+    let path = e.path().to_string().replace(".$__serde_spanned_private_value", "");
+    let mut key = if path == "." || path == "?" { String::new() } else { path };
+    let inner = e.into_inner();
+    let span = inner.span();
+    let (line, column) = span.as_ref().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
+    let mut message = reword(inner.message());
+    let about_key = message.starts_with("unknown key") || message.starts_with("missing required key");
+    if message.starts_with("unknown key") {
+        // the path ends with the unknown key itself; name the table it is in
+        if let Some(bad) = message.split('\'').nth(1) {
+            if key == bad {
+                key.clear();
+            } else if let Some(table) = key.strip_suffix(&format!(".{bad}")) {
+                key = table.to_string();
+            }
+        }
+    }
+    let value = match &span {
+        Some(s) if !about_key && !key.is_empty() => snippet(text, s),
+        _ => None,
+    };
+    if key.is_empty() && span.is_some() && !about_key {
+        // a TOML syntax error: toml's own message is already about the text there
+        message = format!("invalid TOML at column {column}: {message}");
+    }
+    if let Some(v) = &value {
+        // the value is shown next to the key; drop the repeated `, got <value>`
+        if let Some((head, got)) = message.rsplit_once(", got ") {
+            if got == v {
+                message = head.to_string();
+            }
+        }
+    }
+    SceneError::Scenario(Box::new(Located { file: file.to_string(), line, column, key, value, message }))
+}
+
+pub(crate) struct Ctx<'a> {
+    pub(crate) file: &'a str,
+    pub(crate) text: &'a str,
+}
+
+pub(crate) type R<T> = Result<T, SceneError>;
+
+mod contacts;
+mod materials;
+mod simulation;
+mod spheres;
+mod stages;
+mod walls;
+
+impl Ctx<'_> {
+    pub(crate) fn line(&self, span: &Range<usize>) -> usize {
+        line_col(self.text, span.start).0
+    }
+
+    /// Error at `span`, showing the value written there.
+    pub(crate) fn at(
+        &self,
+        span: Range<usize>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> SceneError {
+        let value = snippet(self.text, &span);
+        self.located(span, key.into(), value, message.into())
+    }
+
+    /// Error at the start of `span`, without a value (the whole table or key is meant).
+    pub(crate) fn near(
+        &self,
+        span: Range<usize>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> SceneError {
+        self.located(span, key.into(), None, message.into())
+    }
+
+    fn located(&self, span: Range<usize>, key: String, value: Option<String>, message: String) -> SceneError {
+        let (line, column) = line_col(self.text, span.start);
+        SceneError::Scenario(Box::new(Located {
+            file: self.file.to_string(),
+            line,
+            column,
+            key,
+            value,
+            message,
+        }))
+    }
+
+    fn at_line(&self, line: usize, key: impl Into<String>, message: impl Into<String>) -> SceneError {
+        SceneError::Scenario(Box::new(Located {
+            file: self.file.to_string(),
+            line,
+            column: 1,
+            key: key.into(),
+            value: None,
+            message: message.into(),
+        }))
+    }
+
+    fn resolve(&self, raw: RawScenario) -> R<Scenario> {
+        let simulation = self.simulation(raw.simulation)?;
+        let materials = self.materials(&raw.material)?;
+        let names: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+        let contacts = self.contacts(&raw.contact, &names)?;
+        let walls = self.walls(&raw.wall, &names)?;
+        let spheres = self.spheres(&raw.spheres, &materials)?;
+        self.pairs_have_models(&raw.spheres, &raw.wall, &contacts)?;
+        let mut tools = self.tools(&raw.tool, &names, &walls, &spheres)?;
+        self.tools_have_models(&raw.spheres, &raw.tool, &contacts)?;
+        let has_bond_model = contacts.iter().any(|c| c.bond.is_some());
+        let stages = self.stages(&raw.stage, &names, &materials, &walls, &tools, has_bond_model)?;
+        let bin = stages
+            .iter()
+            .find_map(|st| st.bulk_density.as_ref().map(|b| b.area.clone()))
+            .unwrap_or_else(|| default_bin_area(&walls));
+        self.tool_stages(&raw.tool, &mut tools, &stages)?;
+        let residue =
+            self.residue(&raw.residue, &materials, &contacts, &raw.spheres, &walls, &tools, &stages)?;
+        let tracers = self.tracers(raw.tracers.as_ref(), &residue, &tools)?;
+        let topview = self.topview(raw.output.as_ref().and_then(|o| o.topview.as_ref()), &residue)?;
+        let output = match raw.output {
+            None => Output {
+                topview,
+                interval: None,
+                force_interval: 1e-3,
+                frame_interval: None,
+                checkpoint_every: 600.0,
+                steady_window: (0.25, 0.75),
+            },
+            Some(o) => Output {
+                topview,
+                interval: o.interval.map(|q| q.si),
+                force_interval: o.force_interval.map_or(1e-3, |q| q.si),
+                frame_interval: o.frame_interval.map(|q| q.si),
+                checkpoint_every: o.checkpoint_every.map_or(600.0, |q| q.si),
+                steady_window: o.steady_window.map_or((0.25, 0.75), |w| (w[0], w[1])),
+            },
+        };
+        let (a, b) = output.steady_window;
+        if !(0.0 <= a && a < b && b <= 1.0) {
+            let line = self
+                .text
+                .lines()
+                .position(|l| l.trim_start().starts_with("steady_window"))
+                .map_or(1, |n| n + 1);
+            return Err(self.at_line(
+                line,
+                "output.steady_window",
+                format!("[{a}, {b}]: expected two fractions of the travel with 0 ≤ from < to ≤ 1, e.g. [0.25, 0.75]"),
+            ));
+        }
+        if output.force_interval > 1.0 / 65.0 {
+            let line = self
+                .text
+                .lines()
+                .position(|l| l.trim_start().starts_with("force_interval"))
+                .map_or(1, |n| n + 1);
+            return Err(self.at_line(
+                line,
+                "output.force_interval",
+                format!(
+                    "{} s is too coarse: tool forces are sampled at 65 Hz or faster (at most 0.0153 s),                      like the lab dynamometer",
+                    output.force_interval
+                ),
+            ));
+        }
+        let s = Scenario {
+            source_path: self.file.to_string(),
+            text: self.text.to_string(),
+            simulation,
+            materials,
+            contacts,
+            walls,
+            tools,
+            spheres,
+            stages,
+            residue,
+            tracers,
+            bin,
+            output,
+        };
+        if s.output.interval.is_none() && !(s.planned_duration() > 0.0) {
+            let line = s.stages.first().map(|st| st.line).unwrap_or(1);
+            return Err(self.at_line(
+                line,
+                "output.interval",
+                "the run's duration is not known (stages are given in steps with timestep = \"auto\"), \
+                 so the default sampling interval (1/200 of the run) cannot be worked out; \
+                 set [output] interval = \"1 ms\" (or similar), or give the stages a duration",
+            ));
+        }
+        Ok(s)
+    }
+}

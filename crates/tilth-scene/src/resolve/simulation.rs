@@ -1,0 +1,49 @@
+//! `[simulation]`: seed, timestep rule, gravity and the engine's tuning knobs.
+
+use crate::resolve::{Ctx, R};
+use crate::scenario::*;
+use crate::schema::*;
+
+impl Ctx<'_> {
+    pub(super) fn simulation(&self, raw: Option<RawSimulation>) -> R<Simulation> {
+        let stem = std::path::Path::new(self.file)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scenario".to_string());
+        let Some(raw) = raw else {
+            return Ok(Simulation {
+                name: stem,
+                seed: 1,
+                timestep: TimestepDef::Auto { safety: 0.8 },
+                gravity: 9.81,
+                skin: None,
+                max_speed: None,
+                reorder_every: 25,
+            });
+        };
+        let timestep = match raw.timestep.as_ref().map(|t| *t.get_ref()) {
+            None | Some(RawTimestep::Auto) => TimestepDef::Auto {
+                safety: raw.timestep_safety.as_ref().map(|s| s.get_ref().value).unwrap_or(0.8),
+            },
+            Some(RawTimestep::Fixed(dt)) => {
+                if let Some(s) = &raw.timestep_safety {
+                    return Err(self.at(
+                        s.span(),
+                        "simulation.timestep_safety",
+                        "timestep_safety only applies to timestep = \"auto\"; remove it or set timestep = \"auto\"",
+                    ));
+                }
+                TimestepDef::Fixed { dt }
+            }
+        };
+        Ok(Simulation {
+            name: raw.name.unwrap_or(stem),
+            seed: raw.seed.unwrap_or(1),
+            timestep,
+            gravity: raw.gravity.map(|g| g.si).unwrap_or(9.81),
+            skin: raw.skin.map(|q| q.si),
+            max_speed: raw.max_speed.map(|q| q.si),
+            reorder_every: raw.reorder_every.unwrap_or(25),
+        })
+    }
+}

@@ -1,0 +1,371 @@
+//! `[[stage]]`: stage ends, bonding, wall motion, damping changes, depth layers and the
+//! bulk-density target (Eq. 6.2).
+
+use super::walls::default_bin_area;
+use crate::resolve::{Ctx, R};
+use crate::scenario::*;
+use crate::schema::*;
+use std::collections::HashSet;
+
+impl Ctx<'_> {
+    pub(super) fn stages(
+        &self,
+        raw: &[RawStage],
+        names: &[&str],
+        materials: &[MaterialDef],
+        walls: &[WallDef],
+        tools: &[ToolDef],
+        has_bond_model: bool,
+    ) -> R<Vec<Stage>> {
+        if raw.is_empty() {
+            let last = self.text.lines().count().max(1);
+            return Err(self.at_line(
+                last,
+                "stage",
+                "the scenario has no [[stage]]; add at least one, such as [[stage]] name = \"settle\" duration = \"0.2 s\"",
+            ));
+        }
+        let wall_names: Vec<String> =
+            walls.iter().flat_map(|w| std::iter::once(w.name.clone()).chain(w.engine_names())).collect();
+        let mut out: Vec<Stage> = Vec::new();
+        let mut seen = HashSet::new();
+        let mut last_trim: Option<f64> = None;
+        for (i, st) in raw.iter().enumerate() {
+            let key = |k: &str| format!("stage[{i}].{k}");
+            let name = match &st.name {
+                Some(n) => {
+                    let name = n.get_ref().trim().to_string();
+                    if name.is_empty() {
+                        return Err(self.at(n.span(), key("name"), "a stage name must not be empty"));
+                    }
+                    if !seen.insert(name.clone()) {
+                        return Err(self.at(
+                            n.span(),
+                            key("name"),
+                            format!("stage '{name}' is defined twice; names must be unique"),
+                        ));
+                    }
+                    name
+                }
+                None => {
+                    // unnamed: `stageN`, kept clear of names given earlier
+                    let mut name = format!("stage{}", i + 1);
+                    while seen.contains(&name) {
+                        name.push('_');
+                    }
+                    seen.insert(name.clone());
+                    name
+                }
+            };
+            // a line for the stage: its first located key
+            let first_span = [
+                st.name.as_ref().map(|s| s.span()),
+                st.duration.as_ref().map(|s| s.span()),
+                st.steps.as_ref().map(|s| s.span()),
+                st.until_ratio_average.as_ref().map(|s| s.span()),
+                st.install_bonds.as_ref().map(|s| s.span()),
+                st.reset_linear_force.as_ref().map(|s| s.span()),
+            ]
+            .into_iter()
+            .flatten()
+            .min_by_key(|s| s.start);
+            let line = first_span.as_ref().map(|s| self.line(s)).unwrap_or(1);
+            let end = match (&st.duration, &st.steps) {
+                (Some(d), None) => StageEnd::Duration(d.get_ref().si),
+                (None, Some(n)) => {
+                    if *n.get_ref() == 0 {
+                        return Err(self.at(n.span(), key("steps"), "steps must be at least 1"));
+                    }
+                    StageEnd::Steps(*n.get_ref())
+                }
+                (Some(_), Some(n)) => {
+                    return Err(self.at(n.span(), key("steps"), "give either duration or steps, not both"))
+                }
+                (None, None) => {
+                    return Err(self.at_line(
+                        line,
+                        format!("stage[{i}]"),
+                        format!("stage '{name}' needs duration = \"0.2 s\" (or similar) or steps = <number>"),
+                    ))
+                }
+            };
+            let install_bonds = match &st.install_bonds {
+                None => None,
+                Some(ib) => {
+                    let span = ib.span();
+                    let b = ib.get_ref();
+                    if !has_bond_model {
+                        return Err(self.near(
+                            span,
+                            key("install_bonds"),
+                            "no [[contact]] uses model = \"linearpbond\", so no pair can be bonded",
+                        ));
+                    }
+                    Some(match (&b.gap, &b.gap_min, &b.gap_max) {
+                        (Some(g), None, None) => BondInstall { gap_min: None, gap_max: g.get_ref().si },
+                        (Some(_), Some(s), _) | (Some(_), _, Some(s)) => {
+                            return Err(self.at(
+                                s.span(),
+                                key("install_bonds"),
+                                "give either gap, or gap_min and gap_max, not both",
+                            ))
+                        }
+                        (None, lo, Some(hi)) => {
+                            let gap_min = lo.as_ref().map(|l| l.get_ref().si);
+                            if let Some(l) = gap_min {
+                                if l > hi.get_ref().si {
+                                    return Err(self.at(
+                                        hi.span(),
+                                        key("install_bonds.gap_max"),
+                                        "gap_max must not be below gap_min",
+                                    ));
+                                }
+                            }
+                            BondInstall { gap_min, gap_max: hi.get_ref().si }
+                        }
+                        (None, Some(lo), None) => {
+                            return Err(self.at(
+                                lo.span(),
+                                key("install_bonds.gap_min"),
+                                "gap_max is missing: give gap, or gap_min and gap_max",
+                            ))
+                        }
+                        (None, None, None) => {
+                            return Err(self.near(
+                                span,
+                                key("install_bonds"),
+                                "give the bonding gap: { gap = \"0.5 mm\" } or { gap_min = \"0 mm\", gap_max = \"0.5 mm\" }",
+                            ))
+                        }
+                    })
+                }
+            };
+            let reset_linear_force = match &st.reset_linear_force {
+                Some(r) if install_bonds.is_none() => {
+                    return Err(self.at(
+                        r.span(),
+                        key("reset_linear_force"),
+                        "reset_linear_force only applies together with install_bonds in the same stage",
+                    ))
+                }
+                Some(r) => *r.get_ref(),
+                None => false,
+            };
+            let mut wall_velocity = Vec::new();
+            for (k, wv) in st.wall_velocity.iter().flatten().enumerate() {
+                let w = wv.wall.get_ref();
+                if let Some(t) = tools.iter().find(|t| &t.name == w) {
+                    return Err(self.at(
+                        wv.wall.span(),
+                        format!("stage[{i}].wall_velocity[{k}].wall"),
+                        format!(
+                            "'{w}' is a [[tool]] (line {}); a tool moves with its own speed and rolling \
+                             from the stage named by its 'stage' key, not by wall_velocity",
+                            t.line
+                        ),
+                    ));
+                }
+                if !wall_names.contains(w) {
+                    let defined = if walls.is_empty() {
+                        "no [[wall]] is defined".to_string()
+                    } else {
+                        format!(
+                            "defined walls: {} (a box's planes are also reachable as name.xmin, name.zmin, …)",
+                            walls.iter().map(|w| w.name.as_str()).collect::<Vec<_>>().join(", ")
+                        )
+                    };
+                    return Err(self.at(
+                        wv.wall.span(),
+                        format!("stage[{i}].wall_velocity[{k}].wall"),
+                        format!("no wall named '{w}'; {defined}"),
+                    ));
+                }
+                wall_velocity.push(WallVelocity { wall: w.clone(), velocity: wv.velocity.si });
+            }
+            let mut damp = Vec::new();
+            for (k, d) in st.damp.iter().flatten().enumerate() {
+                if !names.contains(&d.material.get_ref().as_str()) {
+                    return Err(self.unknown_material(
+                        &d.material,
+                        format!("stage[{i}].damp[{k}].material"),
+                        names,
+                    ));
+                }
+                damp.push(DampChange {
+                    material: d.material.get_ref().clone(),
+                    damp: d.damp.get_ref().value,
+                    line: self.line(&d.damp.span()),
+                });
+            }
+            if let Some(h) = st.delete_above {
+                last_trim = Some(h.si);
+            }
+            let layers = self.layers(i, st, names, materials)?;
+            let bulk_density = self.bulk_density(i, st, names, materials, walls, last_trim)?;
+            out.push(Stage {
+                name,
+                end,
+                until_ratio_average: st.until_ratio_average.as_ref().map(|u| u.get_ref().value),
+                delete_above: st.delete_above.map(|q| q.si),
+                layers,
+                bulk_density,
+                install_bonds,
+                reset_linear_force,
+                wall_velocity,
+                damp,
+                bin: st.bin.as_ref().is_some_and(|b| *b.get_ref()),
+                line,
+            });
+        }
+        // the bin stages come first: the saved bin is the world after the last of them
+        if let Some(k) = out.iter().position(|s| !s.bin) {
+            if let Some(late) = out[k..].iter().find(|s| s.bin) {
+                return Err(self.at_line(
+                    late.line,
+                    "stage.bin",
+                    format!(
+                        "stage '{}' is marked bin = true after stage '{}', which is not: the stages that build \
+                         the soil bin must come first",
+                        late.name, out[k].name
+                    ),
+                ));
+            }
+        }
+        Ok(out)
+    }
+    pub(super) fn layers(
+        &self,
+        i: usize,
+        st: &RawStage,
+        names: &[&str],
+        materials: &[MaterialDef],
+    ) -> R<Vec<LayerDef>> {
+        let Some(raw) = &st.layers else { return Ok(Vec::new()) };
+        if raw.get_ref().is_empty() {
+            return Err(self.near(
+                raw.span(),
+                format!("stage[{i}].layers"),
+                "give at least one layer: [{ material = \"topsoil\", above = \"100 mm\" }, …]",
+            ));
+        }
+        let mut out: Vec<LayerDef> = Vec::new();
+        for (k, l) in raw.get_ref().iter().enumerate() {
+            let material = self.material_with_density(
+                &l.material,
+                format!("stage[{i}].layers[{k}].material"),
+                names,
+                materials,
+            )?;
+            let above = l.above.get_ref().si;
+            if let Some(prev) = out.last() {
+                if !(above < prev.above) {
+                    return Err(self.at(
+                        l.above.span(),
+                        format!("stage[{i}].layers[{k}].above"),
+                        format!(
+                            "layer heights must be strictly descending (highest first): {} m follows {} m",
+                            above, prev.above
+                        ),
+                    ));
+                }
+            }
+            out.push(LayerDef { material, above });
+        }
+        Ok(out)
+    }
+
+    pub(super) fn bulk_density(
+        &self,
+        i: usize,
+        st: &RawStage,
+        names: &[&str],
+        materials: &[MaterialDef],
+        walls: &[WallDef],
+        last_trim: Option<f64>,
+    ) -> R<Option<BulkDensityDef>> {
+        let Some(raw) = &st.bulk_density else { return Ok(None) };
+        let key = |k: &str| format!("stage[{i}].bulk_density.{k}");
+        let b = raw.get_ref();
+        let mats: Vec<String> = match (&b.material, &b.materials) {
+            (Some(m), None) => vec![self.material_with_density(m, key("material"), names, materials)?],
+            (None, Some(ms)) => {
+                if ms.get_ref().is_empty() {
+                    return Err(self.at(ms.span(), key("materials"), "give at least one material"));
+                }
+                let mut v: Vec<String> = Vec::new();
+                for (k, m) in ms.get_ref().iter().enumerate() {
+                    let name = self.material_with_density(m, format!("stage[{i}].bulk_density.materials[{k}]"), names, materials)?;
+                    if v.contains(&name) {
+                        return Err(self.at(m.span(), format!("stage[{i}].bulk_density.materials[{k}]"), format!("material '{name}' is listed twice")));
+                    }
+                    v.push(name);
+                }
+                v
+            }
+            (Some(_), Some(ms)) => {
+                return Err(self.at(ms.span(), key("materials"), "give either material or materials, not both"))
+            }
+            (None, None) => {
+                return Err(self.near(
+                    raw.span(),
+                    format!("stage[{i}].bulk_density"),
+                    "name the soil: { material = \"soil\", target = \"1458 kg/m3\" } (or materials = [\"topsoil\", \"subsoil\"])",
+                ))
+            }
+        };
+        let area = match &b.wall {
+            None => default_bin_area(walls),
+            Some(w) => match walls.iter().find(|x| &x.name == w.get_ref()) {
+                Some(WallDef { name, shape: WallShapeDef::Box { min, max, .. }, .. }) => {
+                    BinAreaDef::Box { wall: name.clone(), min: *min, max: *max }
+                }
+                Some(x) => {
+                    return Err(self.at(
+                        w.span(),
+                        key("wall"),
+                        format!(
+                            "wall '{}' (line {}) is not a box; V_d needs a box's plan area and floor",
+                            x.name, x.line
+                        ),
+                    ))
+                }
+                None => {
+                    let boxes: Vec<&str> = walls
+                        .iter()
+                        .filter(|x| matches!(x.shape, WallShapeDef::Box { .. }))
+                        .map(|x| x.name.as_str())
+                        .collect();
+                    return Err(self.at(
+                        w.span(),
+                        key("wall"),
+                        format!(
+                            "no box wall named '{}'; box walls: {}",
+                            w.get_ref(),
+                            if boxes.is_empty() { "none".to_string() } else { boxes.join(", ") }
+                        ),
+                    ));
+                }
+            },
+        };
+        let Some(height) = last_trim else {
+            return Err(self.near(
+                raw.span(),
+                format!("stage[{i}].bulk_density"),
+                "V_d needs the trim height: give delete_above in this stage or an earlier one",
+            ));
+        };
+        if let BinAreaDef::Box { wall, min, .. } = &area {
+            if !(height > min[2]) {
+                return Err(self.near(
+                    raw.span(),
+                    format!("stage[{i}].bulk_density"),
+                    format!(
+                        "the trim height {height} m is not above the floor of box '{wall}' ({} m)",
+                        min[2]
+                    ),
+                ));
+            }
+        }
+        Ok(Some(BulkDensityDef { materials: mats, target: b.target.get_ref().si, area, height }))
+    }
+}
