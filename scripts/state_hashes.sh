@@ -3,7 +3,9 @@
 # change that must not alter physics (a restructure, an optimisation) can be checked:
 #   scripts/state_hashes.sh [--quick] > hashes.txt   and diff against an earlier list.
 # Scenarios that run for hours (the full-scale Chapter 3 bins) are stopped at a short
-# simulated time (--stop-at); the rest run to the end. --quick runs the short ones only.
+# simulated time (--stop-at) and, since a stopped run writes no summary, identified by the
+# checksum of their history.csv (every sample of energy, contacts, bonds and wall forces);
+# the rest run to the end. --quick runs the short ones only.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tilth=${TILTH:-target/release/tilth}
@@ -16,7 +18,11 @@ run() { # name scenario [stop-at]
   local args=(run "$sc" --out "$out/$name" --threads "$threads" --quiet)
   [ -n "$stop" ] && args+=(--stop-at "$stop")
   "$tilth" "${args[@]}" >/dev/null 2>"$out/$name.err" || { echo "$name FAILED: $(tail -1 "$out/$name.err")"; return; }
-  echo "$name ${stop:+(stop-at $stop s) }$(hash_of "$out/$name")"
+  if [ -n "$stop" ]; then
+    echo "$name (stop-at $stop s) history-md5 $(md5sum < "$out/$name/history.csv" | cut -c1-16)"
+  else
+    echo "$name $(hash_of "$out/$name")"
+  fi
 }
 run blade_block scenarios/blade_block.toml
 run tiny_drop studies/tiny/drop.toml
