@@ -1,8 +1,6 @@
 //! `tilth`: the command line over the tilth crates.
 
 mod bench;
-mod checkpoint;
-mod residue;
 mod run;
 mod study;
 
@@ -98,8 +96,8 @@ fn main() -> Result<()> {
             let pool = thread_pool(threads)?;
             let n = pool.current_num_threads();
             let start = match (scenario, resume) {
-                (_, Some(c)) => run::Start::Resume(c),
-                (Some(s), None) => run::Start::Scenario(s),
+                (_, Some(c)) => tilth_run::Start::Resume(c),
+                (Some(s), None) => tilth_run::Start::Scenario(s),
                 (None, None) => anyhow::bail!("give a scenario file, or --resume CHECKPOINT"),
             };
             pool.install(|| run::run(start, out, n, quiet, stop_at))?;

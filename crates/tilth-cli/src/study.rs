@@ -1,12 +1,11 @@
-//! `tilth study …`: many runs of one scenario (crates/tilth-study) with the simulator as
-//! the case runner: locally (`--jobs`), as a Slurm job array, or as an MPI task farm
+//! `tilth study …`: many runs of one scenario (crates/tilth-study), each case run by the
+//! run library (`tilth_study::Simulator`): locally (`--jobs`), as a Slurm job array, or as an MPI task farm
 //! (feature `mpi`).
 
-use crate::run;
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
 use std::path::{Path, PathBuf};
-use tilth_study::{cases, results, CaseJob, Study};
+use tilth_study::{cases, results, Simulator, Study};
 
 #[derive(Subcommand)]
 pub enum StudyAction {
@@ -67,23 +66,6 @@ fn cores() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-/// Runs one case with the simulator in its own thread pool.
-fn simulate(job: &CaseJob) -> std::result::Result<(), String> {
-    let go = || -> Result<()> {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(job.threads.max(1))
-            .build()
-            .context("could not start the case's thread pool")?;
-        let start = match &job.resume {
-            Some(c) => run::Start::Resume(c.clone()),
-            None => run::Start::Scenario(job.scenario.clone()),
-        };
-        pool.install(|| run::run(start, Some(job.dir.clone()), job.threads.max(1), true, None))?;
-        Ok(())
-    };
-    go().map_err(|e| format!("{e:#}"))
-}
-
 /// Ctrl-C ends the study at once; finished cases are kept, running ones resume from their
 /// checkpoints on the next run. (Set before any case: a run's own handler is per process.)
 fn ctrl_c_ends_the_study() {
@@ -140,7 +122,7 @@ pub fn main(action: StudyAction) -> Result<()> {
                 st.out_dir().display()
             ));
             let t0 = std::time::Instant::now();
-            let s = cases::run_local(&st, &plans, jobs, per, &simulate, &log)?;
+            let s = cases::run_local(&st, &plans, jobs, per, &Simulator, &log)?;
             log(&format!(
                 "ran {} case(s) in {:.1} s ({} kept from before)",
                 s.ran,
@@ -168,7 +150,7 @@ pub fn main(action: StudyAction) -> Result<()> {
                 );
             };
             let t = threads.unwrap_or_else(cores);
-            let (s, ran) = cases::run_case(&st, p, t, &simulate)?;
+            let (s, ran) = cases::run_case(&st, p, t, &Simulator)?;
             match (s.status, ran) {
                 (tilth_study::Status::Done, false) => println!("case {case}: already done"),
                 (tilth_study::Status::Done, true) => {
@@ -214,7 +196,7 @@ pub fn main(action: StudyAction) -> Result<()> {
             if confirm {
                 ctrl_c_ends_the_study();
             }
-            let sim: &tilth_study::cases::Runner = &simulate;
+            let sim: &tilth_study::cases::Runner = &Simulator;
             let a = tilth_study::analysis::run(&st, &res, confirm.then_some((sim, t)))?;
             for n in &a.notes {
                 eprintln!("note: {n}");
@@ -274,7 +256,7 @@ fn run_mpi(st: &Study, plans: &[cases::CasePlan], threads: Option<usize>) -> Res
     world.barrier();
     let mut failed = 0u64;
     if size == 1 {
-        let s = cases::run_local(st, plans, 1, per, &simulate, &log)?;
+        let s = cases::run_local(st, plans, 1, per, &Simulator, &log)?;
         failed = s.failed.len() as u64;
     } else if rank == 0 {
         let todo: Vec<i64> = plans.iter().filter(|p| !cases::is_done(p)).map(|p| p.index as i64).collect();
@@ -306,7 +288,7 @@ fn run_mpi(st: &Study, plans: &[cases::CasePlan], threads: Option<usize>) -> Res
             let p = &plans[job as usize];
             log(&format!("rank {rank}: case {} started: {}", p.index, cases::describe_values(st, &p.values)));
             // never leave the loop on an error: rank 0 waits for every worker's request
-            match cases::run_case(st, p, per, &simulate) {
+            match cases::run_case(st, p, per, &Simulator) {
                 Ok((s, _)) => {
                     prev = u64::from(s.status != tilth_study::Status::Done);
                     log(&format!(

@@ -9,7 +9,7 @@
 
 use crate::{CsvWriter, MeasureError};
 use glam::DVec3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tilth_engine::{Wall, World};
 
@@ -55,14 +55,14 @@ pub fn components(w: &Wall, travel: DVec3, axis: DVec3) -> [f64; 5] {
 }
 
 /// Mean and standard deviation of one quantity over the steady window.
-#[derive(Clone, Copy, Debug, Serialize)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct Steady {
     pub mean: f64,
     pub std: f64,
 }
 
 /// Steady-state figures of one tool.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ToolSummary {
     pub name: String,
     /// Travel window [m] the means are taken over.

@@ -2,7 +2,7 @@
 
 use crate::error::SceneError;
 use crate::scenario::{BinAreaDef, Scenario, StageEnd};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use tilth_engine::{DVec3, World};
 
 /// Steps between two equilibrium-ratio evaluations.
@@ -27,7 +27,7 @@ pub struct StageProgress {
 }
 
 /// What a stage did.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StageReport {
     pub name: String,
     /// Steps taken in this stage.
@@ -50,7 +50,7 @@ pub struct StageReport {
 
 /// The state of the soil bin (studies.md §1.4): counts and fractions over the soil domain
 /// V_d = plan area × (trim height − floor).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BinReport {
     pub spheres: usize,
     /// V_d [m³].

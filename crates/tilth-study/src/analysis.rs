@@ -588,8 +588,7 @@ fn confirm_run(
         study.case_seed(study.runs.len()),
     )?;
     let (st, _) = cases::run_case(study, &plan, threads, runner)?;
-    let summary: Option<serde_json::Value> =
-        std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+    let summary = results::read_output_file(&dir, tilth_run::Summary::FILE).ok();
     let mut compared = Vec::new();
     let mut res = Vec::new();
     for (s, &meas) in surfaces.iter().zip(targets) {

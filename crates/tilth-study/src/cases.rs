@@ -75,8 +75,54 @@ pub struct CaseJob {
     pub resume: Option<PathBuf>,
 }
 
-/// Runs one case; an `Err` is the case's error message.
-pub type Runner<'a> = dyn Fn(&CaseJob) -> Result<(), String> + Sync + 'a;
+/// Why a case run failed; its message becomes the case's `error` in `status.json`.
+#[derive(Debug, thiserror::Error)]
+pub enum CaseError {
+    /// The simulation failed.
+    #[error("{0}")]
+    Run(#[from] tilth_run::RunError),
+    /// Another runner's failure (a stand-in runner in tests), as its message.
+    #[error("{0}")]
+    Other(String),
+}
+
+/// Runs one case: [`Simulator`] (the run library), or any `Fn(&CaseJob) -> Result<(), E>`
+/// with a printable error (stand-ins in tests).
+pub trait CaseRunner: Sync {
+    fn run(&self, job: &CaseJob) -> Result<(), CaseError>;
+}
+
+impl<F, E> CaseRunner for F
+where
+    F: Fn(&CaseJob) -> Result<(), E> + Sync,
+    E: std::fmt::Display,
+{
+    fn run(&self, job: &CaseJob) -> Result<(), CaseError> {
+        self(job).map_err(|e| CaseError::Other(e.to_string()))
+    }
+}
+
+/// Runs a case with the simulator (tilth-run) in its own pool of `job.threads` threads,
+/// quietly, to its end. A study's Ctrl-C ends the process (see the CLI), so no stop flag
+/// is set here; a case cut off resumes from its checkpoint on the next run.
+pub struct Simulator;
+
+impl CaseRunner for Simulator {
+    fn run(&self, job: &CaseJob) -> Result<(), CaseError> {
+        let start = match &job.resume {
+            Some(c) => tilth_run::Start::Resume(c.clone()),
+            None => tilth_run::Start::Scenario(job.scenario.clone()),
+        };
+        let threads = job.threads.max(1);
+        let opts =
+            tilth_run::RunOptions { out: Some(job.dir.clone()), ..tilth_run::RunOptions::new(threads) };
+        tilth_run::with_threads(threads, || tilth_run::run(start, opts, &mut tilth_run::Silent))??;
+        Ok(())
+    }
+}
+
+/// The runner argument of the functions here.
+pub type Runner<'a> = dyn CaseRunner + 'a;
 
 pub fn fnv1a(text: &str) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -451,7 +497,7 @@ pub fn run_case(
     write_status(&p.dir, &st)?;
     let t0 = Instant::now();
     let job = CaseJob { index: p.index, scenario: path, dir: p.dir.clone(), threads, resume };
-    let r = runner(&job);
+    let r = runner.run(&job);
     st.wall_time_s = Some(t0.elapsed().as_secs_f64());
     st.finished_unix_s = Some(now_unix());
     match r {
@@ -463,7 +509,7 @@ pub fn run_case(
         }
         Err(e) => {
             st.status = Status::Failed;
-            st.error = Some(e);
+            st.error = Some(e.to_string());
         }
     }
     write_status(&p.dir, &st)?;

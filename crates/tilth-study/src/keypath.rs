@@ -1,7 +1,10 @@
-//! Scenario keys by path: `simulation.duration`, `tool[0].tilt_angle`, `contact[1].kn`, and
-//! selectors `contact[materials=residue,soil].kn` (an array element whose key equals the
-//! value; lists compare order-insensitively) or `tool[name=disc].depth`. Values are set in
-//! a `toml_edit` document, so the scenario's comments and layout survive in every case.
+//! Key paths, the one syntax of study factor keys (into the scenario) and output paths
+//! (into a case's `summary.json`): `simulation.duration`, `tool[0].tilt_angle`,
+//! `contact[1].kn`, and selectors `contact[materials=residue,soil].kn` (an array element
+//! whose key equals the value; lists compare order-insensitively), `tool[name=disc].depth`,
+//! `tools[name=disc].draft_n.mean`, `final_walls[name=bin.zmin].force_n[2]`. Values are set
+//! in a `toml_edit` document, so the scenario's comments and layout survive in every case;
+//! outputs are read by [`crate::results::extract`].
 
 use toml_edit::{DocumentMut, Item, TableLike, Value};
 
@@ -30,17 +33,36 @@ impl std::fmt::Display for KeyPath {
     }
 }
 
+/// A key path that does not parse, or does not lead to a value: the message names the
+/// path, where it stopped and what is there. (Derefs to the message.)
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct PathError(pub String);
+
+impl std::ops::Deref for PathError {
+    type Target = str;
+    fn deref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl From<String> for PathError {
+    fn from(s: String) -> Self {
+        PathError(s)
+    }
+}
+
 fn valid_key(k: &str) -> bool {
     !k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
 impl KeyPath {
-    pub fn parse(text: &str) -> Result<KeyPath, String> {
+    pub fn parse(text: &str) -> Result<KeyPath, PathError> {
         let bad = |why: &str| {
-            format!(
+            PathError(format!(
                 "key path \"{text}\": {why} (write e.g. \"simulation.duration\", \"contact[1].kn\", \
                  \"contact[materials=residue,soil].kn\")"
-            )
+            ))
         };
         let mut segs = Vec::new();
         let chars: Vec<char> = text.trim().chars().collect();
@@ -299,7 +321,11 @@ fn make_value(old: Option<&Value>, new: &NewValue, path: &KeyPath) -> Result<Val
 
 /// Sets `path` in `doc` to `value`; the last key must exist unless `create`. Errors name the
 /// path, the part that failed and what exists there.
-pub fn set(doc: &mut DocumentMut, path: &KeyPath, value: &NewValue, create: bool) -> Result<(), String> {
+pub fn set(doc: &mut DocumentMut, path: &KeyPath, value: &NewValue, create: bool) -> Result<(), PathError> {
+    set_text(doc, path, value, create).map_err(PathError)
+}
+
+fn set_text(doc: &mut DocumentMut, path: &KeyPath, value: &NewValue, create: bool) -> Result<(), String> {
     let (last, parents) = path.segs.split_last().expect("paths are never empty");
     let mut node = Node::Table(doc.as_table_mut());
     let mut at = String::from("the scenario");

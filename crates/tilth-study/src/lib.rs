@@ -3,15 +3,16 @@
 //!
 //! - [`spec`]: the study file (strict TOML), checked as a whole.
 //! - [`design`]: full factorial, OFAT, list, orthogonal arrays (L25), Latin hypercube.
-//! - [`keypath`]: scenario keys by path (`contact[materials=residue,soil].kn`).
+//! - [`keypath`]: the key-path syntax of factor keys and output paths
+//!   (`contact[materials=residue,soil].kn`, `tools[name=disc].draft_n.mean`).
 //! - [`cases`]: each case's scenario and run directory, its `status.json`, the
 //!   `manifest.json`, resumable execution (local jobs; the CLI adds Slurm and MPI).
 //! - [`results`]: outputs picked from each case's `summary.json` into `results.csv/json`.
 //! - [`fit`], [`inverse`], [`optimise`], [`trend`]: the maths of the analyses;
 //!   [`analysis`] runs them as the study file says, [`report`] and [`plot`] write them.
 //!
-//! Running a case is left to the caller (a closure), so this crate does not depend on the
-//! CLI and its tests can use a stand-in runner.
+//! Cases run through a [`cases::CaseRunner`]: [`cases::Simulator`] calls the run library
+//! (tilth-run) directly; tests use stand-in runners (closures).
 
 pub mod analysis;
 pub mod cases;
@@ -28,7 +29,7 @@ pub mod slurm;
 pub mod spec;
 pub mod trend;
 
-pub use cases::{CaseJob, CasePlan, CaseStatus, Status};
+pub use cases::{CaseError, CaseJob, CasePlan, CaseRunner, CaseStatus, Simulator, Status};
 pub use spec::Study;
 
 use std::path::{Path, PathBuf};

@@ -1,51 +1,21 @@
-//! Outputs picked from each case's `summary.json` by path, gathered into `results.csv` and
-//! `results.json` in the study folder.
+//! Outputs picked from each case's `summary.json` by key path, gathered into `results.csv`
+//! and `results.json` in the study folder.
 //!
-//! Paths: dotted keys; `[i]` indexes an array; a key applied to an array selects the
-//! element whose `"name"` equals it — `tools.disc.draft_n.mean`. Names with dots
-//! (`final_walls.bin.zmin.force_n[2]`) work: the longest run of segments that names an
-//! element is taken.
+//! Paths use the one key-path syntax of the study ([`crate::keypath`]): dotted keys, `[i]`
+//! indexes an array, `[name=disc]` selects the array element whose `"name"` is `disc` —
+//! `tools[name=disc].draft_n.mean`, `final_walls[name=bin.zmin].force_n[2]`. Deprecated
+//! alias (studies written before the selector): a key applied to an array selects the
+//! element of that name, the longest run of segments that names one
+//! (`tools.disc.draft_n.mean`, `final_walls.bin.zmin.force_n[2]`).
 
 use crate::cases::{self, CasePlan, Status};
+use crate::keypath::{KeyPath, PathError, Seg};
 use crate::spec::Study;
 use crate::{write_atomic, StudyError};
 use serde::Serialize;
 use serde_json::Value;
 use std::collections::BTreeMap;
-
-enum Part {
-    Key(String),
-    Index(usize),
-}
-
-fn parts(path: &str) -> Result<Vec<Part>, String> {
-    let mut out = Vec::new();
-    for seg in path.split('.') {
-        let (key, rest) = match seg.find('[') {
-            Some(i) => (&seg[..i], &seg[i..]),
-            None => (seg, ""),
-        };
-        if !key.is_empty() {
-            out.push(Part::Key(key.to_string()));
-        } else if rest.is_empty() {
-            return Err(format!("output path \"{path}\" has an empty segment"));
-        }
-        let mut r = rest;
-        while !r.is_empty() {
-            let close = r.find(']').ok_or_else(|| format!("output path \"{path}\": '[' without ']'"))?;
-            let i: usize = r[1..close]
-                .trim()
-                .parse()
-                .map_err(|_| format!("output path \"{path}\": [{}] is not an index", &r[1..close]))?;
-            out.push(Part::Index(i));
-            r = &r[close + 1..];
-            if !r.is_empty() && !r.starts_with('[') {
-                return Err(format!("output path \"{path}\": unexpected \"{r}\""));
-            }
-        }
-    }
-    Ok(out)
-}
+use std::path::Path;
 
 fn describe(v: &Value) -> String {
     match v {
@@ -65,67 +35,110 @@ fn describe(v: &Value) -> String {
     }
 }
 
+/// Whether the array element `e` has `key` equal to `values` (one string, or a list of
+/// strings compared order-insensitively), as [`crate::keypath`] selectors do.
+fn selected(e: &Value, key: &str, values: &[String]) -> bool {
+    let mut have: Vec<String> = match e.get(key) {
+        Some(Value::String(s)) => vec![s.clone()],
+        Some(Value::Array(a)) => a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect(),
+        _ => return false,
+    };
+    let mut want = values.to_vec();
+    have.sort();
+    want.sort();
+    have == want
+}
+
+/// The deprecated alias: the longest run of key segments from `k` that names an element
+/// of `a`; returns it, the next segment and the name.
+fn by_name<'a>(a: &'a [Value], segs: &[Seg], k: usize) -> Option<(&'a Value, usize, String)> {
+    let mut found = None;
+    let mut name = String::new();
+    for (j, seg) in segs.iter().enumerate().skip(k) {
+        let Seg::Key(s) = seg else { break };
+        if j > k {
+            name.push('.');
+        }
+        name.push_str(s);
+        if let Some(e) = a.iter().find(|e| e.get("name").and_then(Value::as_str) == Some(name.as_str())) {
+            found = Some((e, j + 1, name.clone()));
+        }
+    }
+    found
+}
+
 /// The number at `path` in `json`; errors say where the path stopped and what is there.
-pub fn extract(json: &Value, path: &str) -> Result<f64, String> {
-    let ps = parts(path)?;
+pub fn extract(json: &Value, path: &str) -> Result<f64, PathError> {
+    let segs = KeyPath::parse(path)?.segs;
     let mut cur = json;
     let mut at = String::from("(top)");
     let mut k = 0;
-    while k < ps.len() {
-        match (&ps[k], cur) {
-            (Part::Index(i), Value::Array(a)) => {
-                cur =
-                    a.get(*i).ok_or_else(|| format!("{at} has no element [{i}]: it is {}", describe(cur)))?;
+    let err = |m: String| Err(PathError(m));
+    while k < segs.len() {
+        match (&segs[k], cur) {
+            (Seg::Index(i), Value::Array(a)) => {
+                let Some(e) = a.get(*i) else {
+                    return err(format!("{at} has no element [{i}]: it is {}", describe(cur)));
+                };
+                cur = e;
                 at.push_str(&format!("[{i}]"));
                 k += 1;
             }
-            (Part::Key(key), Value::Object(m)) => {
-                cur = m
-                    .get(key)
-                    .ok_or_else(|| format!("{at} has no key \"{key}\": it is {}", describe(cur)))?;
+            (Seg::Select { key, values }, Value::Array(a)) => {
+                let Some(e) = a.iter().find(|e| selected(e, key, values)) else {
+                    return err(format!(
+                        "{at} has no element with {key} = {}: it is {}",
+                        values.join(","),
+                        describe(cur)
+                    ));
+                };
+                cur = e;
+                at.push_str(&format!("[{key}={}]", values.join(",")));
+                k += 1;
+            }
+            (Seg::Key(key), Value::Object(m)) => {
+                let Some(e) = m.get(key) else {
+                    return err(format!("{at} has no key \"{key}\": it is {}", describe(cur)));
+                };
+                cur = e;
                 at = if at == "(top)" { key.clone() } else { format!("{at}.{key}") };
                 k += 1;
             }
-            (Part::Key(_), Value::Array(a)) => {
-                // the longest run of key segments naming an element
-                let mut found = None;
-                let mut name = String::new();
-                for (j, p) in ps.iter().enumerate().skip(k) {
-                    let Part::Key(s) = p else { break };
-                    if j > k {
-                        name.push('.');
-                    }
-                    name.push_str(s);
-                    if let Some(e) =
-                        a.iter().find(|e| e.get("name").and_then(Value::as_str) == Some(name.as_str()))
-                    {
-                        found = Some((e, j + 1, name.clone()));
-                    }
-                }
-                let Some((e, next, name)) = found else {
-                    return Err(format!(
-                        "{at} has no element named \"{}\": it is {}",
-                        match &ps[k] {
-                            Part::Key(s) => s.as_str(),
-                            _ => "",
-                        },
-                        describe(cur)
-                    ));
+            (Seg::Key(key), Value::Array(a)) => {
+                let Some((e, next, name)) = by_name(a, &segs, k) else {
+                    return err(format!("{at} has no element named \"{key}\": it is {}", describe(cur)));
                 };
                 cur = e;
                 at.push_str(&format!(".{name}"));
                 k = next;
             }
-            (Part::Index(i), v) => {
-                return Err(format!("{at} is not an array (for [{i}]): it is {}", describe(v)))
+            (Seg::Index(i), v) => {
+                return err(format!("{at} is not an array (for [{i}]): it is {}", describe(v)))
             }
-            (Part::Key(key), v) => return Err(format!("{at} has no key \"{key}\": it is {}", describe(v))),
+            (Seg::Select { key, .. }, v) => {
+                return err(format!("{at} is not an array (to select by {key}): it is {}", describe(v)))
+            }
+            (Seg::Key(key), v) => return err(format!("{at} has no key \"{key}\": it is {}", describe(v))),
         }
     }
     match cur {
-        Value::Number(n) => n.as_f64().ok_or_else(|| format!("{at} is not a finite number")),
-        v => Err(format!("{at} is {}, not a number", describe(v))),
+        Value::Number(n) => n.as_f64().ok_or_else(|| PathError(format!("{at} is not a finite number"))),
+        v => err(format!("{at} is {}, not a number", describe(v))),
     }
+}
+
+/// A case's output file as JSON. `summary.json` is read as the run library's typed
+/// [`tilth_run::Summary`] (its schema checked); a file that is not a full summary (written
+/// by another program, or a stand-in runner in tests) is read as plain JSON.
+pub(crate) fn read_output_file(dir: &Path, file: &str) -> Result<Value, String> {
+    if file == tilth_run::Summary::FILE {
+        if let Ok(s) = tilth_run::Summary::read(dir) {
+            return Ok(serde_json::to_value(&s).expect("a summary converts to JSON"));
+        }
+    }
+    let path = dir.join(file);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// One case's row of results.
@@ -164,14 +177,7 @@ pub fn collect(study: &Study, plans: &[CasePlan]) -> Result<Results, StudyError>
         let mut files: BTreeMap<String, Result<Value, String>> = BTreeMap::new();
         for o in &study.outputs {
             let v = if done {
-                let j = files.entry(o.file.clone()).or_insert_with(|| {
-                    let path = p.dir.join(&o.file);
-                    std::fs::read_to_string(&path)
-                        .map_err(|e| format!("cannot read {}: {e}", path.display()))
-                        .and_then(|t| {
-                            serde_json::from_str(&t).map_err(|e| format!("{}: {e}", path.display()))
-                        })
-                });
+                let j = files.entry(o.file.clone()).or_insert_with(|| read_output_file(&p.dir, &o.file));
                 match j {
                     Ok(j) => match extract(j, &o.path) {
                         Ok(v) => Some(v),

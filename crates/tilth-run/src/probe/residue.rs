@@ -1,19 +1,21 @@
 //! Residue outputs of a run (studies.md §2.8–§2.9): tracer trajectories (`tracers.csv`,
 //! `plots/tracers_*.png`), top views before and after the tool's pass
 //! (`images/topview_{before,after}{,_binary}.png`), the residue incorporation rate R_I and
-//! the tracer displacements for `summary.json`.
+//! the tracer displacements for `summary.json` (`residue`).
 
-use anyhow::{Context, Result};
+use super::{At, Finished, Probe, Section, Setup};
+use crate::error::{io, Result};
+use crate::summary::{nan3_if_null, nan_if_null};
 use serde::{Deserialize, Serialize};
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use tilth_engine::{DVec3, World};
 use tilth_measure::topview::{
     Class, ColourStyle, PixelCounts, TopCapsule, TopSphere, TopView, ViewArea, TRACER_BLUE,
 };
 use tilth_measure::tracers::{Tracer, TracerLog};
 use tilth_measure::BodyRef;
-use tilth_scene::Scenario;
+use tilth_scene::{StageReport, TopViewDef};
 
 /// Counts of one top view, kept on disk so a resumed run still knows its "before".
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
@@ -24,6 +26,7 @@ pub struct ViewSummary {
     pub background_pixels: u64,
     pub total_pixels: u64,
     /// Residue pixels / total pixels.
+    #[serde(deserialize_with = "nan_if_null")]
     pub residue_cover: f64,
 }
 
@@ -42,26 +45,44 @@ impl ViewSummary {
 }
 
 /// One tracer's final displacement (after − before, centroid).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct TracerResult {
+    /// `D<distance in mm>`.
     pub name: String,
     /// Lateral distance from the contour's front point A [m].
+    #[serde(deserialize_with = "nan_if_null")]
     pub distance_m: f64,
+    /// Centroid at the first sample [m].
+    #[serde(deserialize_with = "nan3_if_null")]
     pub initial_m: [f64; 3],
+    /// Centroid at the last sample [m].
+    #[serde(deserialize_with = "nan3_if_null")]
     pub final_m: [f64; 3],
+    /// Displacement along the tool's travel [m].
+    #[serde(deserialize_with = "nan_if_null")]
     pub forward_m: f64,
+    /// Displacement across the travel, horizontal [m].
+    #[serde(deserialize_with = "nan_if_null")]
     pub lateral_m: f64,
+    /// Vertical displacement [m].
+    #[serde(deserialize_with = "nan_if_null")]
     pub vertical_m: f64,
 }
 
 /// The residue section of `summary.json`.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ResidueSummary {
+    /// Residue pieces (capsules) at the end.
     pub pieces: usize,
+    /// Of which tracers.
     pub tracers: usize,
+    /// Total residue mass [kg].
     pub mass_kg: f64,
+    /// Pixel size of the top views [m] (`None` without `[output.topview]`).
     pub topview_pixel_m: Option<f64>,
+    /// The top view just before the tool's stage.
     pub before: Option<ViewSummary>,
+    /// The top view at the end of the tool's stage.
     pub after: Option<ViewSummary>,
     /// R_I = (N_residue,before − N_residue,after) / N_total × 100 % (§2.9).
     pub incorporation_rate_percent: Option<f64>,
@@ -87,10 +108,11 @@ pub struct ResidueProbe {
     before_view: Option<TopView>,
     after: Option<ViewSummary>,
     rate: Option<f64>,
+    topview: Option<TopViewDef>,
 }
 
-fn view_of(w: &World, sc: &Scenario) -> Result<Option<TopView>> {
-    let Some(tv) = &sc.output.topview else { return Ok(None) };
+fn view_of(w: &World, topview: &Option<TopViewDef>) -> Result<Option<TopView>> {
+    let Some(tv) = topview else { return Ok(None) };
     let s = &w.spheres;
     let spheres: Vec<TopSphere> = (0..s.len())
         .map(|k| TopSphere { centre: s.position[k].to_array(), radius: s.radius[k], class: Class::Soil })
@@ -107,10 +129,11 @@ fn view_of(w: &World, sc: &Scenario) -> Result<Option<TopView>> {
 }
 
 impl ResidueProbe {
-    /// A probe for scenarios with residue and a tool; `None` otherwise. `resumed_at`: the
-    /// checkpoint time of a resumed run (the tracer log continues, the "before" view is
-    /// read back).
-    pub fn new(dir: &Path, sc: &Scenario, resumed_at: Option<f64>) -> Result<Option<Self>> {
+    /// A probe for scenarios with residue and a tool; `None` otherwise. A resumed run
+    /// continues the tracer log and reads the "before" view back.
+    pub fn new(s: &Setup) -> Result<Option<Self>> {
+        let (dir, sc) = (s.dir, s.sc);
+        let resumed_at = s.resumed.map(|_| s.world.time);
         if sc.residue.is_empty() {
             return Ok(None);
         }
@@ -136,9 +159,9 @@ impl ResidueProbe {
             })
         };
         let before = match resumed_at {
-            Some(_) => fs::read_to_string(dir.join("topview_before.json"))
-                .ok()
-                .and_then(|t| serde_json::from_str(&t).ok()),
+            Some(_) => {
+                fs::read_to_string(dir.join(BEFORE_JSON)).ok().and_then(|t| serde_json::from_str(&t).ok())
+            }
             None => None,
         };
         Ok(Some(Self {
@@ -154,12 +177,8 @@ impl ResidueProbe {
             before_view: None,
             after: None,
             rate: None,
+            topview: sc.output.topview.clone(),
         }))
-    }
-
-    /// The stage during which the tool passes.
-    pub fn stage(&self) -> usize {
-        self.stage
     }
 
     /// Tool travel measured from the tracers' original location [m].
@@ -180,7 +199,7 @@ impl ResidueProbe {
     }
 
     /// Samples the tracers (during the tool's stage).
-    pub fn sample(&mut self, w: &World, stage: usize, force: bool) -> Result<()> {
+    fn sample_tracers(&mut self, w: &World, stage: usize, force: bool) -> Result<()> {
         if stage != self.stage {
             return Ok(());
         }
@@ -209,34 +228,36 @@ impl ResidueProbe {
 
     fn write_view(&self, v: &TopView, w: &World, which: &str, range: Option<(f64, f64)>) -> Result<()> {
         let images = self.dir.join("images");
-        fs::create_dir_all(&images)?;
+        fs::create_dir_all(&images).map_err(io(&images))?;
         v.write_colour_png(images.join(format!("topview_{which}.png")), &Self::style(w, range))?;
         v.write_binary_png(images.join(format!("topview_{which}_binary.png")))?;
         Ok(())
     }
 
     /// The "before" view, just before the tool's stage starts (tracers' first sample too).
-    pub fn before_stage(&mut self, w: &World, sc: &Scenario, stage: usize) -> Result<()> {
+    fn before_stage(&mut self, w: &World, stage: usize) -> Result<()> {
         if stage != self.stage || self.before.is_some() {
             return Ok(());
         }
-        if let Some(v) = view_of(w, sc)? {
+        if let Some(v) = view_of(w, &self.topview)? {
             let summary = ViewSummary::of(&v, w.time);
             self.write_view(&v, w, "before", v.soil_height_range())?;
-            fs::write(self.dir.join("topview_before.json"), serde_json::to_string_pretty(&summary)?)?;
+            let path = self.dir.join(BEFORE_JSON);
+            let text = serde_json::to_string_pretty(&summary).expect("a view summary serialises");
+            fs::write(&path, text).map_err(io(&path))?;
             self.before = Some(summary);
             self.before_view = Some(v);
         }
-        self.sample(w, stage, true)
+        self.sample_tracers(w, stage, true)
     }
 
     /// The "after" view and R_I, when the tool's stage has ended.
-    pub fn after_stage(&mut self, w: &World, sc: &Scenario, stage: usize) -> Result<()> {
+    fn after_stage(&mut self, w: &World, stage: usize) -> Result<()> {
         if stage != self.stage {
             return Ok(());
         }
-        self.sample(w, stage, true)?;
-        if let Some(v) = view_of(w, sc)? {
+        self.sample_tracers(w, stage, true)?;
+        if let Some(v) = view_of(w, &self.topview)? {
             let range =
                 self.before_view.as_ref().and_then(|b| b.soil_height_range()).or(v.soil_height_range());
             self.write_view(&v, w, "after", range)?;
@@ -253,22 +274,15 @@ impl ResidueProbe {
         Ok(())
     }
 
-    pub fn flush(&mut self) -> Result<()> {
-        if let Some(t) = self.tracers.as_mut() {
-            t.flush()?;
-        }
-        Ok(())
-    }
-
     /// Plots and the summary section.
-    pub fn finish(&mut self, w: &World, sc: &Scenario) -> Result<(ResidueSummary, Vec<PathBuf>)> {
+    fn summary(&mut self, w: &World) -> Result<(ResidueSummary, Vec<PathBuf>)> {
         let mut plots = Vec::new();
         let mut displacements = Vec::new();
         if let Some(t) = self.tracers.as_mut() {
             t.flush()?;
             let dir = self.dir.join("plots");
-            fs::create_dir_all(&dir)?;
-            plots = t.plot(&dir).context("plotting the tracer trajectories")?;
+            fs::create_dir_all(&dir).map_err(io(&dir))?;
+            plots = t.plot(&dir)?;
             for (k, d) in t.displacements().into_iter().enumerate() {
                 displacements.push(TracerResult {
                     name: d.name,
@@ -286,7 +300,7 @@ impl ResidueProbe {
             pieces: c.len(),
             tracers: c.tag.iter().filter(|&&t| t > 0).count(),
             mass_kg: c.mass.iter().sum(),
-            topview_pixel_m: sc.output.topview.as_ref().map(|t| t.pixel),
+            topview_pixel_m: self.topview.as_ref().map(|t| t.pixel),
             before: self.before,
             after: self.after,
             incorporation_rate_percent: self.rate,
@@ -294,5 +308,81 @@ impl ResidueProbe {
             axis_piercings: w.capsule_piercings(),
         };
         Ok((summary, plots))
+    }
+}
+
+/// Where the "before" view's counts are kept for a resumed run.
+const BEFORE_JSON: &str = "topview_before.json";
+
+/// The log lines of the residue section.
+fn lines(summary: &ResidueSummary, plots: &[PathBuf]) -> Vec<String> {
+    let mut lines = Vec::new();
+    if let Some(rate) = summary.incorporation_rate_percent {
+        lines.push(format!(
+            "residue: {} pieces ({} tracers); cover {:.3} % before, {:.3} % after the pass; \
+             incorporation R_I = {rate:.3} % (images/topview_*.png)",
+            summary.pieces,
+            summary.tracers,
+            summary.before.map_or(f64::NAN, |b| b.residue_cover * 100.0),
+            summary.after.map_or(f64::NAN, |a| a.residue_cover * 100.0),
+        ));
+    }
+    for t in &summary.tracer_displacements {
+        lines.push(format!(
+            "tracer {}: forward {:+.1} mm, lateral {:+.1} mm, vertical {:+.1} mm",
+            t.name,
+            t.forward_m * 1e3,
+            t.lateral_m * 1e3,
+            t.vertical_m * 1e3
+        ));
+    }
+    if !plots.is_empty() {
+        lines.push(format!(
+            "tracer plots: {}",
+            plots.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        ));
+    }
+    if summary.axis_piercings > 0 {
+        lines.push(format!(
+            "warning: a residue axis crossed a tool triangle in {} steps (deep penetration): \
+             raise the residue–tool stiffness or lower the timestep",
+            summary.axis_piercings
+        ));
+    }
+    lines
+}
+
+impl Probe for ResidueProbe {
+    fn stage_begins(&mut self, w: &World, stage: usize) -> Result<()> {
+        // the residue as it lies when the tool sets off (the previous stage's end)
+        if stage == self.stage && stage > 0 {
+            self.before_stage(w, stage)?;
+        }
+        Ok(())
+    }
+
+    fn sample(&mut self, at: &At) -> Result<()> {
+        // a tool in the first stage: the "before" view once the stage has begun
+        if at.steps > 0 && at.stage == self.stage && at.stage == 0 {
+            self.before_stage(at.world, at.stage)?;
+        }
+        self.sample_tracers(at.world, at.stage, false)
+    }
+
+    fn stage_ends(&mut self, w: &World, stage: usize, _: &StageReport) -> Result<()> {
+        self.after_stage(w, stage)
+    }
+
+    fn flush(&mut self) -> Result<()> {
+        if let Some(t) = self.tracers.as_mut() {
+            t.flush()?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self, w: &World) -> Result<Finished> {
+        let (summary, plots) = self.summary(w)?;
+        let lines = lines(&summary, &plots);
+        Ok(Finished { section: Some(Section::Residue(summary)), lines })
     }
 }

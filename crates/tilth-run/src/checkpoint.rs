@@ -4,7 +4,7 @@
 //! Layout: `TILTHCKP` · format version (u32) · header length (u64) · header (JSON) ·
 //! state length (u64) · engine state · FNV-1a 64 checksum of everything before it.
 
-use anyhow::{bail, Context, Result};
+use crate::error::{io, Result, RunError};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
@@ -41,8 +41,10 @@ fn fnv(bytes: &[u8]) -> u64 {
 }
 
 /// Writes the checkpoint atomically: a crash leaves the previous checkpoint intact.
+// TODO(coordinator): switch the checksum to `tilth_engine::hash::fnv1a64` and the write to
+// `tilth_measure::fsutil::write_atomic` once the util helper's branch is merged.
 pub fn write(path: &Path, header: &Header, state: &[u8]) -> Result<()> {
-    let head = serde_json::to_vec(header)?;
+    let head = serde_json::to_vec(header).expect("a header always serialises");
     let mut buf = Vec::with_capacity(head.len() + state.len() + 40);
     buf.extend_from_slice(MAGIC);
     buf.extend_from_slice(&FORMAT.to_le_bytes());
@@ -54,40 +56,45 @@ pub fn write(path: &Path, header: &Header, state: &[u8]) -> Result<()> {
     buf.extend_from_slice(&sum.to_le_bytes());
     let tmp = path.with_extension("tcp.tmp");
     {
-        let mut f = std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.write_all(&buf)?;
-        f.sync_all()?;
+        let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        f.write_all(&buf).map_err(io(&tmp))?;
+        f.sync_all().map_err(io(&tmp))?;
     }
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("cannot move the checkpoint into {}", path.display()))?;
-    Ok(())
+    std::fs::rename(&tmp, path).map_err(io(path))
 }
 
 /// Reads and verifies a checkpoint; damaged, truncated or foreign files are refused.
 pub fn read(path: &Path) -> Result<(Header, Vec<u8>)> {
-    let buf =
-        std::fs::read(path).with_context(|| format!("cannot read the checkpoint {}", path.display()))?;
+    let buf = std::fs::read(path)
+        .map_err(|e| RunError::Checkpoint(format!("cannot read the checkpoint {}: {e}", path.display())))?;
     let name = path.display();
+    let bail = |msg: String| Err(RunError::Checkpoint(msg));
     if buf.len() < 8 + 4 + 8 + 8 + 8 || &buf[..8] != MAGIC {
-        bail!("{name} is not a tilth checkpoint (it does not start with the TILTHCKP signature)");
+        return bail(format!(
+            "{name} is not a tilth checkpoint (it does not start with the TILTHCKP signature)"
+        ));
     }
     let format = u32::from_le_bytes(buf[8..12].try_into().unwrap());
     if format != FORMAT {
-        bail!("{name} is a checkpoint of format {format}; this tilth reads format {FORMAT}");
+        return bail(format!("{name} is a checkpoint of format {format}; this tilth reads format {FORMAT}"));
     }
     let (body, tail) = buf.split_at(buf.len() - 8);
     if fnv(body) != u64::from_le_bytes(tail.try_into().unwrap()) {
-        bail!("{name} is damaged (checksum mismatch): it was truncated or changed after it was written");
+        return bail(format!(
+            "{name} is damaged (checksum mismatch): it was truncated or changed after it was written"
+        ));
     }
     let mut at = 12;
     let mut take = |n: usize| -> Result<&[u8]> {
-        let s = body.get(at..at + n).with_context(|| format!("{name} is damaged (truncated)"))?;
+        let s = body
+            .get(at..at + n)
+            .ok_or_else(|| RunError::Checkpoint(format!("{name} is damaged (truncated)")))?;
         at += n;
         Ok(s)
     };
     let hl = u64::from_le_bytes(take(8)?.try_into().unwrap()) as usize;
-    let header: Header =
-        serde_json::from_slice(take(hl)?).with_context(|| format!("{name} has an unreadable header"))?;
+    let header: Header = serde_json::from_slice(take(hl)?)
+        .map_err(|e| RunError::Checkpoint(format!("{name} has an unreadable header: {e}")))?;
     let sl = u64::from_le_bytes(take(8)?.try_into().unwrap()) as usize;
     let state = take(sl)?.to_vec();
     Ok((header, state))

@@ -1,0 +1,577 @@
+//! A run: a scenario in, a run directory out (see docs/outputs.md for its files).
+//!
+//! A run starts in one of three ways ([`Mode`]): fresh, from a saved soil bin (its bin
+//! stages skipped), or resumed from a checkpoint (inside a stage or at a stage boundary).
+//! Then every stage steps with the probes watching; a stop request or `stop_at` ends it
+//! with a checkpoint; the end writes the summary.
+
+use crate::checkpoint::{self, Header};
+use crate::error::{io, Result, RunError};
+use crate::log::{Log, Observer};
+use crate::probe::{self, At, Probe, Section, Setup};
+use crate::summary::{BondSummary, Summary, WallSummary};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+use tilth_engine::World;
+use tilth_scene::{Scenario, StageProgress, StageReport, StageResume};
+
+/// What to run: a scenario file, or a checkpoint to continue.
+#[derive(Clone, Debug)]
+pub enum Start {
+    Scenario(PathBuf),
+    Resume(PathBuf),
+}
+
+/// How a run is carried out.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Run directory (default: `runs/<scenario name>`, or the checkpoint's folder).
+    pub out: Option<PathBuf>,
+    /// Threads of the pool the run is called in (for the log, the summary and notes).
+    pub threads: usize,
+    /// Stop (with a checkpoint) once this much time is simulated [s].
+    pub stop_at: Option<f64>,
+    /// Set by the caller (e.g. on Ctrl-C) to stop with a checkpoint at the next report.
+    pub stop: Arc<AtomicBool>,
+}
+
+impl RunOptions {
+    pub fn new(threads: usize) -> Self {
+        Self { out: None, threads, stop_at: None, stop: Arc::new(AtomicBool::new(false)) }
+    }
+}
+
+/// How the world of a run came to be.
+#[derive(Clone, Debug)]
+pub enum Mode {
+    /// Built from the scenario; `unusable_bin` says why a saved bin could not be used.
+    Fresh { unusable_bin: Option<String> },
+    /// The saved soil bin at `bin`, its stages skipped.
+    FromBin { bin: PathBuf },
+    /// Continued from `checkpoint`; `stage` is where the stage in progress began (`None`
+    /// at a stage boundary: the next stage runs from its start).
+    Resumed { checkpoint: PathBuf, header: Box<Header>, stage: Option<StageResume> },
+}
+
+/// How a run ended.
+#[derive(Debug)]
+pub enum Outcome {
+    /// All stages ran; `summary.json` is written.
+    Finished { dir: PathBuf, summary: Box<Summary> },
+    /// Stopped on request or at `stop_at`; continue from `checkpoint`.
+    Stopped { dir: PathBuf, checkpoint: PathBuf },
+}
+
+impl Outcome {
+    pub fn dir(&self) -> &Path {
+        match self {
+            Outcome::Finished { dir, .. } | Outcome::Stopped { dir, .. } => dir,
+        }
+    }
+}
+
+/// A run ready to step: scenario, world, directory and start mode.
+pub struct Run {
+    sc: Scenario,
+    world: World,
+    dir: PathBuf,
+    mode: Mode,
+    first_stage: usize,
+    opts: RunOptions,
+    started: Instant,
+}
+
+/// Runs `start` to its end (or until stopped): [`Run::open`] then [`Run::execute`].
+pub fn run(start: Start, opts: RunOptions, obs: &mut dyn Observer) -> Result<Outcome> {
+    Run::open(start, opts)?.execute(obs)
+}
+
+/// Runs `f` in a pool of `threads` threads (a run's results do not depend on the count).
+pub fn with_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> Result<R> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| RunError::Threads(e.to_string()))?;
+    Ok(pool.install(f))
+}
+
+fn write_scenario_files(dir: &Path, sc: &Scenario) -> Result<()> {
+    let p = dir.join("scenario.toml");
+    std::fs::write(&p, &sc.text).map_err(io(&p))?;
+    let p = dir.join("resolved_scenario.json");
+    std::fs::write(&p, serde_json::to_string_pretty(sc).expect("a scenario serialises")).map_err(io(&p))
+}
+
+impl Run {
+    /// Loads the scenario (or checkpoint), prepares the run directory and the world.
+    pub fn open(start: Start, opts: RunOptions) -> Result<Run> {
+        let started = Instant::now();
+        match start {
+            Start::Scenario(path) => Self::fresh(&path, opts, started),
+            Start::Resume(ckpt) => Self::resume(ckpt, opts, started),
+        }
+    }
+
+    fn fresh(path: &Path, opts: RunOptions, started: Instant) -> Result<Run> {
+        let sc = tilth_scene::load(path)?;
+        let dir = opts.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(&sc.simulation.name));
+        std::fs::create_dir_all(&dir).map_err(|error| RunError::Io {
+            path: dir.clone(),
+            error: std::io::Error::new(error.kind(), format!("cannot create the run directory: {error}")),
+        })?;
+        write_scenario_files(&dir, &sc)?;
+        let mut world = tilth_scene::build_world(&sc)?;
+        world.prepare()?;
+        let mut mode = Mode::Fresh { unusable_bin: None };
+        let mut first_stage = 0;
+        if let Some(bin) = crate::bin::bin_path(&sc).filter(|b| b.exists()) {
+            // a bin from another tilth version (or a damaged one) is rebuilt, not fatal
+            match crate::bin::restore_bin(&mut world, &sc, &bin) {
+                Ok(()) => {
+                    first_stage = sc.bin_stages();
+                    mode = Mode::FromBin { bin };
+                }
+                Err(e) => {
+                    mode = Mode::Fresh {
+                        unusable_bin: Some(format!(
+                            "the saved soil bin {} cannot be used ({e}): building the bin afresh; \
+                             it replaces the file when done",
+                            bin.display()
+                        )),
+                    }
+                }
+            }
+        }
+        Ok(Run { sc, world, dir, mode, first_stage, opts, started })
+    }
+
+    fn resume(ckpt: PathBuf, opts: RunOptions, started: Instant) -> Result<Run> {
+        let (h, state) = checkpoint::read(&ckpt)?;
+        let sc = tilth_scene::parse(&h.scenario_text, &h.scenario_path)?;
+        let dir = opts
+            .out
+            .clone()
+            .unwrap_or_else(|| ckpt.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf));
+        let mut world = tilth_scene::build_world(&sc)?;
+        world.restore_state(&state).map_err(|error| RunError::State {
+            what: format!("cannot resume from {}", ckpt.display()),
+            error,
+        })?;
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        if !dir.join("scenario.toml").exists() {
+            // resuming into a new directory: its outputs start there
+            write_scenario_files(&dir, &sc)?;
+        }
+        let stage = h
+            .stage_started
+            .then_some(StageResume { start_time: h.stage_start_time, start_steps: h.stage_start_steps });
+        let first_stage = h.stage;
+        let mode = Mode::Resumed { checkpoint: ckpt, header: Box::new(h), stage };
+        Ok(Run { sc, world, dir, mode, first_stage, opts, started })
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        &self.sc
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn mode(&self) -> &Mode {
+        &self.mode
+    }
+
+    /// The first lines of `log.txt`: where the run starts, the world, the estimate.
+    fn intro(&self, log: &mut Log, obs: &mut dyn Observer) -> Result<()> {
+        let (sc, world) = (&self.sc, &self.world);
+        match &self.mode {
+            Mode::Resumed { checkpoint, stage, .. } => {
+                return log.line(
+                    obs,
+                    &format!(
+                        "resumed from {} at t = {:.6} s (stage {} of {}{})",
+                        checkpoint.display(),
+                        world.time,
+                        self.first_stage + 1,
+                        sc.stages.len(),
+                        stage.map_or(", from its start".to_string(), |r| format!(
+                            ", begun at t = {:.6} s",
+                            r.start_time
+                        ))
+                    ),
+                );
+            }
+            Mode::FromBin { bin } => log.line(
+                obs,
+                &format!(
+                    "reusing the saved soil bin {} ({} bin stage(s) skipped; delete the file to rebuild it)",
+                    bin.display(),
+                    sc.bin_stages()
+                ),
+            )?,
+            Mode::Fresh { unusable_bin: Some(note) } => log.line(obs, note)?,
+            Mode::Fresh { unusable_bin: None } => {}
+        }
+        let crit = tilth_engine::integrate::critical_timestep(world);
+        log.line(
+            obs,
+            &format!(
+                "tilth {} — scenario {} → {}",
+                env!("CARGO_PKG_VERSION"),
+                sc.source_path,
+                self.dir.display()
+            ),
+        )?;
+        log.line(
+            obs,
+            &format!(
+                "{} spheres, {} walls, {} tool(s), {} threads, seed {}; timestep {:.4e} s ({}; critical √(m/k) estimate {:.4e} s)",
+                world.spheres.len(),
+                world.walls.len(),
+                sc.tools.len(),
+                self.opts.threads,
+                sc.simulation.seed,
+                world.dt,
+                match sc.simulation.timestep {
+                    tilth_scene::TimestepDef::Auto { safety } => format!("auto, safety factor {safety}"),
+                    tilth_scene::TimestepDef::Fixed { .. } => "fixed".to_string(),
+                },
+                crit.dt
+            ),
+        )?;
+        if let Mode::Fresh { .. } = self.mode {
+            // a second, throw-away world measures this machine's speed for the estimate
+            let mut probe = tilth_scene::build_world(sc)?;
+            probe.prepare()?;
+            if let Some(e) = crate::estimate::expected_runtime(sc, &mut probe)? {
+                log.line(obs, &e)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps every stage with the probes watching, then writes the summary.
+    pub fn execute(mut self, obs: &mut dyn Observer) -> Result<Outcome> {
+        let mut log = Log::open(&self.dir.join("log.txt"), matches!(self.mode, Mode::Resumed { .. }))?;
+        self.intro(&mut log, obs)?;
+        let header = match &self.mode {
+            Mode::Resumed { header, .. } => Some(header.as_ref()),
+            _ => None,
+        };
+        let setup = Setup { sc: &self.sc, dir: &self.dir, world: &self.world, resumed: header };
+        let mut probes = probe::standard(&setup)?;
+        let mut reports = Vec::new();
+        for k in self.first_stage..self.sc.stages.len() {
+            let resume = match &self.mode {
+                Mode::Resumed { stage, .. } if k == self.first_stage => *stage,
+                _ => None,
+            };
+            match self.stage(k, resume, &mut probes, &mut log, obs)? {
+                Some(report) => reports.push(report),
+                None => {
+                    return Ok(Outcome::Stopped { dir: self.dir.clone(), checkpoint: self.checkpoint_path() })
+                }
+            }
+        }
+        let summary = self.finish(reports, &mut probes, &mut log, obs)?;
+        Ok(Outcome::Finished { dir: self.dir, summary: Box::new(summary) })
+    }
+
+    fn checkpoint_path(&self) -> PathBuf {
+        self.dir.join("checkpoint.tcp")
+    }
+
+    /// Runs stage `k` (continuing it when `resume` says where it began). `None`: stopped,
+    /// with a checkpoint written.
+    fn stage(
+        &mut self,
+        k: usize,
+        resume: Option<StageResume>,
+        probes: &mut [Box<dyn Probe>],
+        log: &mut Log,
+        obs: &mut dyn Observer,
+    ) -> Result<Option<StageReport>> {
+        let name = self.sc.stages[k].name.clone();
+        if resume.is_none() {
+            for p in probes.iter_mut() {
+                p.stage_begins(&self.world, k)?;
+            }
+        }
+        obs.stage_started(&name);
+        let t0 = Instant::now();
+        let steps0 = self.world.steps;
+        let ckpt = Checkpointer { path: self.checkpoint_path(), sc: &self.sc, threads: self.opts.threads };
+        let (stop, stop_at) = (self.opts.stop.clone(), self.opts.stop_at);
+        let mut last_ratio = None;
+        let mut probe_err: Option<RunError> = None;
+        let mut stage_start = resume;
+        let report = tilth_scene::run_stage_with(
+            &mut self.world,
+            &self.sc,
+            k,
+            resume,
+            &mut |p: &StageProgress, w: &World| {
+                let start = *stage_start.get_or_insert(StageResume {
+                    start_time: w.time - p.stage_time,
+                    start_steps: w.steps - p.steps,
+                });
+                last_ratio = p.ratio_average.or(last_ratio);
+                let at =
+                    At { world: w, stage: k, stage_name: &p.stage_name, ratio: last_ratio, steps: p.steps };
+                if let Err(e) = sample_all(probes, &at, &ckpt, start) {
+                    probe_err.get_or_insert(e);
+                    return false;
+                }
+                obs.progress(p, w.steps - steps0, t0.elapsed().as_secs_f64(), w.spheres.len());
+                !stop.load(Ordering::SeqCst) && stop_at.is_none_or(|t| w.time < t)
+            },
+        );
+        obs.stage_ended();
+        let report = match report {
+            Ok(r) => r,
+            Err(error) => {
+                log.line(obs, &format!("stage '{name}' failed: {error}"))?;
+                return Err(RunError::Stage { stage: name, error });
+            }
+        };
+        if let Some(e) = probe_err {
+            return Err(RunError::Outputs(Box::new(e)));
+        }
+        for p in probes.iter_mut() {
+            p.flush()?;
+        }
+        if report.interrupted {
+            let start = stage_start.expect("the stage reported progress");
+            ckpt.write(&self.world, probes, k, start, true)?;
+            log.line(
+                obs,
+                &format!(
+                    "stopped at t = {:.6} s in stage '{name}': checkpoint written; continue with\n  tilth run --resume {}",
+                    self.world.time,
+                    ckpt.path.display()
+                ),
+            )?;
+            return Ok(None);
+        }
+        for p in probes.iter_mut() {
+            p.stage_ends(&self.world, k, &report)?;
+        }
+        stage_log(log, obs, &report, &self.world, t0.elapsed().as_secs_f64())?;
+        if k + 1 == self.sc.bin_stages() && !matches!(self.mode, Mode::FromBin { .. }) {
+            if let Some(bin) = crate::bin::bin_path(&self.sc) {
+                crate::bin::save_bin(&self.world, &self.sc, &bin, self.opts.threads)?;
+                log.line(obs, &format!("soil bin saved to {} for reuse", bin.display()))?;
+            }
+        }
+        // a stage boundary is a clean restart point: the next stage begins fresh
+        if k + 1 < self.sc.stages.len() {
+            let next = StageResume { start_time: self.world.time, start_steps: self.world.steps };
+            ckpt.write(&self.world, probes, k + 1, next, false)?;
+        }
+        Ok(Some(report))
+    }
+
+    /// The probes' last words and `summary.json`.
+    fn finish(
+        &self,
+        stages: Vec<StageReport>,
+        probes: &mut [Box<dyn Probe>],
+        log: &mut Log,
+        obs: &mut dyn Observer,
+    ) -> Result<Summary> {
+        let world = &self.world;
+        let mut summary = self.summary_of_world(stages);
+        for p in probes.iter_mut() {
+            let done = p.finish(world)?;
+            for line in &done.lines {
+                log.line(obs, line)?;
+            }
+            match done.section {
+                None => {}
+                Some(Section::Tools(t)) => summary.tools = t,
+                Some(Section::VtkFrames(n)) => summary.vtk_frames = n,
+                Some(Section::Residue(r)) => summary.residue = Some(r),
+                Some(Section::Other { name, value }) => {
+                    summary.sections.insert(name, value);
+                }
+            }
+        }
+        let wall_time = self.started.elapsed().as_secs_f64();
+        let total_steps: u64 = summary.stages.iter().map(|r| r.steps).sum();
+        summary.wall_time_s = wall_time;
+        summary.particle_steps_per_s = world.spheres.len() as f64 * total_steps as f64 / wall_time;
+        summary.write(&self.dir)?;
+        log.line(
+            obs,
+            &format!(
+                "done: {:.4} s simulated in {:.1} s; {} bonds broken; state_hash {}; results in {}",
+                world.time,
+                wall_time,
+                world.bond_breaks.len(),
+                summary.state_hash,
+                self.dir.display()
+            ),
+        )?;
+        Ok(summary)
+    }
+
+    /// The summary's fields that come from the world and the run itself.
+    fn summary_of_world(&self, stages: Vec<StageReport>) -> Summary {
+        let (sc, world) = (&self.sc, &self.world);
+        let (contacts, wall_contacts) = world.active_contacts();
+        Summary {
+            tilth_version: env!("CARGO_PKG_VERSION").to_string(),
+            scenario: sc.simulation.name.clone(),
+            seed: sc.simulation.seed,
+            threads: self.opts.threads,
+            spheres: world.spheres.len(),
+            walls: world.walls.len(),
+            steps: world.steps,
+            simulated_time_s: world.time,
+            timestep_s: world.dt,
+            wall_time_s: 0.0,
+            particle_steps_per_s: 0.0,
+            kinetic_energy_j: world.kinetic_energy(),
+            contacts,
+            wall_contacts,
+            bonds: BondSummary {
+                installed: world.bonds.len(),
+                intact: world.bonds.intact(),
+                broken_tension: world.bonds.broken_tension(),
+                broken_shear: world.bonds.broken_shear(),
+            },
+            stages,
+            tools: Vec::new(),
+            final_walls: world
+                .walls
+                .iter()
+                .map(|w| WallSummary {
+                    name: w.name.clone(),
+                    force_n: w.force.to_array(),
+                    moment_nm: w.moment.to_array(),
+                })
+                .collect(),
+            neighbour_rebuilds: world.rebuilds(),
+            vtk_frames: 0,
+            reused_bin: match &self.mode {
+                Mode::FromBin { bin } => Some(bin.display().to_string()),
+                _ => None,
+            },
+            resumed: matches!(self.mode, Mode::Resumed { .. }),
+            residue: None,
+            sections: Default::default(),
+            state_hash: format!("{:016x}", world.state_hash()),
+        }
+    }
+}
+
+/// Writes the run's checkpoint: the scenario, the place in it, and what the probes carry.
+struct Checkpointer<'a> {
+    path: PathBuf,
+    sc: &'a Scenario,
+    threads: usize,
+}
+
+impl Checkpointer<'_> {
+    fn write(
+        &self,
+        w: &World,
+        probes: &mut [Box<dyn Probe>],
+        stage: usize,
+        start: StageResume,
+        started: bool,
+    ) -> Result<()> {
+        let mut header = Header {
+            tilth_version: env!("CARGO_PKG_VERSION").to_string(),
+            scenario_text: self.sc.text.clone(),
+            scenario_path: self.sc.source_path.clone(),
+            stage,
+            stage_started: started,
+            stage_start_time: start.start_time,
+            stage_start_steps: start.start_steps,
+            next_history_sample: 0.0,
+            threads_note: format!(
+                "written with {} threads; any thread count continues identically",
+                self.threads
+            ),
+        };
+        for p in probes.iter() {
+            p.save(&mut header);
+        }
+        checkpoint::write(&self.path, &header, &w.save_state())?;
+        for p in probes.iter_mut() {
+            p.checkpointed();
+        }
+        Ok(())
+    }
+}
+
+/// One progress report to every probe; a checkpoint (all probes flushed first) when due.
+fn sample_all(probes: &mut [Box<dyn Probe>], at: &At, ckpt: &Checkpointer, start: StageResume) -> Result<()> {
+    for p in probes.iter_mut() {
+        p.sample(at)?;
+    }
+    if probes.iter().any(|p| p.wants_checkpoint()) {
+        for p in probes.iter_mut() {
+            p.flush()?;
+        }
+        ckpt.write(at.world, probes, at.stage, start, true)?;
+    }
+    Ok(())
+}
+
+/// The log lines of a finished stage.
+fn stage_log(
+    log: &mut Log,
+    obs: &mut dyn Observer,
+    report: &StageReport,
+    world: &World,
+    secs: f64,
+) -> Result<()> {
+    log.line(
+        obs,
+        &format!(
+            "stage '{}': {} steps to t = {:.5} s in {:.1} s ({:.3e} particle-steps/s, Δt {:.3e} s){}{}{}",
+            report.name,
+            report.steps,
+            report.sim_time,
+            secs,
+            world.spheres.len() as f64 * report.steps as f64 / secs.max(1e-9),
+            world.dt,
+            report.ratio_average.map_or(String::new(), |r| format!(", ratio-average {r:.3e}")),
+            if report.bonds_installed > 0 {
+                format!(", {} bonds installed", report.bonds_installed)
+            } else {
+                String::new()
+            },
+            if report.spheres_deleted > 0 {
+                format!(", {} spheres trimmed", report.spheres_deleted)
+            } else {
+                String::new()
+            },
+        ),
+    )?;
+    if let Some(rho) = report.particle_density {
+        log.line(obs, &format!("stage '{}': particle density set to {rho:.2} kg/m³ (Eq. 6.2)", report.name))?;
+    }
+    if let Some(b) = &report.bin {
+        log.line(
+            obs,
+            &format!(
+                "stage '{}': bin: {} spheres, V_d {:.5} m³, packing fraction {:.4}, bulk density {:.1} kg/m³, \
+                 coordination {:.3}, bonds per particle {:.3}",
+                report.name,
+                b.spheres,
+                b.domain_volume,
+                b.packing_fraction,
+                b.bulk_density,
+                b.coordination,
+                b.bonds_per_particle
+            ),
+        )?;
+    }
+    Ok(())
+}
