@@ -120,3 +120,58 @@ pub(crate) fn nan3_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f6
     let v = <[Option<f64>; 3]>::deserialize(d)?;
     Ok(v.map(|x| x.unwrap_or(f64::NAN)))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary() -> Summary {
+        Summary {
+            tilth_version: "0".into(),
+            scenario: "s".into(),
+            seed: 1,
+            threads: 2,
+            spheres: 3,
+            walls: 4,
+            steps: 5,
+            simulated_time_s: 0.5,
+            timestep_s: 1e-6,
+            wall_time_s: 1.0,
+            particle_steps_per_s: 15.0,
+            kinetic_energy_j: 0.25,
+            contacts: 6,
+            wall_contacts: 7,
+            bonds: BondSummary { installed: 8, intact: 6, broken_tension: 1, broken_shear: 1 },
+            stages: Vec::new(),
+            tools: Vec::new(),
+            final_walls: vec![WallSummary {
+                name: "bin.zmin".into(),
+                force_n: [0.0, 0.0, 1.5],
+                moment_nm: [0.0; 3],
+            }],
+            neighbour_rebuilds: 9,
+            vtk_frames: 10,
+            reused_bin: None,
+            resumed: false,
+            residue: None,
+            sections: [("vane".to_string(), serde_json::json!({"torque_nm": 2.0}))].into_iter().collect(),
+            state_hash: "00000000000000ff".into(),
+        }
+    }
+
+    #[test]
+    fn summary_reads_back_and_keeps_its_keys_in_order() {
+        let dir = std::env::temp_dir().join(format!("tilth-summary-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let s = summary();
+        s.write(&dir).unwrap();
+        let back = Summary::read(&dir).unwrap();
+        assert_eq!(serde_json::to_value(&back).unwrap(), serde_json::to_value(&s).unwrap());
+        let text = std::fs::read_to_string(dir.join(Summary::FILE)).unwrap();
+        // a further probe's section is one more key, before state_hash (last, as always)
+        let (vane, hash) = (text.find("\"vane\"").unwrap(), text.find("\"state_hash\"").unwrap());
+        assert!(text.find("\"residue\"").unwrap() < vane && vane < hash, "{text}");
+        assert!(text.trim_end().trim_end_matches('}').trim_end().ends_with("\"00000000000000ff\""));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

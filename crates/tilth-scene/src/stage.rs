@@ -136,13 +136,13 @@ fn callback_interval(s: &Scenario) -> f64 {
     i
 }
 
-/// The first multiple of `interval` after `t` (a little tolerance absorbs rounding).
+/// The first multiple of `interval` after `t`: the probes' grid
+/// ([`tilth_measure::next_on_grid`]), so the stage reports at the times they sample.
 fn next_sample_after(t: f64, interval: f64) -> f64 {
     if !(interval > 0.0) {
         return f64::INFINITY;
     }
-    let k = (t / interval * (1.0 + 1e-12) + 1e-9).floor() + 1.0;
-    k * interval
+    tilth_measure::next_on_grid(t, interval)
 }
 
 /// Runs stage `index` of `s` on `world`: first its actions (delete_above, install_bonds,

@@ -179,50 +179,51 @@ fn relative_to(from: &Path, to: &Path) -> PathBuf {
 /// Re-points relative file names (keys `file` or `*_file`) from the base scenario's folder
 /// to the case directory, where the case's scenario lives.
 fn repoint_files(item: &mut Item, base: &Path, case_dir: &Path) {
-    let fix = |v: &mut Value| {
-        if let Some(s) = v.as_str() {
-            if !Path::new(s).is_absolute() {
-                let target = crate::resolve_relative(base, s);
-                let rel = relative_to(case_dir, &target);
-                let decor = v.decor().clone();
-                *v = Value::from(rel.to_string_lossy().to_string());
-                *v.decor_mut() = decor;
-            }
-        }
-    };
     match item {
-        Item::Table(t) => {
-            for (k, v) in t.iter_mut() {
-                if k == "file" || k.ends_with("_file") {
-                    if let Some(v) = v.as_value_mut() {
-                        fix(v);
-                        continue;
-                    }
-                }
-                repoint_files(v, base, case_dir);
-            }
-        }
+        Item::Table(t) => repoint_table(t, base, case_dir),
         Item::ArrayOfTables(a) => {
             for t in a.iter_mut() {
-                for (k, v) in t.iter_mut() {
-                    if k == "file" || k.ends_with("_file") {
-                        if let Some(v) = v.as_value_mut() {
-                            fix(v);
-                            continue;
-                        }
-                    }
-                    repoint_files(v, base, case_dir);
-                }
+                repoint_table(t, base, case_dir);
             }
         }
         Item::Value(Value::InlineTable(t)) => {
             for (k, v) in t.iter_mut() {
-                if k == "file" || k.ends_with("_file") {
-                    fix(v);
+                if is_file_key(&k) {
+                    repoint_value(v, base, case_dir);
                 }
             }
         }
         _ => {}
+    }
+}
+
+fn is_file_key(k: &str) -> bool {
+    k == "file" || k.ends_with("_file")
+}
+
+/// The file keys of one table, and those of the tables inside it.
+fn repoint_table(t: &mut toml_edit::Table, base: &Path, case_dir: &Path) {
+    for (k, v) in t.iter_mut() {
+        if is_file_key(&k) {
+            if let Some(v) = v.as_value_mut() {
+                repoint_value(v, base, case_dir);
+                continue;
+            }
+        }
+        repoint_files(v, base, case_dir);
+    }
+}
+
+/// A relative file name, re-pointed from `base`'s folder to `case_dir`; comments kept.
+fn repoint_value(v: &mut Value, base: &Path, case_dir: &Path) {
+    if let Some(s) = v.as_str() {
+        if !Path::new(s).is_absolute() {
+            let target = crate::resolve_relative(base, s);
+            let rel = relative_to(case_dir, &target);
+            let decor = v.decor().clone();
+            *v = Value::from(rel.to_string_lossy().to_string());
+            *v.decor_mut() = decor;
+        }
     }
 }
 

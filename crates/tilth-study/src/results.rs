@@ -331,4 +331,34 @@ mod tests {
         );
         assert!(extract(&j, "tools[3]").unwrap_err().contains("no element [3]"));
     }
+
+    #[test]
+    fn one_key_path_syntax_for_outputs_with_selectors() {
+        let j: Value = serde_json::json!({
+            "tools": [{"name": "plate"}, {"name": "disc", "draft_n": {"mean": 168.4, "std": 2.0}}],
+            "final_walls": [{"name": "bin.zmin", "force_n": [0.0, 1.0, 42.5]}],
+            "pairs": [{"materials": ["soil", "residue"], "n": 3}]
+        });
+        assert_eq!(extract(&j, "tools[name=disc].draft_n.mean").unwrap(), 168.4);
+        assert_eq!(extract(&j, "final_walls[name=bin.zmin].force_n[2]").unwrap(), 42.5);
+        assert_eq!(extract(&j, "pairs[materials=residue,soil].n").unwrap(), 3.0);
+        // the selector form and the deprecated alias read the same value
+        assert_eq!(
+            extract(&j, "tools.disc.draft_n.std").unwrap(),
+            extract(&j, "tools[name=disc].draft_n.std").unwrap()
+        );
+        let e = extract(&j, "tools[name=vane].draft_n.mean").unwrap_err();
+        assert!(
+            e.contains("tools has no element with name = vane") && e.contains("named plate, disc"),
+            "{e}"
+        );
+        let e = extract(&j, "final_walls[0][name=x]").unwrap_err();
+        assert!(e.contains("not an array (to select by name)"), "{e}");
+        // the factor-key parser is the one that reads output paths
+        assert!(extract(&j, "tools..disc").unwrap_err().contains("an empty key"));
+        assert_eq!(
+            crate::keypath::KeyPath::parse("tools[name=disc].draft_n.mean").unwrap().segs[1],
+            Seg::Select { key: "name".into(), values: vec!["disc".into()] }
+        );
+    }
 }
