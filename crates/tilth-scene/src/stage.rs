@@ -2,7 +2,7 @@
 
 use crate::error::SceneError;
 use crate::scenario::{BinAreaDef, Scenario, StageEnd};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use tilth_engine::{DVec3, World};
 
 /// Steps between two equilibrium-ratio evaluations.
@@ -27,7 +27,7 @@ pub struct StageProgress {
 }
 
 /// What a stage did.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StageReport {
     pub name: String,
     /// Steps taken in this stage.
@@ -50,7 +50,7 @@ pub struct StageReport {
 
 /// The state of the soil bin (studies.md §1.4): counts and fractions over the soil domain
 /// V_d = plan area × (trim height − floor).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BinReport {
     pub spheres: usize,
     /// V_d [m³].
@@ -136,13 +136,13 @@ fn callback_interval(s: &Scenario) -> f64 {
     i
 }
 
-/// The first multiple of `interval` after `t` (a little tolerance absorbs rounding).
+/// The first multiple of `interval` after `t`: the probes' grid
+/// ([`tilth_measure::next_on_grid`]), so the stage reports at the times they sample.
 fn next_sample_after(t: f64, interval: f64) -> f64 {
     if !(interval > 0.0) {
         return f64::INFINITY;
     }
-    let k = (t / interval * (1.0 + 1e-12) + 1e-9).floor() + 1.0;
-    k * interval
+    tilth_measure::next_on_grid(t, interval)
 }
 
 /// Runs stage `index` of `s` on `world`: first its actions (delete_above, install_bonds,
