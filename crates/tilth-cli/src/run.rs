@@ -201,23 +201,7 @@ fn expected_runtime(sc: &Scenario, world: &mut World) -> Result<Option<String>> 
     let dt = match sc.simulation.timestep {
         tilth_scene::TimestepDef::Fixed { dt } => dt,
         tilth_scene::TimestepDef::Auto { safety } => {
-            let mats = &world.materials;
-            let s = &world.spheres;
-            let mut dt = f64::INFINITY;
-            for k in 0..n {
-                let m = s.material[k];
-                let k_max = (0..mats.len() as u16)
-                    .filter_map(|o| mats.model_index(m, o))
-                    .map(|i| {
-                        let (kn, ks) = mats.model(i).linear.stiffness_for(s.radius[k], s.radius[k]);
-                        kn + ks
-                    })
-                    .fold(0.0, f64::max);
-                if k_max > 0.0 {
-                    dt = dt.min((s.mass[k] / (4.0 * k_max)).sqrt());
-                }
-            }
-            safety * dt
+            tilth_engine::motion::timestep::packed_timestep(&world.spheres, &world.materials, safety)
         }
     };
     if !dt.is_finite() {

@@ -10,4 +10,7 @@ pub enum EngineError {
     Invalid(String),
     #[error("{0}")]
     BlowUp(Box<crate::guard::BlowUpReport>),
+    /// A capsule (residue piece) blew up; the report says which and why.
+    #[error("{0}")]
+    CapsuleBlowUp(Box<crate::guard::CapsuleBlowUpReport>),
 }

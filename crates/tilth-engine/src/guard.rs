@@ -86,7 +86,7 @@ pub(crate) fn diagnose(w: &World, slot: usize, non_finite: bool) -> BlowUpReport
             }
         }
     }
-    let stable_dt = 0.8 * crate::integrate::critical_timestep(w).dt;
+    let stable_dt = 0.8 * w.critical_timestep().dt;
     let likely_cause = if w.dt > stable_dt {
         format!(
             "the timestep {:.3e} s is too large for the contact stiffness; use at most {:.3e} s (or timestep = \"auto\")",
@@ -106,6 +106,91 @@ pub(crate) fn diagnose(w: &World, slot: usize, non_finite: bool) -> BlowUpReport
         speed_limit: w.speed_limit,
         non_finite,
         contacts,
+        dt: w.dt,
+        stable_dt,
+        likely_cause,
+    }
+}
+
+/// Why a capsule (residue piece) blew up.
+#[derive(Clone, Debug)]
+pub struct CapsuleBlowUpReport {
+    pub time: f64,
+    pub step: u64,
+    pub capsule_id: u32,
+    pub position: DVec3,
+    pub velocity: DVec3,
+    pub speed_limit: f64,
+    pub non_finite: bool,
+    /// Active contacts of the capsule: with spheres, capsules, walls.
+    pub contacts: (usize, usize, usize),
+    pub dt: f64,
+    /// Critical step of the current contacts times 0.8.
+    pub stable_dt: f64,
+    pub likely_cause: String,
+}
+
+impl fmt::Display for CapsuleBlowUpReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let what = if self.non_finite {
+            "has a non-finite (NaN/inf) state".to_string()
+        } else {
+            format!(
+                "moves at {:.3e} m/s, beyond the limit of {:.3e} m/s",
+                self.velocity.length(),
+                self.speed_limit
+            )
+        };
+        writeln!(
+            f,
+            "simulation blew up at t = {:.6e} s (step {}): capsule id {} {what}",
+            self.time, self.step, self.capsule_id
+        )?;
+        writeln!(f, "  position {:?} m, velocity {:?} m/s", self.position, self.velocity)?;
+        let (s, c, w) = self.contacts;
+        writeln!(f, "  active contacts: {s} with spheres, {c} with capsules, {w} with walls")?;
+        writeln!(
+            f,
+            "  timestep {:.3e} s; stable timestep for the current contacts ≈ {:.3e} s",
+            self.dt, self.stable_dt
+        )?;
+        write!(f, "  likely cause: {}", self.likely_cause)
+    }
+}
+
+/// Builds the report for capsule `c`.
+pub(crate) fn diagnose_capsule(w: &World, c: usize, non_finite: bool) -> CapsuleBlowUpReport {
+    let cc = &w.capsule_contacts;
+    let active = |slots: &mut dyn Iterator<Item = bool>| slots.filter(|a| *a).count();
+    let spheres = active(
+        &mut (0..cc.spheres.capsule.len())
+            .map(|k| cc.spheres.capsule[k] as usize == c && cc.spheres.history[k].history.active),
+    );
+    let capsules = active(&mut (0..cc.pairs.a.len()).map(|k| {
+        (cc.pairs.a[k] as usize == c || cc.pairs.b[k] as usize == c) && cc.pairs.history[k].history.active
+    }));
+    let walls = (0..cc.walls.capsule.len())
+        .filter(|&k| cc.walls.capsule[k] as usize == c)
+        .map(|k| cc.walls.history[k].count as usize)
+        .sum();
+    let stable_dt = 0.8 * w.critical_timestep().dt;
+    let likely_cause = if w.dt > stable_dt {
+        format!(
+            "the timestep {:.3e} s is too large for the residue contact stiffness; use at most {:.3e} s (or timestep = \"auto\")",
+            w.dt, stable_dt
+        )
+    } else {
+        "a sudden large force on the residue: check the residue contact stiffness, overlaps at creation and tool speeds".to_string()
+    };
+    CapsuleBlowUpReport {
+        time: w.time,
+        step: w.steps,
+        capsule_id: w.capsules.id[c],
+        position: w.capsules.position[c],
+        velocity: w.capsules.velocity[c],
+        speed_limit: w.speed_limit,
+        non_finite,
+        contacts: (spheres, capsules, walls),
         dt: w.dt,
         stable_dt,
         likely_cause,

@@ -151,19 +151,141 @@ pub struct BondSection {
     pub polar: f64,
 }
 
-/// The model used by contacts between two materials: `linear`, or `linearpbond` when
-/// `bond` is set (bonds are then installed on demand, see `World::install_bonds`).
+/// The PFC `linear` model, or `linearpbond` when `bond` is set (bonds are then installed
+/// on demand, see `World::install_bonds`). Shorthand for a `PairModel` with the linear law.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactModel {
     pub linear: LinearParams,
     pub bond: Option<BondParams>,
 }
 
+/// The contact law of a pair of materials: the one seam where a law is chosen. A new law
+/// is one variant here, its kernel in `law/` and its arm in `contact/resolve.rs`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContactLaw {
+    /// PFC linear model (PHYSICS.md §1).
+    Linear(LinearParams),
+    /// Hertz–Mindlin (no slip), as in EDEM and LIGGGHTS (docs/physics.md).
+    HertzMindlin(HertzMindlinParams),
+}
+
+impl ContactLaw {
+    /// Reference gap: contacts are active while the gap is at most this [m].
+    #[inline]
+    pub fn rgap(&self) -> f64 {
+        match self {
+            ContactLaw::Linear(p) => p.rgap,
+            ContactLaw::HertzMindlin(_) => 0.0,
+        }
+    }
+
+    /// Parameters of the linear law, if this is it.
+    pub fn linear(&self) -> Option<&LinearParams> {
+        match self {
+            ContactLaw::Linear(p) => Some(p),
+            ContactLaw::HertzMindlin(_) => None,
+        }
+    }
+}
+
+/// The model of one pair of materials: a contact law and, optionally, a parallel bond
+/// evaluated in the same contact (sharing its geometry and plane).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairModel {
+    pub law: ContactLaw,
+    pub bond: Option<BondParams>,
+}
+
+impl PairModel {
+    /// Parameters of the linear law, if the pair uses it.
+    pub fn linear(&self) -> Option<&LinearParams> {
+        self.law.linear()
+    }
+}
+
+impl From<ContactModel> for PairModel {
+    fn from(m: ContactModel) -> Self {
+        Self { law: ContactLaw::Linear(m.linear), bond: m.bond }
+    }
+}
+
+impl From<HertzMindlinParams> for PairModel {
+    fn from(p: HertzMindlinParams) -> Self {
+        Self { law: ContactLaw::HertzMindlin(p), bond: None }
+    }
+}
+
+/// Parameters of Hertz–Mindlin (no slip) for one pair of materials. Both bodies of the
+/// pair are taken to share the pair's `shear_modulus` and `poisson` (a wall too), as
+/// EDEM's interaction between equal materials: E = 2G(1+ν), E* = E/(2(1−ν²)),
+/// G* = G/(2(2−ν)). Radii and masses enter as R* = R₁R₂/(R₁+R₂), m* = m₁m₂/(m₁+m₂), a wall
+/// counting as infinite radius and mass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HertzMindlinParams {
+    /// Shear modulus G [Pa].
+    pub shear_modulus: f64,
+    /// Poisson's ratio ν.
+    pub poisson: f64,
+    /// Coefficient of restitution e, 0 < e ≤ 1 (sets both dashpots).
+    pub restitution: f64,
+    /// Coulomb friction coefficient μ.
+    pub fric: f64,
+}
+
+impl HertzMindlinParams {
+    /// Checks the ranges (G > 0, −1 < ν < 0.5, 0 < e ≤ 1, μ ≥ 0).
+    pub fn validate(&self) -> Result<(), EngineError> {
+        let ok = self.shear_modulus > 0.0
+            && self.shear_modulus.is_finite()
+            && self.poisson > -1.0
+            && self.poisson < 0.5
+            && self.restitution > 0.0
+            && self.restitution <= 1.0
+            && self.fric >= 0.0
+            && self.fric.is_finite();
+        if ok {
+            Ok(())
+        } else {
+            Err(EngineError::Invalid(format!(
+                "Hertz–Mindlin parameters out of range: shear modulus {} Pa (> 0), Poisson ratio {} \
+                 (in (−1, 0.5)), restitution {} (in (0, 1]), friction {} (≥ 0)",
+                self.shear_modulus, self.poisson, self.restitution, self.fric
+            )))
+        }
+    }
+
+    /// Effective Young's modulus E* = G/(1−ν) (= E/(2(1−ν²)) with E = 2G(1+ν)).
+    #[inline]
+    pub fn effective_young(&self) -> f64 {
+        self.shear_modulus / (1.0 - self.poisson)
+    }
+
+    /// Effective shear modulus G* = G/(2(2−ν)).
+    #[inline]
+    pub fn effective_shear(&self) -> f64 {
+        self.shear_modulus / (2.0 * (2.0 - self.poisson))
+    }
+
+    /// Damping factor β = ln e/√(ln²e + π²) (≤ 0; 0 for e = 1).
+    #[inline]
+    pub fn beta(&self) -> f64 {
+        let l = self.restitution.ln();
+        l / (l * l + std::f64::consts::PI * std::f64::consts::PI).sqrt()
+    }
+
+    /// Rayleigh time of a sphere of radius `r` and density `rho` of this material,
+    /// T_R = πR√(ρ/G)/(0.1631ν + 0.8766).
+    #[inline]
+    pub fn rayleigh_time(&self, r: f64, rho: f64) -> f64 {
+        std::f64::consts::PI * r * (rho / self.shear_modulus).sqrt() / (0.1631 * self.poisson + 0.8766)
+    }
+}
+
 /// All materials and the model of each pair of them.
 #[derive(Clone, Debug, Default)]
 pub struct MaterialTable {
     materials: Vec<Material>,
-    models: Vec<ContactModel>,
+    models: Vec<PairModel>,
     /// `pair[a * n + b]` = index into `models`, symmetric.
     pair: Vec<Option<u16>>,
 }
@@ -200,11 +322,12 @@ impl MaterialTable {
         Ok((n - 1) as MaterialId)
     }
 
-    /// Sets the model of the pair `(a, b)` (and `(b, a)`).
-    pub fn set_model(&mut self, a: MaterialId, b: MaterialId, model: ContactModel) {
+    /// Sets the model of the pair `(a, b)` (and `(b, a)`): a `ContactModel` (linear, with
+    /// an optional bond), Hertz–Mindlin parameters, or any `PairModel`.
+    pub fn set_model(&mut self, a: MaterialId, b: MaterialId, model: impl Into<PairModel>) {
         let n = self.materials.len();
         let idx = self.models.len() as u16;
-        self.models.push(model);
+        self.models.push(model.into());
         self.pair[a as usize * n + b as usize] = Some(idx);
         self.pair[b as usize * n + a as usize] = Some(idx);
     }
@@ -258,11 +381,11 @@ impl MaterialTable {
     }
 
     #[inline]
-    pub fn model(&self, index: u16) -> &ContactModel {
+    pub fn model(&self, index: u16) -> &PairModel {
         &self.models[index as usize]
     }
 
-    pub fn models(&self) -> &[ContactModel] {
+    pub fn models(&self) -> &[PairModel] {
         &self.models
     }
 

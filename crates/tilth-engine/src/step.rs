@@ -3,11 +3,13 @@
 //! 2. contacts at x(n) with the increments v(n−½)Δt: bonds, sphere pairs, walls,
 //!    capsules (residue) with spheres, capsules and walls;
 //! 3. per body: gather, local damping, v(n+½), x(n+1); capsules also rotate (§6.5);
-//! 4. walls move; blow-up guard.
+//! 4. walls move; blow-up guard (typed reports for spheres and capsules).
 
 use crate::bonds::{BondBreak, BondStatus};
-use crate::contact::neighbours;
+use crate::contact::{eval, neighbours};
 use crate::error::EngineError;
+use crate::motion::gather::{self, SphereLoads};
+use crate::motion::leapfrog::{self, SphereStep};
 use crate::world::{Timestep, World};
 use glam::DVec3;
 
@@ -62,16 +64,33 @@ impl World {
             self.update_timestep();
         }
         clock.lap(&mut self.timings.neighbours);
-        let broke = crate::forces::sphere_pairs(self);
+        let broke = eval::sphere_pairs::evaluate(
+            &self.spheres,
+            &self.materials,
+            self.dt,
+            &mut self.pairs,
+            &mut self.bonds,
+        );
         if broke > 0 {
             self.log_bond_breaks();
         }
         clock.lap(&mut self.timings.pairs);
-        crate::forces::wall_contacts(self);
-        crate::capsule_forces::evaluate(self);
+        self.evaluate_walls_and_capsules();
         clock.lap(&mut self.timings.walls);
-        let stats = crate::integrate::advance(self);
-        let capsules = crate::capsule_forces::advance(self);
+        let loads = SphereLoads {
+            pairs: &self.pairs.out,
+            adjacency: &self.adjacency,
+            walls: &self.wall_contacts,
+            capsules: &self.capsule_contacts.spheres,
+        };
+        let step = SphereStep {
+            dt: self.dt,
+            gravity: self.settings.gravity,
+            damping: &self.damping_of_material,
+            track: self.track_equilibrium,
+        };
+        let stats = leapfrog::spheres(&mut self.spheres, loads, step, &mut self.applied_sum);
+        let capsules = leapfrog::capsules(&mut self.capsules, &self.damping_of_material, self.dt);
         clock.lap(&mut self.timings.motion);
         let mut travel: f64 = 0.0;
         for w in &mut self.walls {
@@ -82,18 +101,11 @@ impl World {
         self.time += self.dt;
         self.steps += 1;
         if let Some(c) = capsules.non_finite {
-            return Err(EngineError::Invalid(format!(
-                "simulation blew up at t = {:.6e} s (step {}): capsule {} has a non-finite state \
-                 (position {:?}); timestep {:.3e} s — check the residue contact stiffness and the timestep",
-                self.time, self.steps, self.capsules.id[c], self.capsules.position[c], self.dt
-            )));
+            return Err(EngineError::CapsuleBlowUp(Box::new(crate::guard::diagnose_capsule(self, c, true))));
         }
         if capsules.max_speed_sq > self.speed_limit * self.speed_limit {
-            return Err(EngineError::Invalid(format!(
-                "simulation blew up at t = {:.6e} s (step {}): a capsule moves faster than {:.3e} m/s \
-                 — check the residue contact stiffness and the timestep ({:.3e} s)",
-                self.time, self.steps, self.speed_limit, self.dt
-            )));
+            let c = capsules.fastest;
+            return Err(EngineError::CapsuleBlowUp(Box::new(crate::guard::diagnose_capsule(self, c, false))));
         }
         if let Some(slot) = stats.non_finite {
             return Err(EngineError::BlowUp(Box::new(crate::guard::diagnose(self, slot, true))));
@@ -102,6 +114,20 @@ impl World {
             return Err(EngineError::BlowUp(Box::new(crate::guard::diagnose(self, stats.fastest, false))));
         }
         Ok(())
+    }
+
+    /// Sphere–wall and capsule contacts, then the capsules' and walls' gathers.
+    fn evaluate_walls_and_capsules(&mut self) {
+        let (s, mats, walls, dt) = (&self.spheres, &self.materials, &self.walls, self.dt);
+        eval::sphere_walls::evaluate(s, mats, walls, dt, &mut self.wall_contacts);
+        if !self.capsules.is_empty() {
+            let (caps, cc) = (&self.capsules, &mut self.capsule_contacts);
+            eval::capsules::spheres(caps, s, mats, dt, &mut cc.spheres);
+            eval::capsules::pairs(caps, mats, dt, &mut cc.pairs);
+            cc.piercings += eval::capsules::walls(caps, walls, mats, dt, &mut cc.walls);
+            gather::capsules(&mut self.capsules, self.settings.gravity, &self.capsule_contacts);
+        }
+        gather::walls(&mut self.walls, &self.wall_contacts, &self.capsule_contacts);
     }
 
     /// Advances `n` steps.

@@ -7,6 +7,7 @@ use crate::contact::grid::SizeLevels;
 use crate::contact::{PairList, WallContacts};
 use crate::error::EngineError;
 use crate::material::{MaterialId, MaterialTable};
+use crate::motion::timestep::{self, CriticalStep};
 use glam::DVec3;
 
 /// How the timestep is chosen.
@@ -339,15 +340,41 @@ impl World {
         self.dt = match self.settings.timestep {
             Timestep::Fixed(dt) => dt,
             Timestep::Auto { safety } => {
-                let (mut kt, mut kr, mut ck) = std::mem::take(&mut self.scratch);
-                let c = crate::integrate::critical_timestep_with(self, &mut kt, &mut kr, &mut ck);
-                self.scratch = (kt, kr, ck);
+                let mut scratch = std::mem::take(&mut self.scratch);
+                let c = self.critical_timestep_with(&mut scratch);
+                self.scratch = scratch;
                 safety * c.dt
             }
         };
     }
 
+    /// The critical timestep of the current contacts, before the safety factor.
+    pub fn critical_timestep(&self) -> CriticalStep {
+        self.critical_timestep_with(&mut Default::default())
+    }
+
+    fn critical_timestep_with(&self, scratch: &mut timestep::Scratch) -> CriticalStep {
+        let bodies = timestep::Bodies {
+            spheres: &self.spheres,
+            capsules: &self.capsules,
+            walls: &self.walls,
+            materials: &self.materials,
+        };
+        let contacts = timestep::Contacts {
+            pairs: &self.pairs,
+            bonds: &self.bonds,
+            walls: &self.wall_contacts,
+            capsules: &self.capsule_contacts,
+        };
+        timestep::critical(bodies, contacts, scratch)
+    }
+
     fn validate(&self) -> Result<(), EngineError> {
+        for m in self.materials.models() {
+            if let crate::material::ContactLaw::HertzMindlin(p) = &m.law {
+                p.validate()?;
+            }
+        }
         if let Timestep::Fixed(dt) = self.settings.timestep {
             if !(dt > 0.0 && dt.is_finite()) {
                 return Err(EngineError::Invalid(format!("timestep must be positive, got {dt} s")));

@@ -2,9 +2,12 @@
 //! lists with a skin; contact history is carried across rebuilds by pair identity.
 
 pub mod capsule;
+pub mod eval;
 pub mod grid;
+pub mod narrow;
 pub mod neighbours;
 pub mod pairs;
+pub mod resolve;
 
 pub use pairs::{
     PairHistory, PairList, PairOut, WallContacts, WallHistory, WallSlot, MAX_WALL_CONTACTS, NO_BOND,

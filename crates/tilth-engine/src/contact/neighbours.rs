@@ -17,7 +17,7 @@ pub(crate) fn needs_rebuild(w: &World) -> bool {
 
 /// Largest positive reference gap of any model: pairs that far apart may already act.
 fn rgap_margin(w: &World) -> f64 {
-    w.materials.models().iter().map(|m| m.linear.rgap).fold(0.0, f64::max)
+    w.materials.models().iter().map(|m| m.law.rgap()).fold(0.0, f64::max)
 }
 
 /// Rebuilds sphere pairs, wall contacts and adjacency. `perm` (new slot → old slot) is

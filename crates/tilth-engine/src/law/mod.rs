@@ -1,7 +1,10 @@
 //! Contact laws as small stateless kernels: inputs are one contact's increments and
-//! parameters, the history is passed in and updated in place. Geometry and kinematics
-//! live in `forces.rs`; the laws know nothing about bodies.
+//! parameters, the history is passed in and updated in place. Geometry lives in
+//! `contact/narrow`, the shared increments → law → history step in `contact/resolve.rs`;
+//! the laws know nothing about bodies. A law is chosen per material pair by
+//! `material::ContactLaw`.
 
+pub mod hertz_mindlin;
 pub mod linear;
 pub mod parallel_bond;
 

@@ -1,0 +1,115 @@
+//! Capsule–wall geometry (PHYSICS.md §6.3): each end sphere as a sphere against the wall,
+//! plus on meshes one interior contact of the open axis segment with an edge or vertex,
+//! and the deep-penetration case where the axis pierces a triangle.
+
+use super::sphere_wall::{self, WallHit};
+use crate::body::mesh::{Feature, FeatureKey};
+use crate::body::segment::closest_segment_triangle;
+use crate::body::{Wall, WallShape};
+use crate::contact::capsule::{END_P, END_Q, INTERIOR, MAX_CAPSULE_WALL_CONTACTS};
+use crate::contact::MAX_WALL_CONTACTS;
+use glam::DVec3;
+
+/// One contact of a capsule with a wall: the capsule part, the wall feature, the normal
+/// (capsule → wall), the distance from the axis point to the surface, the axis point.
+#[derive(Clone, Copy, Default)]
+pub struct CapsuleWallHit {
+    pub part: u8,
+    pub key: FeatureKey,
+    pub normal: DVec3,
+    pub distance: f64,
+    pub axis_point: DVec3,
+}
+
+/// The contacts of a capsule with a wall (PHYSICS.md §6.3): each end sphere as a sphere
+/// (feature-suppressed on meshes), plus for meshes one interior contact where the open
+/// segment is closest to an edge or vertex not already touched by an end. Returns the
+/// count and whether the axis pierced a triangle.
+#[allow(clippy::too_many_arguments)]
+pub fn hits(
+    wl: &Wall,
+    p: DVec3,
+    q: DVec3,
+    r: f64,
+    centre: DVec3,
+    rgap: f64,
+    tris: &[u32],
+    out: &mut [CapsuleWallHit; MAX_CAPSULE_WALL_CONTACTS],
+) -> (usize, bool) {
+    let mut n = 0;
+    /// Adds a hit; beyond the capacity the farthest gives way.
+    fn push(out: &mut [CapsuleWallHit; MAX_CAPSULE_WALL_CONTACTS], h: CapsuleWallHit, n: &mut usize) {
+        if *n < MAX_CAPSULE_WALL_CONTACTS {
+            out[*n] = h;
+            *n += 1;
+        } else if let Some(far) = (0..*n).max_by(|&i, &j| out[i].distance.total_cmp(&out[j].distance)) {
+            if h.distance < out[far].distance {
+                out[far] = h;
+            }
+        }
+    }
+    let mut ends = [WallHit::default(); MAX_WALL_CONTACTS];
+    for (part, x) in [(END_P, p), (END_Q, q)] {
+        let k = sphere_wall::hits(wl, x, r, rgap, tris, &mut ends);
+        for h in &ends[..k] {
+            push(
+                out,
+                CapsuleWallHit { part, key: h.key, normal: h.normal, distance: h.distance, axis_point: x },
+                &mut n,
+            );
+        }
+    }
+    let WallShape::Mesh(m) = &wl.shape else {
+        return (n, false);
+    };
+    let (pl, ql) = (m.to_local(p), m.to_local(q));
+    let mut best: Option<(FeatureKey, crate::body::segment::SegmentTriangle)> = None;
+    for &t in tris {
+        let [a, b, c] = m.data.triangle(t);
+        let st = closest_segment_triangle(pl, ql, a, b, c);
+        if st.pierces {
+            // deep penetration: push the capsule back to the side of its centre
+            let nt = (b - a).cross(c - a).normalize();
+            // (a centre exactly on the plane counts as in front of it)
+            let front = if nt.dot(m.to_local(centre) - a) < 0.0 { -1.0 } else { 1.0 };
+            let back = if nt.dot(pl - a) * front < 0.0 { pl } else { ql };
+            let depth = (nt.dot(back - a)).abs();
+            let normal = -(m.rotation * (nt * front));
+            let hit = CapsuleWallHit {
+                part: INTERIOR,
+                key: FeatureKey::of(Feature::Face, t, m.data.triangles[t as usize]),
+                normal,
+                distance: -depth,
+                axis_point: m.to_world(st.on_segment),
+            };
+            push(out, hit, &mut n);
+            return (n, true);
+        }
+        if st.feature == Feature::Face || st.t <= 1e-9 || st.t >= 1.0 - 1e-9 || st.distance - r > rgap {
+            continue;
+        }
+        if best.as_ref().map_or(true, |(_, b)| st.distance < b.distance) {
+            best = Some((FeatureKey::of(st.feature, t, m.data.triangles[t as usize]), st));
+        }
+    }
+    if let Some((key, st)) = best {
+        let tris_of = |t: u32| m.data.triangles[t as usize];
+        let covered = out[..n].iter().any(|h| h.key == key || key.covered_by(h.key, tris_of));
+        if !covered && st.distance > 1e-12 * r {
+            let a = m.to_world(st.on_segment);
+            let b = m.to_world(st.on_triangle);
+            push(
+                out,
+                CapsuleWallHit {
+                    part: INTERIOR,
+                    key,
+                    normal: (b - a) / st.distance,
+                    distance: st.distance,
+                    axis_point: a,
+                },
+                &mut n,
+            );
+        }
+    }
+    (n, false)
+}
