@@ -56,13 +56,13 @@ fn small_scenario_builds_the_expected_world() {
     assert_eq!(t.get(soil).local_damping, 0.7);
     assert_eq!(t.get(steel).local_damping, 0.0);
     let ss = t.model(t.model_index(soil, soil).unwrap());
-    assert_eq!(ss.linear.stiffness, LinearStiffness::Fixed { kn: 1e4, ks: 1e4 });
-    assert_eq!(ss.linear.fric, 0.5);
-    assert_eq!(ss.linear.lin_mode, LinMode::Absolute);
+    assert_eq!(ss.linear().unwrap().stiffness, LinearStiffness::Fixed { kn: 1e4, ks: 1e4 });
+    assert_eq!(ss.linear().unwrap().fric, 0.5);
+    assert_eq!(ss.linear().unwrap().lin_mode, LinMode::Absolute);
     assert!(ss.bond.is_none());
     let sw = t.model(t.model_index(steel, soil).unwrap());
-    assert_eq!(sw.linear.stiffness, LinearStiffness::Fixed { kn: 1e5, ks: 5e4 });
-    assert_eq!(sw.linear.fric, 0.3);
+    assert_eq!(sw.linear().unwrap().stiffness, LinearStiffness::Fixed { kn: 1e5, ks: 5e4 });
+    assert_eq!(sw.linear().unwrap().fric, 0.3);
     assert!(t.model_index(steel, steel).is_none());
 
     assert_eq!(w.settings.timestep, Timestep::Fixed(1e-4));
@@ -105,12 +105,12 @@ fn parallel_bond_parameters_reach_the_engine() {
     let t = &w.materials;
     let soil = t.id("soil").unwrap();
     let m = t.model(t.model_index(soil, soil).unwrap());
-    assert_eq!(m.linear.stiffness, LinearStiffness::Fixed { kn: 8.73e3, ks: 8.73e3 });
-    assert_eq!(m.linear.fric, 0.36);
-    assert_eq!(m.linear.lin_mode, LinMode::Incremental);
-    assert_eq!(m.linear.dp_nratio, 0.2);
-    assert_eq!(m.linear.dp_mode, 3);
-    assert!((m.linear.rgap - 1e-4).abs() < 1e-18);
+    assert_eq!(m.linear().unwrap().stiffness, LinearStiffness::Fixed { kn: 8.73e3, ks: 8.73e3 });
+    assert_eq!(m.linear().unwrap().fric, 0.36);
+    assert_eq!(m.linear().unwrap().lin_mode, LinMode::Incremental);
+    assert_eq!(m.linear().unwrap().dp_nratio, 0.2);
+    assert_eq!(m.linear().unwrap().dp_mode, 3);
+    assert!((m.linear().unwrap().rgap - 1e-4).abs() < 1e-18);
     let b = m.bond.expect("bond parameters");
     assert_eq!(b.stiffness, BondStiffness::Fixed { pb_kn: 4.95e7, pb_ks: 4.95e7 });
     assert_eq!((b.pb_rmul, b.pb_mcf, b.pb_ten, b.pb_coh), (0.5, 0.8, 3.82e4, 1.39e4));
