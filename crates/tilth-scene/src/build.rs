@@ -8,8 +8,9 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
 use tilth_engine::body::MeshShape;
 use tilth_engine::{
-    box_planes, BondParams, BondStiffness, ContactModel, DVec3, LinMode, LinearParams, LinearStiffness,
-    Material, MaterialTable, Settings, SphereInit, Timestep, Wall, WallShape, World,
+    box_planes, BondParams, BondStiffness, ContactModel, DVec3, HertzMindlinParams, LinMode, LinearParams,
+    LinearStiffness, Material, MaterialTable, PairModel, Settings, SphereInit, Timestep, Wall, WallShape,
+    World,
 };
 
 /// Consecutive failed random attempts after which a sphere is declared unplaceable.
@@ -32,7 +33,16 @@ fn engine_err(context: impl Into<String>) -> impl FnOnce(tilth_engine::EngineErr
 }
 
 /// The engine model of a resolved contact.
-pub fn contact_model(c: &ContactDef) -> ContactModel {
+pub fn contact_model(c: &ContactDef) -> PairModel {
+    if let Some(h) = c.hertz_mindlin {
+        let p = HertzMindlinParams {
+            shear_modulus: h.shear_modulus,
+            poisson: h.poisson,
+            restitution: h.restitution,
+            fric: c.fric,
+        };
+        return p.into();
+    }
     let stiffness = match c.stiffness {
         LinearStiffnessDef::Fixed { kn, ks } => LinearStiffness::Fixed { kn, ks },
         LinearStiffnessDef::Deformability { emod, kratio } => LinearStiffness::Deformability { emod, kratio },
@@ -59,7 +69,7 @@ pub fn contact_model(c: &ContactDef) -> ContactModel {
         pb_coh: b.pb_coh,
         pb_fa: b.pb_fa,
     });
-    ContactModel { linear, bond }
+    ContactModel { linear, bond }.into()
 }
 
 /// Engine settings of a scenario.

@@ -68,6 +68,19 @@ pub struct MaterialDef {
 pub enum ModelKind {
     Linear,
     Linearpbond,
+    #[serde(rename = "hertz_mindlin")]
+    HertzMindlin,
+}
+
+/// Hertz–Mindlin (no slip) parameters of a pair; both bodies take the pair's G and ν.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct HertzMindlinDef {
+    /// Shear modulus G [Pa].
+    pub shear_modulus: f64,
+    /// Poisson's ratio ν, in (−1, 0.5).
+    pub poisson: f64,
+    /// Coefficient of restitution e, in (0, 1].
+    pub restitution: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -116,6 +129,10 @@ pub struct ContactDef {
     pub dp_mode: u8,
     /// Present exactly for `linearpbond`.
     pub bond: Option<BondDef>,
+    /// Present exactly for `hertz_mindlin` (the linear fields are then unused, except
+    /// `fric`). Not serialized when absent, so saved-bin keys of other models keep.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hertz_mindlin: Option<HertzMindlinDef>,
     #[serde(skip)]
     pub line: usize,
 }

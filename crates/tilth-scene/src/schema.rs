@@ -146,6 +146,8 @@ pub enum RawModel {
     Linear,
     #[serde(rename = "linearpbond")]
     LinearPbond,
+    #[serde(rename = "hertz_mindlin")]
+    HertzMindlin,
 }
 
 #[derive(Debug, Deserialize)]
@@ -172,6 +174,9 @@ pub struct RawContact {
     pub pb_ten: Option<Spanned<NonNegativePressure>>,
     pub pb_coh: Option<Spanned<NonNegativePressure>>,
     pub pb_fa: Option<Spanned<NonNegativeAngle>>,
+    pub shear_modulus: Option<Spanned<PositivePressure>>,
+    pub poisson: Option<Spanned<Num>>,
+    pub restitution: Option<Spanned<Num<UnitOpenClosed>>>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]

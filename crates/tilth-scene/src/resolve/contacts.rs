@@ -1,5 +1,5 @@
-//! `[[contact]]`: the contact model of each material pair (linear, linear parallel bond),
-//! and the check that every pair that can touch has one.
+//! `[[contact]]`: the contact model of each material pair (linear, linear parallel bond,
+//! Hertz–Mindlin), and the check that every pair that can touch has one.
 
 use crate::resolve::{Ctx, R};
 use crate::scenario::*;
@@ -50,6 +50,22 @@ impl Ctx<'_> {
                 ));
             }
             let model_span = c.model.span();
+            if *c.model.get_ref() == RawModel::HertzMindlin {
+                out.push(self.hertz_mindlin(c, i, pair)?);
+                continue;
+            }
+            let hertz_keys = [
+                ("shear_modulus", c.shear_modulus.as_ref().map(|s| s.span())),
+                ("poisson", c.poisson.as_ref().map(|s| s.span())),
+                ("restitution", c.restitution.as_ref().map(|s| s.span())),
+            ];
+            if let Some((k, Some(span))) = hertz_keys.iter().find(|(_, s)| s.is_some()) {
+                return Err(self.at(
+                    span.clone(),
+                    key(k),
+                    format!("{k} is a Hertz–Mindlin key; set model = \"hertz_mindlin\" or remove {k}"),
+                ));
+            }
             let keys = ["kn", "ks", "emod", "kratio"].map(|k| key(k));
             let stiffness = match self.spring_pair(&keys, &c.kn, &c.ks, &c.emod, &c.kratio)? {
                 Some(Springs::Fixed(kn, ks)) => LinearStiffnessDef::Fixed { kn, ks },
@@ -89,12 +105,14 @@ impl Ctx<'_> {
                     None
                 }
                 RawModel::LinearPbond => Some(self.bond(c, i, model_span.clone())?),
+                RawModel::HertzMindlin => unreachable!("resolved above"),
             };
             out.push(ContactDef {
                 materials: pair,
                 model: match model {
                     RawModel::Linear => ModelKind::Linear,
                     RawModel::LinearPbond => ModelKind::Linearpbond,
+                    RawModel::HertzMindlin => ModelKind::HertzMindlin,
                 },
                 stiffness,
                 fric: c.fric.map(|f| f.value).unwrap_or(0.0),
@@ -104,10 +122,79 @@ impl Ctx<'_> {
                 dp_sratio: c.dp_sratio.map(|f| f.value).unwrap_or(0.0),
                 dp_mode: c.dp_mode.map(|m| m.0 as u8).unwrap_or(0),
                 bond,
+                hertz_mindlin: None,
                 line: self.line(&c.materials.span()),
             });
         }
         Ok(out)
+    }
+
+    /// A `hertz_mindlin` contact: shear_modulus, poisson, restitution required, fric
+    /// optional; every linear and bond key is rejected.
+    fn hertz_mindlin(&self, c: &RawContact, i: usize, pair: [String; 2]) -> R<ContactDef> {
+        let key = |k: &str| format!("contact[{i}].{k}");
+        let model_span = c.model.span();
+        let spanned: [(&str, Option<Range<usize>>); 13] = [
+            ("kn", c.kn.as_ref().map(|s| s.span())),
+            ("ks", c.ks.as_ref().map(|s| s.span())),
+            ("emod", c.emod.as_ref().map(|s| s.span())),
+            ("kratio", c.kratio.as_ref().map(|s| s.span())),
+            ("pb_kn", c.pb_kn.as_ref().map(|s| s.span())),
+            ("pb_ks", c.pb_ks.as_ref().map(|s| s.span())),
+            ("pb_emod", c.pb_emod.as_ref().map(|s| s.span())),
+            ("pb_kratio", c.pb_kratio.as_ref().map(|s| s.span())),
+            ("pb_rmul", c.pb_rmul.as_ref().map(|s| s.span())),
+            ("pb_mcf", c.pb_mcf.as_ref().map(|s| s.span())),
+            ("pb_ten", c.pb_ten.as_ref().map(|s| s.span())),
+            ("pb_coh", c.pb_coh.as_ref().map(|s| s.span())),
+            ("pb_fa", c.pb_fa.as_ref().map(|s| s.span())),
+        ];
+        let misplaced = |k: &str| format!("{k} does not apply to model = \"hertz_mindlin\"; remove {k}");
+        if let Some((k, Some(span))) = spanned.iter().find(|(_, s)| s.is_some()) {
+            return Err(self.at(span.clone(), key(k), misplaced(k)));
+        }
+        let unspanned = [
+            ("rgap", c.rgap.is_some()),
+            ("lin_mode", c.lin_mode.is_some()),
+            ("dp_nratio", c.dp_nratio.is_some()),
+            ("dp_sratio", c.dp_sratio.is_some()),
+            ("dp_mode", c.dp_mode.is_some()),
+        ];
+        if let Some((k, _)) = unspanned.iter().find(|(_, given)| *given) {
+            return Err(self.near(model_span, key(k), misplaced(k)));
+        }
+        let need = |k: &str, example: &str| {
+            self.near(
+                model_span.clone(),
+                key(k),
+                format!("model \"hertz_mindlin\" needs {k} (such as {example})"),
+            )
+        };
+        let g = c.shear_modulus.as_ref().ok_or_else(|| need("shear_modulus", "\"10 MPa\""))?;
+        let nu = c.poisson.as_ref().ok_or_else(|| need("poisson", "0.3"))?;
+        let e = c.restitution.as_ref().ok_or_else(|| need("restitution", "0.5"))?;
+        let poisson = nu.get_ref().value;
+        if !(poisson > -1.0 && poisson < 0.5) {
+            return Err(self.at(nu.span(), key("poisson"), "must lie in (−1, 0.5)"));
+        }
+        Ok(ContactDef {
+            materials: pair,
+            model: ModelKind::HertzMindlin,
+            stiffness: LinearStiffnessDef::Fixed { kn: 0.0, ks: 0.0 },
+            fric: c.fric.map(|f| f.value).unwrap_or(0.0),
+            rgap: 0.0,
+            lin_mode: 0,
+            dp_nratio: 0.0,
+            dp_sratio: 0.0,
+            dp_mode: 0,
+            bond: None,
+            hertz_mindlin: Some(HertzMindlinDef {
+                shear_modulus: g.get_ref().si,
+                poisson,
+                restitution: e.get_ref().value,
+            }),
+            line: self.line(&c.materials.span()),
+        })
     }
 
     /// PFC's two ways to give a pair of springs (linear or bond): normal and shear
