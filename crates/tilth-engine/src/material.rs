@@ -160,7 +160,8 @@ pub struct ContactModel {
 }
 
 /// The contact law of a pair of materials: the one seam where a law is chosen. A new law
-/// is one variant here, its kernel in `law/` and its arm in `contact/resolve.rs`.
+/// is one variant here, its kernel file in `law/` (with its tests), and its arms in
+/// `contact/resolve.rs` (force) and `motion/timestep.rs` (stiffness).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ContactLaw {
     /// PFC linear model (PHYSICS.md §1).
