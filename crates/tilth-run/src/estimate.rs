@@ -44,29 +44,11 @@ pub fn check(path: &Path) -> Result<CheckReport> {
 
 /// The timestep of packed soil: each sphere touching four bodies through the stiffest
 /// model of its material, times the safety factor (a fixed timestep as given).
-// TODO(coordinator): replace the body with the engine's packed-timestep function (the
-// engine helper's branch) so the estimate and the engine use one rule.
 pub fn packed_timestep(sc: &Scenario, world: &World) -> f64 {
     match sc.simulation.timestep {
         tilth_scene::TimestepDef::Fixed { dt } => dt,
         tilth_scene::TimestepDef::Auto { safety } => {
-            let mats = &world.materials;
-            let s = &world.spheres;
-            let mut dt = f64::INFINITY;
-            for k in 0..s.len() {
-                let m = s.material[k];
-                let k_max = (0..mats.len() as u16)
-                    .filter_map(|o| mats.model_index(m, o))
-                    .map(|i| {
-                        let (kn, ks) = mats.model(i).linear.stiffness_for(s.radius[k], s.radius[k]);
-                        kn + ks
-                    })
-                    .fold(0.0, f64::max);
-                if k_max > 0.0 {
-                    dt = dt.min((s.mass[k] / (4.0 * k_max)).sqrt());
-                }
-            }
-            safety * dt
+            tilth_engine::motion::timestep::packed_timestep(&world.spheres, &world.materials, safety)
         }
     }
 }
