@@ -311,57 +311,80 @@ impl<'de> Deserialize<'de> for RawRolling {
     }
 }
 
-/// A `[[tool]]`: a moving rigid tool (disc, mesh file or plate). Which keys apply depends on
-/// `type`; `resolve` checks that.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A `[[tool]]`: a moving rigid tool (disc, mesh file or plate). The keys every tool takes
+/// are read here; the others are kept with their places in `entries` until `resolve` sorts
+/// them into the key groups of the tool's kind (`tool::kinds::RawToolKind`), which refuses
+/// a key the kind does not take.
+#[derive(Debug)]
 pub struct RawTool {
     pub name: Spanned<String>,
     pub material: Spanned<String>,
-    #[serde(rename = "type")]
     pub kind: Spanned<RawToolType>,
-    // concave_disc / notched_disc geometry
-    pub diameter: Option<Spanned<PositiveLength>>,
-    pub sphere_radius: Option<Spanned<PositiveLength>>,
-    pub thickness: Option<Spanned<PositiveLength>>,
-    pub flat_centre_diameter: Option<Spanned<NonNegativeLength>>,
-    pub concavity: Option<Spanned<PositiveLength>>,
-    pub segments: Option<Spanned<u32>>,
-    pub rings: Option<Spanned<u32>>,
-    // notched_disc only
-    pub notches: Option<Spanned<u32>>,
-    pub notch_chord: Option<Spanned<PositiveLength>>,
-    pub notch_depth: Option<Spanned<PositiveLength>>,
-    pub notch_profile: Option<Spanned<RawNotchProfile>>,
-    pub notch_bottom_width: Option<Spanned<PositiveLength>>,
-    pub notch_depth_from: Option<Spanned<RawNotchDepthFrom>>,
-    pub notch_phase: Option<Spanned<AngleQ>>,
-    // mesh only
-    pub file: Option<Spanned<String>>,
-    pub scale: Option<Spanned<PositiveNum>>,
-    // plate only (and thickness)
-    pub size: Option<Spanned<Size2>>,
-    pub normal: Option<Spanned<Direction>>,
-    // disc pose
-    pub tilt_angle: Option<Spanned<AngleQ>>,
-    pub disc_angle: Option<Spanned<AngleQ>>,
-    pub depth: Option<Spanned<LengthQ>>,
-    pub depth_reference: Option<Spanned<RawDepthReference>>,
-    pub soil_surface: Option<Spanned<LengthQ>>,
-    pub start: Option<Spanned<Vec2Q<Length>>>,
-    pub tilt_sign: Option<Spanned<Sign>>,
-    pub disc_angle_sign: Option<Spanned<Sign>>,
-    // mesh / plate pose
-    pub position: Option<Spanned<Vec3Q<Length>>>,
-    pub rotation: Option<Spanned<RawRotation>>,
-    pub axis: Option<Spanned<Direction>>,
-    // motion
     pub speed: Option<Spanned<NonNegativeSpeed>>,
     pub rolling: Option<Spanned<RawRolling>>,
     pub enter: Option<Spanned<String>>,
     pub ramp_length: Option<Spanned<PositiveLength>>,
     pub stage: Option<Spanned<String>>,
     pub mesh_cell: Option<Spanned<PositiveLength>>,
+    /// The kind-specific keys as written, in file order.
+    pub entries: Vec<crate::tool::kinds::Entry>,
+}
+
+/// Keys every tool takes, whatever its kind.
+pub const TOOL_COMMON_KEYS: &[&str] =
+    &["name", "material", "type", "speed", "rolling", "enter", "ramp_length", "stage", "mesh_cell"];
+
+struct ToolVisitor;
+
+impl<'de> Visitor<'de> for ToolVisitor {
+    type Value = RawTool;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a [[tool]] table")
+    }
+
+    fn visit_map<A: de::MapAccess<'de>>(self, mut map: A) -> Result<RawTool, A::Error> {
+        let (mut name, mut material, mut kind) = (None, None, None);
+        let mut t = RawTool {
+            name: Spanned::new(0..0, String::new()),
+            material: Spanned::new(0..0, String::new()),
+            kind: Spanned::new(0..0, RawToolType::Mesh),
+            speed: None,
+            rolling: None,
+            enter: None,
+            ramp_length: None,
+            stage: None,
+            mesh_cell: None,
+            entries: Vec::new(),
+        };
+        while let Some(key) = map.next_key::<String>()? {
+            match key.as_str() {
+                "name" => name = Some(map.next_value()?),
+                "material" => material = Some(map.next_value()?),
+                "type" => kind = Some(map.next_value()?),
+                "speed" => t.speed = Some(map.next_value()?),
+                "rolling" => t.rolling = Some(map.next_value()?),
+                "enter" => t.enter = Some(map.next_value()?),
+                "ramp_length" => t.ramp_length = Some(map.next_value()?),
+                "stage" => t.stage = Some(map.next_value()?),
+                "mesh_cell" => t.mesh_cell = Some(map.next_value()?),
+                _ => {
+                    let value = map.next_value()?;
+                    t.entries.push((key, value));
+                }
+            }
+        }
+        t.name = name.ok_or_else(|| de::Error::missing_field("name"))?;
+        t.material = material.ok_or_else(|| de::Error::missing_field("material"))?;
+        t.kind = kind.ok_or_else(|| de::Error::missing_field("type"))?;
+        Ok(t)
+    }
+}
+
+impl<'de> Deserialize<'de> for RawTool {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_map(ToolVisitor)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]

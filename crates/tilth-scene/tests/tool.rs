@@ -474,3 +474,65 @@ fn disc_ramps_in_to_its_working_depth() {
     let e = error_of(&angles(20.0, 17.0, "ramp_length = \"1 mm\""));
     assert!(e.contains("only applies with enter = \"ramp\""), "{e}");
 }
+
+#[test]
+fn keys_on_the_wrong_kind_of_tool_are_refused() {
+    let every_tool =
+        "(and, as every tool: name, material, type, speed, rolling, enter, ramp_length, stage, mesh_cell)";
+    let e = error_of(&angles(20.0, 17.0, "notches = 8"));
+    assert_eq!(
+        e,
+        format!(
+            "test.toml:45: tool[0].notches = 8: 'notches' does not apply to a tool of type \"concave_disc\", \
+             which takes: diameter, sphere_radius, thickness, flat_centre_diameter, concavity, segments, rings, \
+             tilt_angle, disc_angle, depth, depth_reference, soil_surface, start, tilt_sign, disc_angle_sign \
+             {every_tool}"
+        )
+    );
+    let e = error_of(&angles(20.0, 17.0, "position = [\"0 m\", \"0 m\", \"0 m\"]"));
+    assert!(e.starts_with("test.toml:45: tool[0].position = [\"0 m\", \"0 m\", \"0 m\"]: 'position' does not apply to a tool of type \"concave_disc\""), "{e}");
+    let plate =
+        "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"plate\"\nsize = [\"8 mm\", \"10 mm\"]\n\
+                 thickness = \"1 mm\"\nposition = [\"0 m\", \"0 m\", \"0 m\"]\n";
+    let e = error_of(&with_tool(&format!("{plate}tilt_angle = \"20 deg\"\n")));
+    assert_eq!(
+        e,
+        format!(
+            "test.toml:42: tool[0].tilt_angle = \"20 deg\": 'tilt_angle' does not apply to a tool of type \"plate\", \
+             which takes: size, thickness, normal, position, rotation, axis {every_tool}"
+        )
+    );
+    let mesh = "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"mesh\"\nfile = \"b.stl\"\n\
+                position = [\"0 m\", \"0 m\", \"0 m\"]\n";
+    let e = error_of(&with_tool(&format!("{mesh}size = [\"8 mm\", \"10 mm\"]\n")));
+    assert!(e.starts_with("test.toml:41: tool[0].size = [\"8 mm\", \"10 mm\"]: 'size' does not apply to a tool of type \"mesh\", which takes: file, scale, position, rotation, axis"), "{e}");
+    let e = error_of(&with_tool(&format!("{mesh}notch_phase = \"10 deg\"\n")));
+    assert!(e.contains("'notch_phase' does not apply to a tool of type \"mesh\""), "{e}");
+    // a disc key is fine on a notched disc, a notch key too
+    let notched = angles(20.0, 17.0, "notches = 8\nnotch_phase = \"5 deg\"")
+        .replace("\"concave_disc\"", "\"notched_disc\"");
+    assert_eq!(parsed(&notched).tools[0].name, "disc");
+}
+
+#[test]
+fn unknown_tool_keys_and_bad_values_name_the_key() {
+    let e = error_of(&angles(20.0, 17.0, "diametr = \"508 mm\""));
+    assert!(
+        e.starts_with("test.toml:45: tool[0]: unknown key 'diametr'; allowed keys: name, material, type, speed, rolling, enter, ramp_length, stage, mesh_cell, diameter,"),
+        "{e}"
+    );
+    assert!(e.ends_with("tilt_sign, disc_angle_sign"), "{e}");
+    let e = error_of(&angles(20.0, 17.0, "diameter = \"508 kg\""));
+    assert!(e.starts_with("test.toml:45: tool[0].diameter = \"508 kg\": "), "{e}");
+    let e = error_of(
+        &angles(20.0, 17.0, "notch_profile = \"round\"").replace("\"concave_disc\"", "\"notched_disc\""),
+    );
+    assert_eq!(
+        e,
+        "test.toml:45: tool[0].notch_profile = \"round\": unknown value \"round\"; allowed: \"arc\", \"v\", \"trapezoid\""
+    );
+    let mesh = "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"mesh\"\nfile = \"b.stl\"\n\
+                position = [\"0 m\", \"0 m\", \"0 m\"]\nrotation = { axis = [0, 0, 1], angel = \"30 deg\" }\n";
+    let e = error_of(&with_tool(mesh));
+    assert_eq!(e, "test.toml:41: tool[0].rotation: unknown key 'angel'; allowed keys: axis, angle");
+}

@@ -50,15 +50,16 @@ fn from_toml(e: serde_path_to_error::Error<toml::de::Error>, text: &str, file: &
         // a TOML syntax error: toml's own message is already about the text there
         message = format!("invalid TOML at column {column}: {message}");
     }
-    if let Some(v) = &value {
-        // the value is shown next to the key; drop the repeated `, got <value>`
-        if let Some((head, got)) = message.rsplit_once(", got ") {
-            if got == v {
-                message = head.to_string();
-            }
-        }
-    }
+    let message = without_repeated_value(message, value.as_deref());
     SceneError::Scenario(Box::new(Located { file: file.to_string(), line, column, key, value, message }))
+}
+
+/// The value is shown next to the key: drop a repeated `, got <value>` from `message`.
+fn without_repeated_value(message: String, value: Option<&str>) -> String {
+    match (value, message.rsplit_once(", got ")) {
+        (Some(v), Some((head, got))) if got == v => head.to_string(),
+        _ => message,
+    }
 }
 
 pub(crate) struct Ctx<'a> {
@@ -89,6 +90,16 @@ impl Ctx<'_> {
     ) -> SceneError {
         let value = snippet(self.text, &span);
         self.located(span, key.into(), value, message.into())
+    }
+
+    /// Error at `span` from serde's `message` about the value there (reworded as the errors
+    /// of the first pass are).
+    pub(crate) fn value_error(&self, span: Range<usize>, key: String, message: &str) -> SceneError {
+        let message = reword(message);
+        let about_key = message.starts_with("unknown key") || message.starts_with("missing required key");
+        let value = if about_key { None } else { snippet(self.text, &span) };
+        let message = without_repeated_value(message, value.as_deref());
+        self.located(span, key, value, message)
     }
 
     /// Error at the start of `span`, without a value (the whole table or key is meant).

@@ -1,0 +1,211 @@
+//! The kinds of `[[tool]]` as types: each `type = "…"` is one variant of [`RawToolKind`]
+//! holding its own key groups, so a key is accepted exactly where a kind declares it and
+//! misplaced or unknown keys are refused with the keys the kind does take.
+//!
+//! To add a tool kind (a gang of discs, a subsoiler, a vane): a `RawToolType` variant in
+//! `schema.rs`, its key group(s) here with `tool_keys!` (or reuse of [`PoseKeys`]), a
+//! [`RawToolKind`] variant with its arm in [`RawToolKind::groups`]/[`RawToolKind::from_entries`],
+//! and its builder (returning a `Placed`) called from `Ctx::place` in `tool/mod.rs`.
+
+use crate::schema::*;
+use crate::units::*;
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A key of a tool table that is not one of the keys every tool takes, with its value and
+/// its place, kept until `type` says which kind's keys apply.
+pub type Entry = (String, Spanned<toml::Value>);
+
+/// Why a value could not be read: the part of the key below the entry (`angle` in
+/// `rotation.angle`, empty for the entry itself) and serde's message.
+pub struct ValueError {
+    pub path: String,
+    pub message: String,
+}
+
+/// Reads one value as `T`, keeping the entry's place.
+fn read<T: for<'de> Deserialize<'de>>(value: &Spanned<toml::Value>) -> Result<Spanned<T>, ValueError> {
+    let v = value.get_ref().clone();
+    match serde_path_to_error::deserialize::<_, T>(v) {
+        Ok(t) => Ok(Spanned::new(value.span(), t)),
+        Err(e) => {
+            let mut path = e.path().to_string();
+            if path == "." || path == "?" {
+                path.clear();
+            }
+            let message = e.into_inner().to_string();
+            // an unknown key inside the value (`rotation = { angel = … }`): name the table it is in
+            if let Some(bad) = message.strip_prefix("unknown field `").and_then(|r| r.split('`').next()) {
+                if let Some(table) = path.strip_suffix(bad) {
+                    path = table.trim_end_matches('.').to_string();
+                }
+            }
+            Err(ValueError { path, message })
+        }
+    }
+}
+
+/// A group of optional keys of a tool kind: the struct, the list of its key names in
+/// order (`KEYS`, used in messages) and `set`, which takes an entry if it is one of them.
+macro_rules! tool_keys {
+    ($(#[$m:meta])* $name:ident { $($(#[$fm:meta])* $field:ident : $ty:ty,)* }) => {
+        $(#[$m])*
+        #[derive(Debug, Default)]
+        pub struct $name {
+            $($(#[$fm])* pub $field: Option<Spanned<$ty>>,)*
+        }
+
+        impl $name {
+            pub const KEYS: &'static [&'static str] = &[$(stringify!($field)),*];
+
+            /// `None`: `key` is not in this group.
+            fn set(&mut self, key: &str, value: &Spanned<toml::Value>) -> Option<Result<(), ValueError>> {
+                match key {
+                    $(stringify!($field) => Some(read(value).map(|v| self.$field = Some(v))),)*
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+
+tool_keys! {
+    /// A concave disc's geometry and its placement (studies.md §1.5, §2.6).
+    DiscKeys {
+        diameter: PositiveLength,
+        sphere_radius: PositiveLength,
+        thickness: PositiveLength,
+        flat_centre_diameter: NonNegativeLength,
+        concavity: PositiveLength,
+        segments: u32,
+        rings: u32,
+        tilt_angle: AngleQ,
+        disc_angle: AngleQ,
+        depth: LengthQ,
+        depth_reference: RawDepthReference,
+        soil_surface: LengthQ,
+        start: Vec2Q<Length>,
+        tilt_sign: Sign,
+        disc_angle_sign: Sign,
+    }
+}
+
+tool_keys! {
+    /// The notches of a notched disc (on top of [`DiscKeys`]).
+    NotchKeys {
+        notches: u32,
+        notch_chord: PositiveLength,
+        notch_depth: PositiveLength,
+        notch_profile: RawNotchProfile,
+        notch_bottom_width: PositiveLength,
+        notch_depth_from: RawNotchDepthFrom,
+        notch_phase: AngleQ,
+    }
+}
+
+tool_keys! {
+    /// A mesh file (STL/OBJ).
+    MeshKeys {
+        file: String,
+        scale: PositiveNum,
+    }
+}
+
+tool_keys! {
+    /// A flat plate.
+    PlateKeys {
+        size: Size2,
+        thickness: PositiveLength,
+        normal: Direction,
+    }
+}
+
+tool_keys! {
+    /// Where a rigid (non-disc) tool goes and what it may spin about.
+    PoseKeys {
+        position: Vec3Q<Length>,
+        rotation: RawRotation,
+        axis: Direction,
+    }
+}
+
+/// A tool's kind with the keys that only that kind takes.
+#[derive(Debug)]
+pub enum RawToolKind {
+    ConcaveDisc(DiscKeys),
+    NotchedDisc(DiscKeys, NotchKeys),
+    Mesh(MeshKeys, PoseKeys),
+    Plate(PlateKeys, PoseKeys),
+}
+
+/// Why the kind-specific keys of a tool could not be read.
+pub enum KindError {
+    /// `key` is not one of this kind's keys.
+    NotHere { key: String, span: std::ops::Range<usize> },
+    /// `key`'s value is not valid.
+    Value { key: String, span: std::ops::Range<usize>, error: ValueError },
+}
+
+/// Every tool kind's name as written in `type`.
+pub fn type_name(kind: RawToolType) -> &'static str {
+    match kind {
+        RawToolType::ConcaveDisc => "concave_disc",
+        RawToolType::NotchedDisc => "notched_disc",
+        RawToolType::Mesh => "mesh",
+        RawToolType::Plate => "plate",
+    }
+}
+
+/// All tool types (for telling a misplaced key from an unknown one).
+pub const ALL_TYPES: [RawToolType; 4] =
+    [RawToolType::ConcaveDisc, RawToolType::NotchedDisc, RawToolType::Mesh, RawToolType::Plate];
+
+/// The kind-specific keys of `kind`, in the order messages list them.
+pub fn keys_of(kind: RawToolType) -> Vec<&'static str> {
+    let groups: &[&[&str]] = match kind {
+        RawToolType::ConcaveDisc => &[DiscKeys::KEYS],
+        RawToolType::NotchedDisc => &[DiscKeys::KEYS, NotchKeys::KEYS],
+        RawToolType::Mesh => &[MeshKeys::KEYS, PoseKeys::KEYS],
+        RawToolType::Plate => &[PlateKeys::KEYS, PoseKeys::KEYS],
+    };
+    groups.iter().flat_map(|g| g.iter().copied()).collect()
+}
+
+impl RawToolKind {
+    /// Sorts `entries` into the groups of `kind`, in file order (the first bad entry is
+    /// the one reported).
+    pub fn from_entries(kind: RawToolType, entries: &[Entry]) -> Result<Self, KindError> {
+        let mut out = match kind {
+            RawToolType::ConcaveDisc => RawToolKind::ConcaveDisc(DiscKeys::default()),
+            RawToolType::NotchedDisc => RawToolKind::NotchedDisc(DiscKeys::default(), NotchKeys::default()),
+            RawToolType::Mesh => RawToolKind::Mesh(MeshKeys::default(), PoseKeys::default()),
+            RawToolType::Plate => RawToolKind::Plate(PlateKeys::default(), PoseKeys::default()),
+        };
+        let mut sorted: Vec<&Entry> = entries.iter().collect();
+        sorted.sort_by_key(|(_, v)| v.span().start);
+        for (key, value) in sorted {
+            let taken = match &mut out {
+                RawToolKind::ConcaveDisc(d) => d.set(key, value),
+                RawToolKind::NotchedDisc(d, n) => d.set(key, value).or_else(|| n.set(key, value)),
+                RawToolKind::Mesh(m, p) => m.set(key, value).or_else(|| p.set(key, value)),
+                RawToolKind::Plate(pl, p) => pl.set(key, value).or_else(|| p.set(key, value)),
+            };
+            match taken {
+                Some(Ok(())) => {}
+                Some(Err(error)) => {
+                    return Err(KindError::Value { key: key.clone(), span: value.span(), error })
+                }
+                None => return Err(KindError::NotHere { key: key.clone(), span: value.span() }),
+            }
+        }
+        Ok(out)
+    }
+
+    /// The disc keys of a disc kind.
+    pub fn disc(&self) -> Option<&DiscKeys> {
+        match self {
+            RawToolKind::ConcaveDisc(d) | RawToolKind::NotchedDisc(d, _) => Some(d),
+            _ => None,
+        }
+    }
+}

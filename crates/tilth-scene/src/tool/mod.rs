@@ -1,0 +1,458 @@
+//! `[[tool]]`: moving rigid tools — parametric concave and notched discs (tilth-geometry),
+//! mesh files (STL/OBJ) and plates — resolved into a [`ToolDef`] with its mesh, start pose
+//! and motion. Discs are placed by tilt α, disc angle β and working depth as in studies.md
+//! §1.5 and roll freely by PHYSICS.md §7.3.
+
+mod disc;
+pub mod kinds;
+
+use crate::resolve::{Ctx, R};
+use crate::scenario::*;
+use crate::schema::*;
+use glam::{DQuat, DVec3};
+use kinds::{type_name, KindError, MeshKeys, PlateKeys, PoseKeys, RawToolKind};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use tilth_geometry::pose::rolling_angular_velocity;
+use tilth_geometry::TriMesh;
+
+/// Default resolution of a scenario disc: segments around the rim and rings of the dish.
+pub const DEFAULT_SEGMENTS: u32 = 128;
+pub const DEFAULT_RINGS: u32 = 16;
+
+/// The only entry mode so far.
+pub const ENTER_AT_DEPTH: &str = "at_depth";
+/// Entry mode: descend to the working depth while travelling.
+pub const ENTER_RAMP: &str = "ramp";
+
+/// A tool's mesh and placement before motion is worked out.
+struct Placed {
+    shape: ToolShapeDef,
+    disc: Option<DiscPoseDef>,
+    mesh: TriMesh,
+    warnings: Vec<String>,
+    rotation: DQuat,
+    translation: DVec3,
+    center: DVec3,
+    /// Axle direction in the world and rim radius (discs).
+    axis: Option<DVec3>,
+    radius: Option<f64>,
+    /// The applied disc angle (for `free_cos`).
+    beta: f64,
+}
+
+impl Ctx<'_> {
+    pub(crate) fn tools(
+        &self,
+        raw: &[RawTool],
+        names: &[&str],
+        walls: &[WallDef],
+        spheres: &[SphereGen],
+    ) -> R<Vec<ToolDef>> {
+        let first_index: usize = walls.iter().map(|w| w.engine_names().len()).sum();
+        let largest_radius = spheres.iter().map(|g| g.radius.max()).fold(0.0, f64::max);
+        let mut out: Vec<ToolDef> = Vec::new();
+        for (i, t) in raw.iter().enumerate() {
+            let key = |k: &str| format!("tool[{i}].{k}");
+            let name = self.tool_name(t, i, &out, walls)?;
+            if !names.contains(&t.material.get_ref().as_str()) {
+                return Err(self.unknown_material(&t.material, key("material"), names));
+            }
+            let kind = self.tool_kind(t, i)?;
+            let ramping = self.ramping(t, i, &kind)?;
+            let placed = match &kind {
+                RawToolKind::ConcaveDisc(d) => self.disc(t, d, None, i)?,
+                RawToolKind::NotchedDisc(d, n) => self.disc(t, d, Some(n), i)?,
+                RawToolKind::Mesh(m, p) => self.mesh_file(t, m, p, i)?,
+                RawToolKind::Plate(pl, p) => self.plate(t, pl, p, i)?,
+            };
+            let speed = t.speed.as_ref().map(|s| s.get_ref().si).unwrap_or(0.0);
+            let travel = DVec3::X;
+            let (rolling, spin) = self.spin(t, i, &placed, speed)?;
+            let mesh_cell = match &t.mesh_cell {
+                Some(c) => c.get_ref().si,
+                None if largest_radius > 0.0 => 4.0 * largest_radius,
+                None => {
+                    let (lo, hi) = placed.mesh.aabb();
+                    ((hi - lo).length() / 20.0).max(1e-3)
+                }
+            };
+            // a ramping disc starts raised by its working depth (lowest rim point at the surface)
+            let ramp = match (&t.ramp_length, &placed.disc) {
+                (Some(r), Some(d)) if ramping => Some((r.get_ref().si, d.depth)),
+                _ => None,
+            };
+            let lift = DVec3::new(0.0, 0.0, ramp.map_or(0.0, |r| r.1));
+            let placed =
+                Placed { translation: placed.translation + lift, center: placed.center + lift, ..placed };
+            out.push(ToolDef {
+                name,
+                material: t.material.get_ref().clone(),
+                shape: placed.shape,
+                disc: placed.disc,
+                rotation: placed.rotation.to_array(),
+                translation: placed.translation.to_array(),
+                center: placed.center.to_array(),
+                wall_index: first_index + i,
+                speed,
+                travel_direction: travel.to_array(),
+                velocity: (travel * speed).to_array(),
+                axis: placed.axis.map(|a| a.to_array()),
+                radius: placed.radius,
+                rolling,
+                angular_speed: placed.axis.map(|a| spin.dot(a)).unwrap_or(0.0),
+                spin: spin.to_array(),
+                enter: if ramping { ENTER_RAMP } else { ENTER_AT_DEPTH }.to_string(),
+                ramp,
+                stage: String::new(),
+                stage_index: 0,
+                mesh_cell,
+                vertices: placed.mesh.vertices.len(),
+                triangles: placed.mesh.triangles.len(),
+                mesh_warnings: placed.warnings,
+                mesh: Arc::new(placed.mesh),
+                line: self.line(&t.name.span()),
+            });
+        }
+        Ok(out)
+    }
+
+    /// The tool's name, checked to be given and free (of earlier tools and of walls).
+    fn tool_name(&self, t: &RawTool, i: usize, earlier: &[ToolDef], walls: &[WallDef]) -> R<String> {
+        let key = format!("tool[{i}].name");
+        let name = t.name.get_ref().trim().to_string();
+        if name.is_empty() {
+            return Err(self.at(t.name.span(), key, "a tool needs a name"));
+        }
+        if let Some(prev) = earlier.iter().find(|p| p.name == name) {
+            return Err(self.at(
+                t.name.span(),
+                key,
+                format!("tool '{name}' is already defined at line {}; names must be unique", prev.line),
+            ));
+        }
+        if let Some(w) = walls.iter().find(|w| w.name == name || w.engine_names().contains(&name)) {
+            return Err(self.at(
+                t.name.span(),
+                key,
+                format!(
+                    "the name '{name}' is already taken by wall '{}' (line {}); tools and walls share \
+                     one set of names",
+                    w.name, w.line
+                ),
+            ));
+        }
+        Ok(name)
+    }
+
+    /// Sorts the tool's kind-specific keys into its kind, refusing keys it does not take.
+    fn tool_kind(&self, t: &RawTool, i: usize) -> R<RawToolKind> {
+        let kind = *t.kind.get_ref();
+        RawToolKind::from_entries(kind, &t.entries).map_err(|e| match e {
+            KindError::NotHere { key, span } => {
+                let wanted = kinds::keys_of(kind);
+                let elsewhere = kinds::ALL_TYPES.iter().any(|&k| kinds::keys_of(k).contains(&key.as_str()));
+                if elsewhere {
+                    self.at(
+                        span,
+                        format!("tool[{i}].{key}"),
+                        format!(
+                            "'{key}' does not apply to a tool of type \"{}\", which takes: {} \
+                             (and, as every tool: {})",
+                            type_name(kind),
+                            wanted.join(", "),
+                            TOOL_COMMON_KEYS.join(", ")
+                        ),
+                    )
+                } else {
+                    let allowed: Vec<&str> = TOOL_COMMON_KEYS.iter().copied().chain(wanted).collect();
+                    self.near(
+                        span,
+                        format!("tool[{i}]"),
+                        format!("unknown key '{key}'; allowed keys: {}", allowed.join(", ")),
+                    )
+                }
+            }
+            KindError::Value { key, span, error } => {
+                let key = match error.path.as_str() {
+                    "" => format!("tool[{i}].{key}"),
+                    sub => format!("tool[{i}].{key}.{sub}"),
+                };
+                self.value_error(span, key, &error.message)
+            }
+        })
+    }
+
+    /// Whether the tool ramps down into the soil (`enter = "ramp"`), with its keys checked.
+    fn ramping(&self, t: &RawTool, i: usize, kind: &RawToolKind) -> R<bool> {
+        let key = |k: &str| format!("tool[{i}].{k}");
+        let ramping = match &t.enter {
+            None => false,
+            Some(e) if e.get_ref().trim() == ENTER_AT_DEPTH => false,
+            Some(e) if e.get_ref().trim() == ENTER_RAMP => true,
+            Some(e) => {
+                return Err(self.at(
+                    e.span(),
+                    key("enter"),
+                    format!(
+                        "unknown entry mode; allowed: \"{ENTER_AT_DEPTH}\" (the tool is placed at its start \
+                         pose — a disc at working depth at `start` — before the run) or \"{ENTER_RAMP}\" (a \
+                         disc starts at the soil surface and descends to its depth over `ramp_length` of travel)"
+                    ),
+                ));
+            }
+        };
+        if let (true, Some(e)) = (ramping, &t.enter) {
+            if kind.disc().is_none() {
+                return Err(self.at(
+                    e.span(),
+                    key("enter"),
+                    "\"ramp\" applies to discs only (their drop is the working depth)",
+                ));
+            }
+            if t.ramp_length.is_none() {
+                return Err(self.at(
+                    e.span(),
+                    key("enter"),
+                    "\"ramp\" needs ramp_length, e.g. ramp_length = \"300 mm\"",
+                ));
+            }
+        }
+        if let (false, Some(r)) = (ramping, &t.ramp_length) {
+            return Err(self.at(
+                r.span(),
+                key("ramp_length"),
+                "ramp_length only applies with enter = \"ramp\"",
+            ));
+        }
+        Ok(ramping)
+    }
+
+    /// The tool's spin rule and its spin vector once moving.
+    fn spin(&self, t: &RawTool, i: usize, placed: &Placed, speed: f64) -> R<(RollingDef, DVec3)> {
+        let key = format!("tool[{i}].rolling");
+        let rolling = match t.rolling.as_ref().map(|r| *r.get_ref()) {
+            Some(RawRolling::Free) => RollingDef::Free,
+            Some(RawRolling::FreeCos) => RollingDef::FreeCos,
+            Some(RawRolling::None) => RollingDef::None,
+            Some(RawRolling::Fixed(omega)) => RollingDef::Fixed { omega },
+            None if placed.radius.is_some() => RollingDef::Free,
+            None => RollingDef::None,
+        };
+        let spin = match (rolling, placed.axis, placed.radius) {
+            (RollingDef::None, _, _) => DVec3::ZERO,
+            (RollingDef::Free, Some(n), Some(r)) => rolling_angular_velocity(n, speed, r),
+            (RollingDef::FreeCos, Some(n), Some(r)) => {
+                rolling_angular_velocity(n, speed, r) * placed.beta.cos()
+            }
+            (RollingDef::Fixed { omega }, Some(n), _) => n * omega,
+            (RollingDef::Free | RollingDef::FreeCos, _, _) => {
+                let r = t.rolling.as_ref().expect("given");
+                return Err(self.at(
+                    r.span(),
+                    key,
+                    format!(
+                        "free rolling needs a disc radius: it applies to tools of type \"concave_disc\" \
+                         and \"notched_disc\"; for a \"{}\" give \"none\" or an angular velocity such as \
+                         \"8.75 rad/s\" (with axis = [x, y, z])",
+                        type_name(*t.kind.get_ref())
+                    ),
+                ));
+            }
+            (RollingDef::Fixed { .. }, None, _) => {
+                let r = t.rolling.as_ref().expect("given");
+                return Err(self.at(
+                    r.span(),
+                    key,
+                    "an angular velocity needs the spin axis: add axis = [0, 1, 0] (a direction, \
+                     through `position`)",
+                ));
+            }
+        };
+        Ok((rolling, spin))
+    }
+
+    /// `position`, `rotation` and `axis` of a mesh or plate tool.
+    fn rigid_pose(&self, t: &RawTool, p: &PoseKeys, i: usize) -> R<(DQuat, DVec3, Option<DVec3>)> {
+        let kind = *t.kind.get_ref();
+        let position = p.position.as_ref().ok_or_else(|| {
+            self.near(
+                t.kind.span(),
+                format!("tool[{i}]"),
+                format!(
+                    "a tool of type \"{}\" needs 'position', such as position = [\"0 m\", \"0.5 m\", \"0.1 m\"] \
+                     (where its own origin goes; also its centre of rotation)",
+                    type_name(kind)
+                ),
+            )
+        })?;
+        let rotation = match &p.rotation {
+            Some(r) => {
+                let r = r.get_ref();
+                DQuat::from_axis_angle(DVec3::from_array(r.axis.0), r.angle.si)
+            }
+            None => DQuat::IDENTITY,
+        };
+        Ok((
+            rotation,
+            DVec3::from_array(position.get_ref().si),
+            p.axis.as_ref().map(|a| DVec3::from_array(a.get_ref().0)),
+        ))
+    }
+
+    fn mesh_file(&self, t: &RawTool, m: &MeshKeys, p: &PoseKeys, i: usize) -> R<Placed> {
+        let key = |k: &str| format!("tool[{i}].{k}");
+        let file = m.file.as_ref().ok_or_else(|| {
+            self.near(
+                t.kind.span(),
+                format!("tool[{i}]"),
+                "a tool of type \"mesh\" needs 'file', such as file = \"tools/blade.stl\" (STL or OBJ, relative \
+                 to the scenario file's folder)",
+            )
+        })?;
+        let written = file.get_ref().trim();
+        let path = resolve_path(self.file, written);
+        if !path.is_file() {
+            let why = if path.exists() { "is not a file" } else { "does not exist" };
+            return Err(self.at(
+                file.span(),
+                key("file"),
+                format!(
+                    "mesh file '{written}' not found: {} {why} (paths are relative to the folder of the scenario \
+                     file {})",
+                    path.display(),
+                    self.file
+                ),
+            ));
+        }
+        let scale = m.scale.as_ref().map(|s| s.get_ref().value).unwrap_or(1.0);
+        let (mesh, report) = tilth_geometry::load_scaled(&path, scale)
+            .map_err(|e| self.at(file.span(), key("file"), format!("cannot use the mesh: {e}")))?;
+        let (rotation, position, axis) = self.rigid_pose(t, p, i)?;
+        Ok(Placed {
+            shape: ToolShapeDef::Mesh { file: written.to_string(), path: path.display().to_string(), scale },
+            disc: None,
+            mesh,
+            warnings: report.warnings,
+            rotation,
+            translation: position,
+            center: position,
+            axis,
+            radius: None,
+            beta: 0.0,
+        })
+    }
+
+    fn plate(&self, t: &RawTool, pl: &PlateKeys, p: &PoseKeys, i: usize) -> R<Placed> {
+        let need = |k: &str, example: &str| {
+            self.near(
+                t.kind.span(),
+                format!("tool[{i}]"),
+                format!("a tool of type \"plate\" needs '{k}', such as {k} = {example}"),
+            )
+        };
+        let size = pl.size.as_ref().ok_or_else(|| need("size", "[\"200 mm\", \"200 mm\"]"))?.get_ref().0;
+        let thickness = pl.thickness.as_ref().ok_or_else(|| need("thickness", "\"10 mm\""))?.get_ref().si;
+        let n = pl.normal.as_ref().map(|d| DVec3::from_array(d.get_ref().0)).unwrap_or(DVec3::X);
+        let (u, v) = plate_axes(n);
+        let mesh = tilth_geometry::plate(DVec3::ZERO, u, v, size[0], size[1], thickness)
+            .map_err(|e| self.near(t.kind.span(), format!("tool[{i}]"), e.to_string()))?;
+        let (rotation, position, axis) = self.rigid_pose(t, p, i)?;
+        Ok(Placed {
+            shape: ToolShapeDef::Plate { size, thickness, normal: n.to_array() },
+            disc: None,
+            mesh,
+            warnings: Vec::new(),
+            rotation,
+            translation: position,
+            center: position,
+            axis,
+            radius: None,
+            beta: 0.0,
+        })
+    }
+
+    /// Every sphere material must have a model with every tool material.
+    pub(crate) fn tools_have_models(
+        &self,
+        spheres: &[RawSpheres],
+        tools: &[RawTool],
+        contacts: &[ContactDef],
+    ) -> R<()> {
+        for (k, t) in tools.iter().enumerate() {
+            let b = t.material.get_ref().as_str();
+            for (i, g) in spheres.iter().enumerate() {
+                let a = g.material.get_ref().as_str();
+                let has = contacts.iter().any(|c| {
+                    (c.materials[0] == a && c.materials[1] == b)
+                        || (c.materials[0] == b && c.materials[1] == a)
+                });
+                if !has {
+                    return Err(self.at(
+                        t.material.span(),
+                        format!("tool[{k}].material"),
+                        format!(
+                            "materials '{a}' and '{b}' meet (spheres[{i}] and tool '{}') but no [[contact]] gives \
+                             their model; add [[contact]] with materials = [\"{a}\", \"{b}\"] (pair properties \
+                             are never combined from per-material values)",
+                            t.name.get_ref()
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Links each tool to the stage at which it starts moving (default: the last).
+    pub(crate) fn tool_stages(&self, raw: &[RawTool], tools: &mut [ToolDef], stages: &[Stage]) -> R<()> {
+        for (i, (t, def)) in raw.iter().zip(tools.iter_mut()).enumerate() {
+            let index = match &t.stage {
+                None => stages.len() - 1,
+                Some(name) => {
+                    let n = name.get_ref().trim();
+                    match stages.iter().position(|s| s.name == n) {
+                        Some(k) => k,
+                        None => {
+                            let list: Vec<&str> = stages.iter().map(|s| s.name.as_str()).collect();
+                            return Err(self.at(
+                                name.span(),
+                                format!("tool[{i}].stage"),
+                                format!(
+                                    "no stage named '{n}'; stages: {} (the tool starts moving when that stage \
+                                     begins)",
+                                    list.join(", ")
+                                ),
+                            ));
+                        }
+                    }
+                }
+            };
+            def.stage_index = index;
+            def.stage = stages[index].name.clone();
+        }
+        Ok(())
+    }
+}
+
+/// In-plane axes of a plate with normal `n`: u horizontal (ẑ × n, or x̂ for a horizontal
+/// plate), v = n × u (upward for a vertical plate), so that u × v = n.
+pub fn plate_axes(n: DVec3) -> (DVec3, DVec3) {
+    let n = n.normalize();
+    let h = DVec3::Z.cross(n);
+    let u = if h.length() > 1e-9 { h.normalize() } else { DVec3::X };
+    (u, n.cross(u))
+}
+
+/// `written` relative to the folder of the scenario file `scenario` (absolute paths as
+/// they are).
+pub fn resolve_path(scenario: &str, written: &str) -> PathBuf {
+    let p = Path::new(written);
+    if p.is_absolute() {
+        return p.to_path_buf();
+    }
+    match Path::new(scenario).parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.join(p),
+        _ => p.to_path_buf(),
+    }
+}
