@@ -89,22 +89,12 @@ pub fn build_world(s: &Scenario) -> Result<World, SceneError> {
             })
             .map_err(engine_err(format!("{}:{}: material '{}'", s.source_path, m.line, m.name)))?;
     }
-    let id = |name: &str, line: usize| {
-        table.id(name).ok_or_else(|| s.error_at(line, "material", format!("no material named '{name}'")))
-    };
-    let mut models = Vec::new();
     for c in &s.contacts {
-        models.push((id(&c.materials[0], c.line)?, id(&c.materials[1], c.line)?, contact_model(c)));
-    }
-    for (a, b, m) in models {
-        table.set_model(a, b, m);
+        table.set_model(c.material_ids[0], c.material_ids[1], contact_model(c));
     }
     let mut world = World::new(table, settings(s));
     for w in &s.walls {
-        let mat = world
-            .materials
-            .id(&w.material)
-            .ok_or_else(|| s.error_at(w.line, "wall", format!("no material named '{}'", w.material)))?;
+        let mat = w.material_id;
         let shapes: Vec<(String, WallShape)> = match &w.shape {
             WallShapeDef::Box { min, max, open_top } => box_planes(v3(*min), v3(*max), *open_top)
                 .into_iter()
@@ -156,10 +146,7 @@ pub fn build_world(s: &Scenario) -> Result<World, SceneError> {
         rng.set_stream(gi as u64 + 1);
         let new = generate(g, &placed, &mut rng)
             .map_err(|msg| s.error_at(g.line, format!("spheres[{gi}]"), msg))?;
-        let mat = world
-            .materials
-            .id(&g.material)
-            .ok_or_else(|| s.error_at(g.line, "spheres", format!("no material named '{}'", g.material)))?;
+        let mat = g.material_id;
         for &(p, r) in &new {
             let mut init = SphereInit::at(p, r, mat);
             init.velocity = v3(g.velocity);
@@ -176,16 +163,11 @@ pub fn build_world(s: &Scenario) -> Result<World, SceneError> {
 /// the tool, posed by `rotation`/`translation`, centre of rotation `center` (a disc's axle).
 /// `run_stage` gives it `velocity` and `spin` from the tool's stage on.
 pub fn tool_wall(s: &Scenario, t: &ToolDef) -> Result<Wall, SceneError> {
-    let mat = s
-        .materials
-        .iter()
-        .position(|m| m.name == t.material)
-        .ok_or_else(|| s.error_at(t.line, "tool", format!("no material named '{}'", t.material)))?;
     let mut shape = MeshShape::new(t.mesh.vertices.clone(), t.mesh.triangles.clone(), t.mesh_cell)
         .map_err(|e| s.error_at(t.line, "tool", format!("tool '{}': {e}", t.name)))?;
     shape.rotation = t.rotation_quat();
     shape.translation = v3(t.translation);
-    let mut wall = Wall::new(t.name.clone(), WallShape::Mesh(shape), mat as tilth_engine::MaterialId);
+    let mut wall = Wall::new(t.name.clone(), WallShape::Mesh(shape), t.material_id);
     wall.set_center_of_rotation(v3(t.center));
     Ok(wall)
 }

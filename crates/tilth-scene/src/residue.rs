@@ -181,6 +181,7 @@ impl Ctx<'_> {
             }
             out.push(ResidueDef {
                 name,
+                material_id: crate::resolve::material_id(&names, &mat.name),
                 material: mat.name.clone(),
                 radius,
                 length,
@@ -210,7 +211,7 @@ impl Ctx<'_> {
         let Some(raw) = raw else { return Ok(None) };
         let t = raw.get_ref();
         let rname = t.residue.get_ref().trim();
-        if !residue.iter().any(|r| r.name == rname) {
+        let Some(residue_index) = residue.iter().position(|r| r.name == rname) else {
             let all: Vec<&str> = residue.iter().map(|r| r.name.as_str()).collect();
             return Err(self.at(
                 t.residue.span(),
@@ -220,11 +221,12 @@ impl Ctx<'_> {
                     if all.is_empty() { "none".into() } else { all.join(", ") }
                 ),
             ));
-        }
+        };
         let tname = t.tool.get_ref().trim();
-        let Some(tool) = tools.iter().find(|x| x.name == tname) else {
+        let Some(tool_index) = tools.iter().position(|x| x.name == tname) else {
             return Err(self.at(t.tool.span(), "tracers.tool", format!("no [[tool]] named '{tname}'")));
         };
+        let tool = &tools[tool_index];
         if tool.disc.is_none() || tool.axis.is_none() || tool.radius.is_none() {
             return Err(self.at(
                 t.tool.span(),
@@ -269,6 +271,8 @@ impl Ctx<'_> {
         Ok(Some(TracerDef {
             residue: rname.to_string(),
             tool: tname.to_string(),
+            residue_index,
+            tool_index,
             distances,
             side,
             heading,
@@ -361,7 +365,7 @@ pub fn tracer_side(tool: &ToolDef, side: &str) -> DVec3 {
 /// Plan positions (x, y) of the tracers: A + d · side.
 pub fn tracer_positions(s: &Scenario) -> Option<Vec<DVec3>> {
     let t = s.tracers.as_ref()?;
-    let tool = s.tool(&t.tool)?;
+    let tool = s.tools.get(t.tool_index)?;
     let a = contour_front(tool, t.at_travel)?;
     let side = tracer_side(tool, &t.side);
     Some(t.distances.iter().map(|d| a + side * *d).collect())
@@ -414,8 +418,8 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
     let mut laid: Vec<Laid> = Vec::new();
     let mut added = 0;
     if let Some(t) = &s.tracers {
-        if let Some(r) = layers.iter().find(|r| r.name == t.residue) {
-            let mat = world.materials.id(&r.material).expect("resolved material");
+        if let Some(r) = s.residue.get(t.residue_index).filter(|r| r.stage_index == index) {
+            let mat = r.material_id;
             let positions = tracer_positions(s).ok_or_else(|| {
                 s.error_at(
                     t.line,
@@ -439,7 +443,7 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
         }
     }
     for (li, r) in layers.iter().enumerate() {
-        let mat = world.materials.id(&r.material).expect("resolved material");
+        let mat = r.material_id;
         let top = soil_top(world, r.min, r.max);
         let z = if top.is_finite() { top } else { 0.0 } + r.radius + r.drop_gap;
         let seed = s.simulation.seed ^ (0x5eed_0000_0000_0000u64.wrapping_add(index as u64 * 64 + li as u64));

@@ -3,6 +3,7 @@
 
 use crate::error::{line_col, Located, SceneError};
 use serde::Serialize;
+use tilth_engine::MaterialId;
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Scenario {
@@ -104,6 +105,9 @@ pub struct BondDef {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ContactDef {
     pub materials: [String; 2],
+    /// The two materials' ids (their places in `Scenario::materials` and the world's table).
+    #[serde(skip)]
+    pub material_ids: [MaterialId; 2],
     pub model: ModelKind,
     pub stiffness: LinearStiffnessDef,
     pub fric: f64,
@@ -136,6 +140,8 @@ pub enum WallShapeDef {
 pub struct WallDef {
     pub name: String,
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     pub shape: WallShapeDef,
     /// [m/s].
     pub velocity: [f64; 3],
@@ -267,6 +273,8 @@ pub enum RollingDef {
 pub struct ToolDef {
     pub name: String,
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     pub shape: ToolShapeDef,
     /// Disc placement (discs only).
     pub disc: Option<DiscPoseDef>,
@@ -376,6 +384,8 @@ pub enum ArrangementDef {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SphereGen {
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     pub radius: RadiusDef,
     pub arrangement: ArrangementDef,
     /// Region box [m]; centres stay at least one radius inside.
@@ -406,12 +416,17 @@ pub struct BondInstall {
 pub struct WallVelocity {
     /// A wall name, or `box.side` for one plane of a box.
     pub wall: String,
+    /// The engine walls it names (a box: all its planes), as indices into `World::walls`.
+    #[serde(skip)]
+    pub wall_indices: Vec<usize>,
     pub velocity: [f64; 3],
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DampChange {
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     pub damp: f64,
     #[serde(skip)]
     pub line: usize,
@@ -422,6 +437,8 @@ pub struct DampChange {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LayerDef {
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     pub above: f64,
 }
 
@@ -440,6 +457,8 @@ pub enum BinAreaDef {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BulkDensityDef {
     pub materials: Vec<String>,
+    #[serde(skip)]
+    pub material_ids: Vec<MaterialId>,
     /// Target dry bulk density [kg/m³].
     pub target: f64,
     pub area: BinAreaDef,
@@ -472,6 +491,8 @@ pub struct Stage {
 pub struct ResidueDef {
     pub name: String,
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     /// Piece radius r = D/2 [m].
     pub radius: f64,
     /// Overall piece length L [m].
@@ -504,6 +525,11 @@ pub struct ResidueDef {
 pub struct TracerDef {
     pub residue: String,
     pub tool: String,
+    /// `residue` and `tool` as indices into `Scenario::residue` and `Scenario::tools`.
+    #[serde(skip)]
+    pub residue_index: usize,
+    #[serde(skip)]
+    pub tool_index: usize,
     pub distances: Vec<f64>,
     /// "throw" (the disc's concave side), "left" (+y) or "right" (−y).
     pub side: String,

@@ -322,20 +322,9 @@ fn stage_actions(
     };
     crate::residue::lay_out(world, s, index)?;
     if !st.layers.is_empty() {
-        let mut ids = Vec::with_capacity(st.layers.len());
-        for l in &st.layers {
-            let id = world.materials.id(&l.material).ok_or_else(|| {
-                s.error_at(
-                    st.line,
-                    format!("stage[{index}].layers"),
-                    format!("no material named '{}'", l.material),
-                )
-            })?;
-            ids.push((l.above, id));
-        }
         for k in 0..world.spheres.len() {
             let z = world.spheres.position[k].z;
-            if let Some(&(_, id)) = ids.iter().find(|(above, _)| z > *above) {
+            if let Some(id) = st.layers.iter().find(|l| z > l.above).map(|l| l.material_id) {
                 if world.spheres.material[k] != id {
                     world.set_sphere_material(k, id).map_err(engine)?;
                 }
@@ -346,14 +335,7 @@ fn stage_actions(
         None => None,
         Some(b) => {
             let key = format!("stage[{index}].bulk_density");
-            let mut ids = Vec::new();
-            for m in &b.materials {
-                ids.push(
-                    world.materials.id(m).ok_or_else(|| {
-                        s.error_at(st.line, key.clone(), format!("no material named '{m}'"))
-                    })?,
-                );
-            }
+            let ids = &b.material_ids;
             let v_d = domain_volume(world, &b.area, Some(b.height)).ok_or_else(|| {
                 s.error_at(st.line, key.clone(), "the soil domain is empty (no spheres, or V_d ≤ 0)")
             })?;
@@ -371,7 +353,7 @@ fn stage_actions(
             }
             // Eq. 6.2: ρ_p = ρ_b·V_d / (N_p·V_p)
             let rho_p = b.target * v_d / solid;
-            for id in ids {
+            for &id in ids {
                 world.set_density(id, rho_p).map_err(engine)?;
             }
             Some(rho_p)
@@ -384,22 +366,15 @@ fn stage_actions(
         None => 0,
     };
     for wv in &st.wall_velocity {
-        let targets: Vec<String> = match s.walls.iter().find(|w| w.name == wv.wall) {
-            Some(w) => w.engine_names(),
-            None => vec![wv.wall.clone()],
-        };
-        let slots: Vec<usize> =
-            (0..world.walls.len()).filter(|&k| targets.contains(&world.walls[k].name)).collect();
-        let found = slots.len();
-        for k in slots {
-            world.set_wall_velocity(k, DVec3::new(wv.velocity[0], wv.velocity[1], wv.velocity[2]));
-        }
-        if found == 0 {
+        if wv.wall_indices.is_empty() || wv.wall_indices.iter().any(|&k| k >= world.walls.len()) {
             return Err(s.error_at(
                 st.line,
                 format!("stage[{index}].wall_velocity"),
                 format!("the world has no wall '{}'", wv.wall),
             ));
+        }
+        for &k in &wv.wall_indices {
+            world.set_wall_velocity(k, DVec3::new(wv.velocity[0], wv.velocity[1], wv.velocity[2]));
         }
     }
     // tools rest at their start pose until their stage, then move
@@ -423,11 +398,9 @@ fn stage_actions(
     }
     for (k, d) in st.damp.iter().enumerate() {
         let key = format!("stage[{index}].damp[{k}].damp");
-        let id = world
-            .materials
-            .id(&d.material)
-            .ok_or_else(|| s.error_at(d.line, key.clone(), format!("no material named '{}'", d.material)))?;
-        world.set_local_damping(id, d.damp).map_err(|e| s.error_at(d.line, key.clone(), e.to_string()))?;
+        world
+            .set_local_damping(d.material_id, d.damp)
+            .map_err(|e| s.error_at(d.line, key.clone(), e.to_string()))?;
     }
 
     // renew the timestep, the default speed limit and the damping for the new set-up

@@ -1,6 +1,7 @@
 //! `[[contact]]`: the contact model of each material pair (linear, linear parallel bond),
 //! and the check that every pair that can touch has one.
 
+use super::material_id;
 use crate::resolve::{Ctx, R};
 use crate::scenario::*;
 use crate::schema::*;
@@ -91,6 +92,7 @@ impl Ctx<'_> {
                 RawModel::LinearPbond => Some(self.bond(c, i, model_span.clone())?),
             };
             out.push(ContactDef {
+                material_ids: [material_id(names, &pair[0]), material_id(names, &pair[1])],
                 materials: pair,
                 model: match model {
                     RawModel::Linear => ModelKind::Linear,

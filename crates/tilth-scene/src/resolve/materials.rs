@@ -4,7 +4,14 @@ use crate::error::SceneError;
 use crate::resolve::{Ctx, R};
 use crate::scenario::*;
 use crate::schema::*;
+use tilth_engine::MaterialId;
 use toml::Spanned;
+
+/// The id of a material whose name has been checked: its place in `names` (the order of
+/// `Scenario::materials`, which is the order `build_world` adds them to the world's table).
+pub(crate) fn material_id(names: &[&str], name: &str) -> MaterialId {
+    names.iter().position(|n| *n == name).expect("material name checked before") as MaterialId
+}
 
 impl Ctx<'_> {
     pub(super) fn materials(&self, raw: &[RawMaterial]) -> R<Vec<MaterialDef>> {

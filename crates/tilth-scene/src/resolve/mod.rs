@@ -71,6 +71,7 @@ pub(crate) type R<T> = Result<T, SceneError>;
 
 mod contacts;
 mod materials;
+pub(crate) use materials::material_id;
 mod simulation;
 mod spheres;
 mod stages;

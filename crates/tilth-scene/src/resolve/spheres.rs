@@ -1,5 +1,6 @@
 //! `[[spheres]]`: sphere generators (radius rule, lattice or random arrangement, region).
 
+use super::material_id;
 use crate::resolve::{Ctx, R};
 use crate::scenario::*;
 use crate::schema::*;
@@ -132,6 +133,7 @@ impl Ctx<'_> {
                 }
             };
             out.push(SphereGen {
+                material_id: material_id(&names, &mat.name),
                 material: mat.name.clone(),
                 radius,
                 arrangement,

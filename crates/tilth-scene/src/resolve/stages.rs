@@ -1,6 +1,7 @@
 //! `[[stage]]`: stage ends, bonding, wall motion, damping changes, depth layers and the
 //! bulk-density target (Eq. 6.2).
 
+use super::material_id;
 use super::walls::default_bin_area;
 use crate::resolve::{Ctx, R};
 use crate::scenario::*;
@@ -32,31 +33,7 @@ impl Ctx<'_> {
         let mut last_trim: Option<f64> = None;
         for (i, st) in raw.iter().enumerate() {
             let key = |k: &str| format!("stage[{i}].{k}");
-            let name = match &st.name {
-                Some(n) => {
-                    let name = n.get_ref().trim().to_string();
-                    if name.is_empty() {
-                        return Err(self.at(n.span(), key("name"), "a stage name must not be empty"));
-                    }
-                    if !seen.insert(name.clone()) {
-                        return Err(self.at(
-                            n.span(),
-                            key("name"),
-                            format!("stage '{name}' is defined twice; names must be unique"),
-                        ));
-                    }
-                    name
-                }
-                None => {
-                    // unnamed: `stageN`, kept clear of names given earlier
-                    let mut name = format!("stage{}", i + 1);
-                    while seen.contains(&name) {
-                        name.push('_');
-                    }
-                    seen.insert(name.clone());
-                    name
-                }
-            };
+            let name = self.stage_name(i, st, &mut seen)?;
             // a line for the stage: its first located key
             let first_span = [
                 st.name.as_ref().map(|s| s.span()),
@@ -89,57 +66,7 @@ impl Ctx<'_> {
                     ))
                 }
             };
-            let install_bonds = match &st.install_bonds {
-                None => None,
-                Some(ib) => {
-                    let span = ib.span();
-                    let b = ib.get_ref();
-                    if !has_bond_model {
-                        return Err(self.near(
-                            span,
-                            key("install_bonds"),
-                            "no [[contact]] uses model = \"linearpbond\", so no pair can be bonded",
-                        ));
-                    }
-                    Some(match (&b.gap, &b.gap_min, &b.gap_max) {
-                        (Some(g), None, None) => BondInstall { gap_min: None, gap_max: g.get_ref().si },
-                        (Some(_), Some(s), _) | (Some(_), _, Some(s)) => {
-                            return Err(self.at(
-                                s.span(),
-                                key("install_bonds"),
-                                "give either gap, or gap_min and gap_max, not both",
-                            ))
-                        }
-                        (None, lo, Some(hi)) => {
-                            let gap_min = lo.as_ref().map(|l| l.get_ref().si);
-                            if let Some(l) = gap_min {
-                                if l > hi.get_ref().si {
-                                    return Err(self.at(
-                                        hi.span(),
-                                        key("install_bonds.gap_max"),
-                                        "gap_max must not be below gap_min",
-                                    ));
-                                }
-                            }
-                            BondInstall { gap_min, gap_max: hi.get_ref().si }
-                        }
-                        (None, Some(lo), None) => {
-                            return Err(self.at(
-                                lo.span(),
-                                key("install_bonds.gap_min"),
-                                "gap_max is missing: give gap, or gap_min and gap_max",
-                            ))
-                        }
-                        (None, None, None) => {
-                            return Err(self.near(
-                                span,
-                                key("install_bonds"),
-                                "give the bonding gap: { gap = \"0.5 mm\" } or { gap_min = \"0 mm\", gap_max = \"0.5 mm\" }",
-                            ))
-                        }
-                    })
-                }
-            };
+            let install_bonds = self.install_bonds(i, st, has_bond_model)?;
             let reset_linear_force = match &st.reset_linear_force {
                 Some(r) if install_bonds.is_none() => {
                     return Err(self.at(
@@ -151,37 +78,7 @@ impl Ctx<'_> {
                 Some(r) => *r.get_ref(),
                 None => false,
             };
-            let mut wall_velocity = Vec::new();
-            for (k, wv) in st.wall_velocity.iter().flatten().enumerate() {
-                let w = wv.wall.get_ref();
-                if let Some(t) = tools.iter().find(|t| &t.name == w) {
-                    return Err(self.at(
-                        wv.wall.span(),
-                        format!("stage[{i}].wall_velocity[{k}].wall"),
-                        format!(
-                            "'{w}' is a [[tool]] (line {}); a tool moves with its own speed and rolling \
-                             from the stage named by its 'stage' key, not by wall_velocity",
-                            t.line
-                        ),
-                    ));
-                }
-                if !wall_names.contains(w) {
-                    let defined = if walls.is_empty() {
-                        "no [[wall]] is defined".to_string()
-                    } else {
-                        format!(
-                            "defined walls: {} (a box's planes are also reachable as name.xmin, name.zmin, …)",
-                            walls.iter().map(|w| w.name.as_str()).collect::<Vec<_>>().join(", ")
-                        )
-                    };
-                    return Err(self.at(
-                        wv.wall.span(),
-                        format!("stage[{i}].wall_velocity[{k}].wall"),
-                        format!("no wall named '{w}'; {defined}"),
-                    ));
-                }
-                wall_velocity.push(WallVelocity { wall: w.clone(), velocity: wv.velocity.si });
-            }
+            let wall_velocity = self.wall_velocities(i, st, walls, tools, &wall_names)?;
             let mut damp = Vec::new();
             for (k, d) in st.damp.iter().flatten().enumerate() {
                 if !names.contains(&d.material.get_ref().as_str()) {
@@ -192,6 +89,7 @@ impl Ctx<'_> {
                     ));
                 }
                 damp.push(DampChange {
+                    material_id: material_id(names, d.material.get_ref()),
                     material: d.material.get_ref().clone(),
                     damp: d.damp.get_ref().value,
                     line: self.line(&d.damp.span()),
@@ -233,6 +131,136 @@ impl Ctx<'_> {
         }
         Ok(out)
     }
+    /// The stage's name (unique), or `stageN` when none is given.
+    fn stage_name(&self, i: usize, st: &RawStage, seen: &mut HashSet<String>) -> R<String> {
+        let key = |k: &str| format!("stage[{i}].{k}");
+        Ok(match &st.name {
+            Some(n) => {
+                let name = n.get_ref().trim().to_string();
+                if name.is_empty() {
+                    return Err(self.at(n.span(), key("name"), "a stage name must not be empty"));
+                }
+                if !seen.insert(name.clone()) {
+                    return Err(self.at(
+                        n.span(),
+                        key("name"),
+                        format!("stage '{name}' is defined twice; names must be unique"),
+                    ));
+                }
+                name
+            }
+            None => {
+                // unnamed: `stageN`, kept clear of names given earlier
+                let mut name = format!("stage{}", i + 1);
+                while seen.contains(&name) {
+                    name.push('_');
+                }
+                seen.insert(name.clone());
+                name
+            }
+        })
+    }
+
+    /// `install_bonds = { gap … }`: the gap range bonds are installed over.
+    fn install_bonds(&self, i: usize, st: &RawStage, has_bond_model: bool) -> R<Option<BondInstall>> {
+        let key = |k: &str| format!("stage[{i}].{k}");
+        Ok(match &st.install_bonds {
+            None => None,
+            Some(ib) => {
+                let span = ib.span();
+                let b = ib.get_ref();
+                if !has_bond_model {
+                    return Err(self.near(
+                        span,
+                        key("install_bonds"),
+                        "no [[contact]] uses model = \"linearpbond\", so no pair can be bonded",
+                    ));
+                }
+                Some(match (&b.gap, &b.gap_min, &b.gap_max) {
+                (Some(g), None, None) => BondInstall { gap_min: None, gap_max: g.get_ref().si },
+                (Some(_), Some(s), _) | (Some(_), _, Some(s)) => {
+                    return Err(self.at(
+                        s.span(),
+                        key("install_bonds"),
+                        "give either gap, or gap_min and gap_max, not both",
+                    ))
+                }
+                (None, lo, Some(hi)) => {
+                    let gap_min = lo.as_ref().map(|l| l.get_ref().si);
+                    if let Some(l) = gap_min {
+                        if l > hi.get_ref().si {
+                            return Err(self.at(
+                                hi.span(),
+                                key("install_bonds.gap_max"),
+                                "gap_max must not be below gap_min",
+                            ));
+                        }
+                    }
+                    BondInstall { gap_min, gap_max: hi.get_ref().si }
+                }
+                (None, Some(lo), None) => {
+                    return Err(self.at(
+                        lo.span(),
+                        key("install_bonds.gap_min"),
+                        "gap_max is missing: give gap, or gap_min and gap_max",
+                    ))
+                }
+                (None, None, None) => {
+                    return Err(self.near(
+                        span,
+                        key("install_bonds"),
+                        "give the bonding gap: { gap = \"0.5 mm\" } or { gap_min = \"0 mm\", gap_max = \"0.5 mm\" }",
+                    ))
+                }
+            })
+            }
+        })
+    }
+
+    /// `wall_velocity`: walls (or box planes) set moving, resolved to engine wall indices.
+    fn wall_velocities(
+        &self,
+        i: usize,
+        st: &RawStage,
+        walls: &[WallDef],
+        tools: &[ToolDef],
+        wall_names: &[String],
+    ) -> R<Vec<WallVelocity>> {
+        let mut wall_velocity = Vec::new();
+        for (k, wv) in st.wall_velocity.iter().flatten().enumerate() {
+            let w = wv.wall.get_ref();
+            if let Some(t) = tools.iter().find(|t| &t.name == w) {
+                return Err(self.at(
+                    wv.wall.span(),
+                    format!("stage[{i}].wall_velocity[{k}].wall"),
+                    format!(
+                        "'{w}' is a [[tool]] (line {}); a tool moves with its own speed and rolling \
+                     from the stage named by its 'stage' key, not by wall_velocity",
+                        t.line
+                    ),
+                ));
+            }
+            if !wall_names.contains(w) {
+                let defined = if walls.is_empty() {
+                    "no [[wall]] is defined".to_string()
+                } else {
+                    format!(
+                        "defined walls: {} (a box's planes are also reachable as name.xmin, name.zmin, …)",
+                        walls.iter().map(|w| w.name.as_str()).collect::<Vec<_>>().join(", ")
+                    )
+                };
+                return Err(self.at(
+                    wv.wall.span(),
+                    format!("stage[{i}].wall_velocity[{k}].wall"),
+                    format!("no wall named '{w}'; {defined}"),
+                ));
+            }
+            let wall_indices = engine_indices(walls, w);
+            wall_velocity.push(WallVelocity { wall: w.clone(), wall_indices, velocity: wv.velocity.si });
+        }
+        Ok(wall_velocity)
+    }
+
     pub(super) fn layers(
         &self,
         i: usize,
@@ -269,7 +297,7 @@ impl Ctx<'_> {
                     ));
                 }
             }
-            out.push(LayerDef { material, above });
+            out.push(LayerDef { material_id: material_id(names, &material), material, above });
         }
         Ok(out)
     }
@@ -366,6 +394,30 @@ impl Ctx<'_> {
                 ));
             }
         }
-        Ok(Some(BulkDensityDef { materials: mats, target: b.target.get_ref().si, area, height }))
+        let material_ids = mats.iter().map(|m| material_id(names, m)).collect();
+        Ok(Some(BulkDensityDef {
+            materials: mats,
+            material_ids,
+            target: b.target.get_ref().si,
+            area,
+            height,
+        }))
     }
+}
+
+/// The indices in `World::walls` of the engine walls `name` stands for: all planes of a box,
+/// or the one wall (or box plane) of that name. `name` has been checked to exist.
+fn engine_indices(walls: &[WallDef], name: &str) -> Vec<usize> {
+    let mut first = 0;
+    for w in walls {
+        let planes = w.engine_names();
+        if w.name == name {
+            return (first..first + planes.len()).collect();
+        }
+        if let Some(k) = planes.iter().position(|p| p == name) {
+            return vec![first + k];
+        }
+        first += planes.len();
+    }
+    Vec::new()
 }

@@ -1,5 +1,6 @@
 //! `[[wall]]`: boxes, planes and rectangles, with the names of their engine planes.
 
+use super::material_id;
 use crate::resolve::{Ctx, R};
 use crate::scenario::*;
 use crate::schema::*;
@@ -114,6 +115,7 @@ impl Ctx<'_> {
             };
             let def = WallDef {
                 name,
+                material_id: material_id(names, w.material.get_ref()),
                 material: w.material.get_ref().clone(),
                 shape,
                 velocity: w.velocity.map(|v| v.si).unwrap_or([0.0; 3]),

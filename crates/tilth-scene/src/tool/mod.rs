@@ -87,6 +87,7 @@ impl Ctx<'_> {
                 Placed { translation: placed.translation + lift, center: placed.center + lift, ..placed };
             out.push(ToolDef {
                 name,
+                material_id: crate::resolve::material_id(names, t.material.get_ref()),
                 material: t.material.get_ref().clone(),
                 shape: placed.shape,
                 disc: placed.disc,
