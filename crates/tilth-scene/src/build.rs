@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
 use tilth_engine::body::MeshShape;
 use tilth_engine::{
-    box_planes, BondParams, BondStiffness, ContactModel, DVec3, LinMode, LinearParams, LinearStiffness,
+    box_planes, BondParams, ContactModel, DVec3, LinMode, LinearParams,
     Material, MaterialTable, Settings, SphereInit, Timestep, Wall, WallShape, World,
 };
 
@@ -33,12 +33,8 @@ fn engine_err(context: impl Into<String>) -> impl FnOnce(tilth_engine::EngineErr
 
 /// The engine model of a resolved contact.
 pub fn contact_model(c: &ContactDef) -> ContactModel {
-    let stiffness = match c.stiffness {
-        LinearStiffnessDef::Fixed { kn, ks } => LinearStiffness::Fixed { kn, ks },
-        LinearStiffnessDef::Deformability { emod, kratio } => LinearStiffness::Deformability { emod, kratio },
-    };
     let linear = LinearParams {
-        stiffness,
+        stiffness: c.stiffness,
         fric: c.fric,
         rgap: c.rgap,
         lin_mode: if c.lin_mode == 1 { LinMode::Incremental } else { LinMode::Absolute },
@@ -47,12 +43,7 @@ pub fn contact_model(c: &ContactDef) -> ContactModel {
         dp_mode: c.dp_mode,
     };
     let bond = c.bond.map(|b| BondParams {
-        stiffness: match b.stiffness {
-            BondStiffnessDef::Fixed { pb_kn, pb_ks } => BondStiffness::Fixed { pb_kn, pb_ks },
-            BondStiffnessDef::Deformability { pb_emod, pb_kratio } => {
-                BondStiffness::Deformability { pb_emod, pb_kratio }
-            }
-        },
+        stiffness: b.stiffness,
         pb_rmul: b.pb_rmul,
         pb_mcf: b.pb_mcf,
         pb_ten: b.pb_ten,

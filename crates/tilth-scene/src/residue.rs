@@ -53,11 +53,6 @@ impl Ctx<'_> {
         stages: &[Stage],
     ) -> R<Vec<ResidueDef>> {
         let names: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
-        let has = |a: &str, b: &str| {
-            contacts.iter().any(|c| {
-                (c.materials[0] == a && c.materials[1] == b) || (c.materials[0] == b && c.materials[1] == a)
-            })
-        };
         let mut out: Vec<ResidueDef> = Vec::new();
         for (i, r) in raw.iter().enumerate() {
             let key = |k: &str| format!("residue[{i}].{k}");
@@ -84,19 +79,8 @@ impl Ctx<'_> {
             partners.extend(spheres.iter().map(|g| g.material.get_ref().clone()));
             partners.extend(walls.iter().map(|w| w.material.clone()));
             partners.extend(tools.iter().map(|t| t.material.clone()));
-            for other in partners.iter().chain(out.iter().map(|o| &o.material)) {
-                if !has(&mat.name, other) {
-                    return Err(self.at(
-                        r.material.span(),
-                        key("material"),
-                        format!(
-                            "residue of '{}' can touch '{other}' but no [[contact]] gives their model; add [[contact]] with \
-                             materials = [\"{}\", \"{other}\"] (residue contacts use the linear model, e.g. kn, ks, fric)",
-                            mat.name, mat.name
-                        ),
-                    ));
-                }
-            }
+            partners.extend(out.iter().map(|o| o.material.clone()));
+            self.residue_partners_have_models(i, r, &mat.name, &partners, contacts)?;
             let radius = 0.5 * r.diameter.get_ref().si;
             let length = r.length.get_ref().si;
             if length < 2.0 * radius {
@@ -118,37 +102,7 @@ impl Ctx<'_> {
                 }
             };
             let (piece_mass, _, _) = capsule_mass_properties(mass_model(&model), density, radius, length);
-            let (count, requested_mass) = match (&r.count, &r.mass) {
-                (Some(c), None) => {
-                    if *c.get_ref() == 0 {
-                        return Err(self.at(c.span(), key("count"), "must be at least 1"));
-                    }
-                    (*c.get_ref(), None)
-                }
-                (None, Some(m)) => {
-                    let n = (m.get_ref().si / piece_mass).round();
-                    if n < 1.0 {
-                        return Err(self.at(
-                            m.span(),
-                            key("mass"),
-                            format!("less than one piece ({piece_mass:.4e} kg each)"),
-                        ));
-                    }
-                    (n as u64, Some(m.get_ref().si))
-                }
-                (Some(c), Some(_)) => {
-                    return Err(self.at(
-                        c.span(),
-                        key("count"),
-                        "give either count or mass (the count follows from it), not both",
-                    ))
-                }
-                (None, None) => return Err(self.near(
-                    r.name.span(),
-                    format!("residue[{i}]"),
-                    "give count = 85 (pieces) or mass = \"520 g\" (the count follows from the piece mass)",
-                )),
-            };
+            let (count, requested_mass) = self.residue_count(i, r, piece_mass)?;
             let (lo, hi) = (r.min.get_ref().si, r.max.get_ref().si);
             if !(hi[0] - lo[0] > length && hi[1] - lo[1] > length) {
                 return Err(self.at(
@@ -200,6 +154,68 @@ impl Ctx<'_> {
             });
         }
         Ok(out)
+    }
+
+    /// Every material the pieces of residue `r` can touch needs a model with theirs.
+    fn residue_partners_have_models(
+        &self,
+        i: usize,
+        r: &RawResidue,
+        mat: &str,
+        partners: &[String],
+        contacts: &[ContactDef],
+    ) -> R<()> {
+        for other in partners {
+            if !crate::resolve::pair_has_model(contacts, mat, other) {
+                return Err(self.at(
+                    r.material.span(),
+                    format!("residue[{i}].material"),
+                    format!(
+                        "residue of '{mat}' can touch '{other}' but no [[contact]] gives their model; add [[contact]] with \
+                         materials = [\"{mat}\", \"{other}\"] (residue contacts use the linear model, e.g. kn, ks, fric)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The number of pieces (given, or from `mass` and the piece mass) and the mass asked for.
+    fn residue_count(&self, i: usize, r: &RawResidue, piece_mass: f64) -> R<(u64, Option<f64>)> {
+        let key = |k: &str| format!("residue[{i}].{k}");
+        Ok(match (&r.count, &r.mass) {
+            (Some(c), None) => {
+                if *c.get_ref() == 0 {
+                    return Err(self.at(c.span(), key("count"), "must be at least 1"));
+                }
+                (*c.get_ref(), None)
+            }
+            (None, Some(m)) => {
+                let n = (m.get_ref().si / piece_mass).round();
+                if n < 1.0 {
+                    return Err(self.at(
+                        m.span(),
+                        key("mass"),
+                        format!("less than one piece ({piece_mass:.4e} kg each)"),
+                    ));
+                }
+                (n as u64, Some(m.get_ref().si))
+            }
+            (Some(c), Some(_)) => {
+                return Err(self.at(
+                    c.span(),
+                    key("count"),
+                    "give either count or mass (the count follows from it), not both",
+                ))
+            }
+            (None, None) => {
+                return Err(self.near(
+                    r.name.span(),
+                    format!("residue[{i}]"),
+                    "give count = 85 (pieces) or mass = \"520 g\" (the count follows from the piece mass)",
+                ))
+            }
+        })
     }
 
     pub(crate) fn tracers(

@@ -71,26 +71,53 @@ pub enum ModelKind {
     Linearpbond,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-#[serde(tag = "method", rename_all = "snake_case")]
-pub enum LinearStiffnessDef {
-    /// [N/m].
-    Fixed { kn: f64, ks: f64 },
-    /// Deformability method: emod [Pa], kratio.
-    Deformability { emod: f64, kratio: f64 },
+/// The linear springs of a pair: the engine's type (`Fixed { kn, ks }` [N/m] or
+/// `Deformability { emod, kratio }`), recorded as `{ "method": "fixed", "kn": …, "ks": … }`.
+pub type LinearStiffnessDef = tilth_engine::LinearStiffness;
+
+/// The parallel-bond springs: the engine's type (`Fixed { pb_kn, pb_ks }` [Pa/m] or
+/// `Deformability { pb_emod, pb_kratio }`), recorded like [`LinearStiffnessDef`].
+pub type BondStiffnessDef = tilth_engine::BondStiffness;
+
+/// `{ "method": "fixed" | "deformability", <the two values> }`: the record of a pair of
+/// springs (resolved_scenario.json, and the bin hash).
+fn serialize_springs<S: serde::Serializer>(
+    method: &'static str,
+    fields: [(&'static str, f64); 2],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeStruct;
+    let mut m = s.serialize_struct("Springs", 3)?;
+    m.serialize_field("method", method)?;
+    for (k, v) in fields {
+        m.serialize_field(k, &v)?;
+    }
+    m.end()
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-#[serde(tag = "method", rename_all = "snake_case")]
-pub enum BondStiffnessDef {
-    /// [Pa/m].
-    Fixed { pb_kn: f64, pb_ks: f64 },
-    /// pb_emod [Pa], pb_kratio.
-    Deformability { pb_emod: f64, pb_kratio: f64 },
+fn serialize_linear<S: serde::Serializer>(k: &LinearStiffnessDef, s: S) -> Result<S::Ok, S::Error> {
+    match *k {
+        LinearStiffnessDef::Fixed { kn, ks } => serialize_springs("fixed", [("kn", kn), ("ks", ks)], s),
+        LinearStiffnessDef::Deformability { emod, kratio } => {
+            serialize_springs("deformability", [("emod", emod), ("kratio", kratio)], s)
+        }
+    }
+}
+
+fn serialize_bond<S: serde::Serializer>(k: &BondStiffnessDef, s: S) -> Result<S::Ok, S::Error> {
+    match *k {
+        BondStiffnessDef::Fixed { pb_kn, pb_ks } => {
+            serialize_springs("fixed", [("pb_kn", pb_kn), ("pb_ks", pb_ks)], s)
+        }
+        BondStiffnessDef::Deformability { pb_emod, pb_kratio } => {
+            serialize_springs("deformability", [("pb_emod", pb_emod), ("pb_kratio", pb_kratio)], s)
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct BondDef {
+    #[serde(serialize_with = "serialize_bond")]
     pub stiffness: BondStiffnessDef,
     pub pb_rmul: f64,
     pub pb_mcf: f64,
@@ -109,6 +136,7 @@ pub struct ContactDef {
     #[serde(skip)]
     pub material_ids: [MaterialId; 2],
     pub model: ModelKind,
+    #[serde(serialize_with = "serialize_linear")]
     pub stiffness: LinearStiffnessDef,
     pub fric: f64,
     /// [m].
@@ -670,8 +698,6 @@ impl Scenario {
     }
 
     pub fn has_contact(&self, a: &str, b: &str) -> bool {
-        self.contacts.iter().any(|c| {
-            (c.materials[0] == a && c.materials[1] == b) || (c.materials[0] == b && c.materials[1] == a)
-        })
+        crate::resolve::pair_has_model(&self.contacts, a, b)
     }
 }

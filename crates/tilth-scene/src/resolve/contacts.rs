@@ -9,6 +9,13 @@ use crate::units::{PositiveNum, PositivePressure, Quantity};
 use std::ops::Range;
 use toml::Spanned;
 
+/// Whether `contacts` give a model for the pair of materials `a`, `b` (either order).
+pub(crate) fn pair_has_model(contacts: &[ContactDef], a: &str, b: &str) -> bool {
+    contacts
+        .iter()
+        .any(|c| (c.materials[0] == a && c.materials[1] == b) || (c.materials[0] == b && c.materials[1] == a))
+}
+
 /// A pair of springs as given: (normal, shear) stiffness, or (modulus, ratio).
 enum Springs {
     Fixed(f64, f64),
@@ -218,11 +225,7 @@ impl Ctx<'_> {
         walls: &[RawWall],
         contacts: &[ContactDef],
     ) -> R<()> {
-        let has = |a: &str, b: &str| {
-            contacts.iter().any(|c| {
-                (c.materials[0] == a && c.materials[1] == b) || (c.materials[0] == b && c.materials[1] == a)
-            })
-        };
+        let has = |a: &str, b: &str| pair_has_model(contacts, a, b);
         let missing = |a: &str, b: &str, who: String| {
             format!(
                 "materials '{a}' and '{b}' meet ({who}) but no [[contact]] gives their model; \

@@ -71,6 +71,7 @@ pub(crate) type R<T> = Result<T, SceneError>;
 
 mod contacts;
 mod materials;
+pub(crate) use contacts::pair_has_model;
 pub(crate) use materials::material_id;
 mod simulation;
 mod spheres;
@@ -125,6 +126,11 @@ impl Ctx<'_> {
         }))
     }
 
+    /// The first line that sets `key` (1 if none does), for values read without a place.
+    fn key_line(&self, key: &str) -> usize {
+        self.text.lines().position(|l| l.trim_start().starts_with(key)).map_or(1, |n| n + 1)
+    }
+
     fn at_line(&self, line: usize, key: impl Into<String>, message: impl Into<String>) -> SceneError {
         SceneError::Scenario(Box::new(Located {
             file: self.file.to_string(),
@@ -177,25 +183,15 @@ impl Ctx<'_> {
         };
         let (a, b) = output.steady_window;
         if !(0.0 <= a && a < b && b <= 1.0) {
-            let line = self
-                .text
-                .lines()
-                .position(|l| l.trim_start().starts_with("steady_window"))
-                .map_or(1, |n| n + 1);
             return Err(self.at_line(
-                line,
+                self.key_line("steady_window"),
                 "output.steady_window",
                 format!("[{a}, {b}]: expected two fractions of the travel with 0 ≤ from < to ≤ 1, e.g. [0.25, 0.75]"),
             ));
         }
         if output.force_interval > 1.0 / 65.0 {
-            let line = self
-                .text
-                .lines()
-                .position(|l| l.trim_start().starts_with("force_interval"))
-                .map_or(1, |n| n + 1);
             return Err(self.at_line(
-                line,
+                self.key_line("force_interval"),
                 "output.force_interval",
                 format!(
                     "{} s is too coarse: tool forces are sampled at 65 Hz or faster (at most 0.0153 s),                      like the lab dynamometer",

@@ -56,28 +56,21 @@ impl Ctx<'_> {
             ));
         }
         base.concavity = dk.concavity.as_ref().map(|c| c.get_ref().si);
-        let segments = match &dk.segments {
-            Some(s) if !(8..=65536).contains(s.get_ref()) => {
-                return Err(self.at(
-                    s.span(),
-                    key("segments"),
-                    "segments (around the rim) must lie in 8 ..= 65536",
-                ))
-            }
-            Some(s) => *s.get_ref(),
-            None => DEFAULT_SEGMENTS,
+        let count = |v: &Option<toml::Spanned<u32>>,
+                     k: &str,
+                     what: &str,
+                     range: std::ops::RangeInclusive<u32>,
+                     default| match v {
+            Some(s) if !range.contains(s.get_ref()) => Err(self.at(
+                s.span(),
+                key(k),
+                format!("{k} ({what}) must lie in {} ..= {}", range.start(), range.end()),
+            )),
+            Some(s) => Ok(*s.get_ref()),
+            None => Ok(default),
         };
-        let rings = match &dk.rings {
-            Some(s) if !(1..=4096).contains(s.get_ref()) => {
-                return Err(self.at(
-                    s.span(),
-                    key("rings"),
-                    "rings (radial divisions) must lie in 1 ..= 4096",
-                ))
-            }
-            Some(s) => *s.get_ref(),
-            None => DEFAULT_RINGS,
-        };
+        let segments = count(&dk.segments, "segments", "around the rim", 8..=65536, DEFAULT_SEGMENTS)?;
+        let rings = count(&dk.rings, "rings", "radial divisions", 1..=4096, DEFAULT_RINGS)?;
         base.segments_around = segments as usize;
         base.rings = rings as usize;
         // the key a geometry message is about, most specific first

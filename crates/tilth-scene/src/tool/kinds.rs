@@ -5,7 +5,7 @@
 //! To add a tool kind (a gang of discs, a subsoiler, a vane): a `RawToolType` variant in
 //! `schema.rs`, its key group(s) here with `tool_keys!` (or reuse of [`PoseKeys`]), a
 //! [`RawToolKind`] variant with its arm in [`RawToolKind::groups`]/[`RawToolKind::from_entries`],
-//! and its builder (returning a `Placed`) called from `Ctx::place` in `tool/mod.rs`.
+//! and its builder (returning a `Placed`) in the match of `Ctx::tools` in `tool/mod.rs`.
 
 use crate::schema::*;
 use crate::units::*;

@@ -41,6 +41,30 @@ struct Placed {
     beta: f64,
 }
 
+impl Placed {
+    /// A mesh or plate: posed by `rotation` and `position` (also its centre of rotation).
+    fn rigid(
+        shape: ToolShapeDef,
+        mesh: TriMesh,
+        warnings: Vec<String>,
+        pose: (DQuat, DVec3, Option<DVec3>),
+    ) -> Self {
+        let (rotation, position, axis) = pose;
+        Placed {
+            shape,
+            disc: None,
+            mesh,
+            warnings,
+            rotation,
+            translation: position,
+            center: position,
+            axis,
+            radius: None,
+            beta: 0.0,
+        }
+    }
+}
+
 impl Ctx<'_> {
     pub(crate) fn tools(
         &self,
@@ -329,19 +353,8 @@ impl Ctx<'_> {
         let scale = m.scale.as_ref().map(|s| s.get_ref().value).unwrap_or(1.0);
         let (mesh, report) = tilth_geometry::load_scaled(&path, scale)
             .map_err(|e| self.at(file.span(), key("file"), format!("cannot use the mesh: {e}")))?;
-        let (rotation, position, axis) = self.rigid_pose(t, p, i)?;
-        Ok(Placed {
-            shape: ToolShapeDef::Mesh { file: written.to_string(), path: path.display().to_string(), scale },
-            disc: None,
-            mesh,
-            warnings: report.warnings,
-            rotation,
-            translation: position,
-            center: position,
-            axis,
-            radius: None,
-            beta: 0.0,
-        })
+        let shape = ToolShapeDef::Mesh { file: written.to_string(), path: path.display().to_string(), scale };
+        Ok(Placed::rigid(shape, mesh, report.warnings, self.rigid_pose(t, p, i)?))
     }
 
     fn plate(&self, t: &RawTool, pl: &PlateKeys, p: &PoseKeys, i: usize) -> R<Placed> {
@@ -358,19 +371,8 @@ impl Ctx<'_> {
         let (u, v) = plate_axes(n);
         let mesh = tilth_geometry::plate(DVec3::ZERO, u, v, size[0], size[1], thickness)
             .map_err(|e| self.near(t.kind.span(), format!("tool[{i}]"), e.to_string()))?;
-        let (rotation, position, axis) = self.rigid_pose(t, p, i)?;
-        Ok(Placed {
-            shape: ToolShapeDef::Plate { size, thickness, normal: n.to_array() },
-            disc: None,
-            mesh,
-            warnings: Vec::new(),
-            rotation,
-            translation: position,
-            center: position,
-            axis,
-            radius: None,
-            beta: 0.0,
-        })
+        let shape = ToolShapeDef::Plate { size, thickness, normal: n.to_array() };
+        Ok(Placed::rigid(shape, mesh, Vec::new(), self.rigid_pose(t, p, i)?))
     }
 
     /// Every sphere material must have a model with every tool material.
@@ -384,11 +386,7 @@ impl Ctx<'_> {
             let b = t.material.get_ref().as_str();
             for (i, g) in spheres.iter().enumerate() {
                 let a = g.material.get_ref().as_str();
-                let has = contacts.iter().any(|c| {
-                    (c.materials[0] == a && c.materials[1] == b)
-                        || (c.materials[0] == b && c.materials[1] == a)
-                });
-                if !has {
+                if !crate::resolve::pair_has_model(contacts, a, b) {
                     return Err(self.at(
                         t.material.span(),
                         format!("tool[{k}].material"),
