@@ -8,8 +8,8 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
 use tilth_engine::body::MeshShape;
 use tilth_engine::{
-    box_planes, BondParams, ContactModel, DVec3, LinMode, LinearParams,
-    Material, MaterialTable, Settings, SphereInit, Timestep, Wall, WallShape, World,
+    box_planes, BondParams, ContactModel, DVec3, LinMode, LinearParams, Material, MaterialTable, Settings,
+    SphereInit, Timestep, Wall, WallShape, World,
 };
 
 /// Consecutive failed random attempts after which a sphere is declared unplaceable.
