@@ -8,9 +8,8 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
 use tilth_engine::body::MeshShape;
 use tilth_engine::{
-    box_planes, BondParams, BondStiffness, ContactModel, DVec3, HertzMindlinParams, LinMode, LinearParams,
-    LinearStiffness, Material, MaterialTable, PairModel, Settings, SphereInit, Timestep, Wall, WallShape,
-    World,
+    box_planes, BondParams, ContactModel, DVec3, HertzMindlinParams, LinMode, LinearParams, Material,
+    MaterialTable, PairModel, Settings, SphereInit, Timestep, Wall, WallShape, World,
 };
 
 /// Consecutive failed random attempts after which a sphere is declared unplaceable.
@@ -43,12 +42,8 @@ pub fn contact_model(c: &ContactDef) -> PairModel {
         };
         return p.into();
     }
-    let stiffness = match c.stiffness {
-        LinearStiffnessDef::Fixed { kn, ks } => LinearStiffness::Fixed { kn, ks },
-        LinearStiffnessDef::Deformability { emod, kratio } => LinearStiffness::Deformability { emod, kratio },
-    };
     let linear = LinearParams {
-        stiffness,
+        stiffness: c.stiffness,
         fric: c.fric,
         rgap: c.rgap,
         lin_mode: if c.lin_mode == 1 { LinMode::Incremental } else { LinMode::Absolute },
@@ -57,12 +52,7 @@ pub fn contact_model(c: &ContactDef) -> PairModel {
         dp_mode: c.dp_mode,
     };
     let bond = c.bond.map(|b| BondParams {
-        stiffness: match b.stiffness {
-            BondStiffnessDef::Fixed { pb_kn, pb_ks } => BondStiffness::Fixed { pb_kn, pb_ks },
-            BondStiffnessDef::Deformability { pb_emod, pb_kratio } => {
-                BondStiffness::Deformability { pb_emod, pb_kratio }
-            }
-        },
+        stiffness: b.stiffness,
         pb_rmul: b.pb_rmul,
         pb_mcf: b.pb_mcf,
         pb_ten: b.pb_ten,
@@ -99,22 +89,12 @@ pub fn build_world(s: &Scenario) -> Result<World, SceneError> {
             })
             .map_err(engine_err(format!("{}:{}: material '{}'", s.source_path, m.line, m.name)))?;
     }
-    let id = |name: &str, line: usize| {
-        table.id(name).ok_or_else(|| s.error_at(line, "material", format!("no material named '{name}'")))
-    };
-    let mut models = Vec::new();
     for c in &s.contacts {
-        models.push((id(&c.materials[0], c.line)?, id(&c.materials[1], c.line)?, contact_model(c)));
-    }
-    for (a, b, m) in models {
-        table.set_model(a, b, m);
+        table.set_model(c.material_ids[0], c.material_ids[1], contact_model(c));
     }
     let mut world = World::new(table, settings(s));
     for w in &s.walls {
-        let mat = world
-            .materials
-            .id(&w.material)
-            .ok_or_else(|| s.error_at(w.line, "wall", format!("no material named '{}'", w.material)))?;
+        let mat = w.material_id;
         let shapes: Vec<(String, WallShape)> = match &w.shape {
             WallShapeDef::Box { min, max, open_top } => box_planes(v3(*min), v3(*max), *open_top)
                 .into_iter()
@@ -166,10 +146,7 @@ pub fn build_world(s: &Scenario) -> Result<World, SceneError> {
         rng.set_stream(gi as u64 + 1);
         let new = generate(g, &placed, &mut rng)
             .map_err(|msg| s.error_at(g.line, format!("spheres[{gi}]"), msg))?;
-        let mat = world
-            .materials
-            .id(&g.material)
-            .ok_or_else(|| s.error_at(g.line, "spheres", format!("no material named '{}'", g.material)))?;
+        let mat = g.material_id;
         for &(p, r) in &new {
             let mut init = SphereInit::at(p, r, mat);
             init.velocity = v3(g.velocity);
@@ -186,16 +163,11 @@ pub fn build_world(s: &Scenario) -> Result<World, SceneError> {
 /// the tool, posed by `rotation`/`translation`, centre of rotation `center` (a disc's axle).
 /// `run_stage` gives it `velocity` and `spin` from the tool's stage on.
 pub fn tool_wall(s: &Scenario, t: &ToolDef) -> Result<Wall, SceneError> {
-    let mat = s
-        .materials
-        .iter()
-        .position(|m| m.name == t.material)
-        .ok_or_else(|| s.error_at(t.line, "tool", format!("no material named '{}'", t.material)))?;
     let mut shape = MeshShape::new(t.mesh.vertices.clone(), t.mesh.triangles.clone(), t.mesh_cell)
         .map_err(|e| s.error_at(t.line, "tool", format!("tool '{}': {e}", t.name)))?;
     shape.rotation = t.rotation_quat();
     shape.translation = v3(t.translation);
-    let mut wall = Wall::new(t.name.clone(), WallShape::Mesh(shape), mat as tilth_engine::MaterialId);
+    let mut wall = Wall::new(t.name.clone(), WallShape::Mesh(shape), t.material_id);
     wall.set_center_of_rotation(v3(t.center));
     Ok(wall)
 }

@@ -53,11 +53,6 @@ impl Ctx<'_> {
         stages: &[Stage],
     ) -> R<Vec<ResidueDef>> {
         let names: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
-        let has = |a: &str, b: &str| {
-            contacts.iter().any(|c| {
-                (c.materials[0] == a && c.materials[1] == b) || (c.materials[0] == b && c.materials[1] == a)
-            })
-        };
         let mut out: Vec<ResidueDef> = Vec::new();
         for (i, r) in raw.iter().enumerate() {
             let key = |k: &str| format!("residue[{i}].{k}");
@@ -84,19 +79,8 @@ impl Ctx<'_> {
             partners.extend(spheres.iter().map(|g| g.material.get_ref().clone()));
             partners.extend(walls.iter().map(|w| w.material.clone()));
             partners.extend(tools.iter().map(|t| t.material.clone()));
-            for other in partners.iter().chain(out.iter().map(|o| &o.material)) {
-                if !has(&mat.name, other) {
-                    return Err(self.at(
-                        r.material.span(),
-                        key("material"),
-                        format!(
-                            "residue of '{}' can touch '{other}' but no [[contact]] gives their model; add [[contact]] with \
-                             materials = [\"{}\", \"{other}\"] (residue contacts use the linear model, e.g. kn, ks, fric)",
-                            mat.name, mat.name
-                        ),
-                    ));
-                }
-            }
+            partners.extend(out.iter().map(|o| o.material.clone()));
+            self.residue_partners_have_models(i, r, &mat.name, &partners, contacts)?;
             let radius = 0.5 * r.diameter.get_ref().si;
             let length = r.length.get_ref().si;
             if length < 2.0 * radius {
@@ -118,37 +102,7 @@ impl Ctx<'_> {
                 }
             };
             let (piece_mass, _, _) = capsule_mass_properties(mass_model(&model), density, radius, length);
-            let (count, requested_mass) = match (&r.count, &r.mass) {
-                (Some(c), None) => {
-                    if *c.get_ref() == 0 {
-                        return Err(self.at(c.span(), key("count"), "must be at least 1"));
-                    }
-                    (*c.get_ref(), None)
-                }
-                (None, Some(m)) => {
-                    let n = (m.get_ref().si / piece_mass).round();
-                    if n < 1.0 {
-                        return Err(self.at(
-                            m.span(),
-                            key("mass"),
-                            format!("less than one piece ({piece_mass:.4e} kg each)"),
-                        ));
-                    }
-                    (n as u64, Some(m.get_ref().si))
-                }
-                (Some(c), Some(_)) => {
-                    return Err(self.at(
-                        c.span(),
-                        key("count"),
-                        "give either count or mass (the count follows from it), not both",
-                    ))
-                }
-                (None, None) => return Err(self.near(
-                    r.name.span(),
-                    format!("residue[{i}]"),
-                    "give count = 85 (pieces) or mass = \"520 g\" (the count follows from the piece mass)",
-                )),
-            };
+            let (count, requested_mass) = self.residue_count(i, r, piece_mass)?;
             let (lo, hi) = (r.min.get_ref().si, r.max.get_ref().si);
             if !(hi[0] - lo[0] > length && hi[1] - lo[1] > length) {
                 return Err(self.at(
@@ -181,6 +135,7 @@ impl Ctx<'_> {
             }
             out.push(ResidueDef {
                 name,
+                material_id: crate::resolve::material_id(&names, &mat.name),
                 material: mat.name.clone(),
                 radius,
                 length,
@@ -201,6 +156,68 @@ impl Ctx<'_> {
         Ok(out)
     }
 
+    /// Every material the pieces of residue `r` can touch needs a model with theirs.
+    fn residue_partners_have_models(
+        &self,
+        i: usize,
+        r: &RawResidue,
+        mat: &str,
+        partners: &[String],
+        contacts: &[ContactDef],
+    ) -> R<()> {
+        for other in partners {
+            if !crate::resolve::pair_has_model(contacts, mat, other) {
+                return Err(self.at(
+                    r.material.span(),
+                    format!("residue[{i}].material"),
+                    format!(
+                        "residue of '{mat}' can touch '{other}' but no [[contact]] gives their model; add [[contact]] with \
+                         materials = [\"{mat}\", \"{other}\"] (residue contacts use the linear model, e.g. kn, ks, fric)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The number of pieces (given, or from `mass` and the piece mass) and the mass asked for.
+    fn residue_count(&self, i: usize, r: &RawResidue, piece_mass: f64) -> R<(u64, Option<f64>)> {
+        let key = |k: &str| format!("residue[{i}].{k}");
+        Ok(match (&r.count, &r.mass) {
+            (Some(c), None) => {
+                if *c.get_ref() == 0 {
+                    return Err(self.at(c.span(), key("count"), "must be at least 1"));
+                }
+                (*c.get_ref(), None)
+            }
+            (None, Some(m)) => {
+                let n = (m.get_ref().si / piece_mass).round();
+                if n < 1.0 {
+                    return Err(self.at(
+                        m.span(),
+                        key("mass"),
+                        format!("less than one piece ({piece_mass:.4e} kg each)"),
+                    ));
+                }
+                (n as u64, Some(m.get_ref().si))
+            }
+            (Some(c), Some(_)) => {
+                return Err(self.at(
+                    c.span(),
+                    key("count"),
+                    "give either count or mass (the count follows from it), not both",
+                ))
+            }
+            (None, None) => {
+                return Err(self.near(
+                    r.name.span(),
+                    format!("residue[{i}]"),
+                    "give count = 85 (pieces) or mass = \"520 g\" (the count follows from the piece mass)",
+                ))
+            }
+        })
+    }
+
     pub(crate) fn tracers(
         &self,
         raw: Option<&Spanned<RawTracers>>,
@@ -210,7 +227,7 @@ impl Ctx<'_> {
         let Some(raw) = raw else { return Ok(None) };
         let t = raw.get_ref();
         let rname = t.residue.get_ref().trim();
-        if !residue.iter().any(|r| r.name == rname) {
+        let Some(residue_index) = residue.iter().position(|r| r.name == rname) else {
             let all: Vec<&str> = residue.iter().map(|r| r.name.as_str()).collect();
             return Err(self.at(
                 t.residue.span(),
@@ -220,11 +237,12 @@ impl Ctx<'_> {
                     if all.is_empty() { "none".into() } else { all.join(", ") }
                 ),
             ));
-        }
+        };
         let tname = t.tool.get_ref().trim();
-        let Some(tool) = tools.iter().find(|x| x.name == tname) else {
+        let Some(tool_index) = tools.iter().position(|x| x.name == tname) else {
             return Err(self.at(t.tool.span(), "tracers.tool", format!("no [[tool]] named '{tname}'")));
         };
+        let tool = &tools[tool_index];
         if tool.disc.is_none() || tool.axis.is_none() || tool.radius.is_none() {
             return Err(self.at(
                 t.tool.span(),
@@ -269,6 +287,8 @@ impl Ctx<'_> {
         Ok(Some(TracerDef {
             residue: rname.to_string(),
             tool: tname.to_string(),
+            residue_index,
+            tool_index,
             distances,
             side,
             heading,
@@ -361,7 +381,7 @@ pub fn tracer_side(tool: &ToolDef, side: &str) -> DVec3 {
 /// Plan positions (x, y) of the tracers: A + d · side.
 pub fn tracer_positions(s: &Scenario) -> Option<Vec<DVec3>> {
     let t = s.tracers.as_ref()?;
-    let tool = s.tool(&t.tool)?;
+    let tool = s.tools.get(t.tool_index)?;
     let a = contour_front(tool, t.at_travel)?;
     let side = tracer_side(tool, &t.side);
     Some(t.distances.iter().map(|d| a + side * *d).collect())
@@ -414,8 +434,8 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
     let mut laid: Vec<Laid> = Vec::new();
     let mut added = 0;
     if let Some(t) = &s.tracers {
-        if let Some(r) = layers.iter().find(|r| r.name == t.residue) {
-            let mat = world.materials.id(&r.material).expect("resolved material");
+        if let Some(r) = s.residue.get(t.residue_index).filter(|r| r.stage_index == index) {
+            let mat = r.material_id;
             let positions = tracer_positions(s).ok_or_else(|| {
                 s.error_at(
                     t.line,
@@ -439,7 +459,7 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
         }
     }
     for (li, r) in layers.iter().enumerate() {
-        let mat = world.materials.id(&r.material).expect("resolved material");
+        let mat = r.material_id;
         let top = soil_top(world, r.min, r.max);
         let z = if top.is_finite() { top } else { 0.0 } + r.radius + r.drop_gap;
         let seed = s.simulation.seed ^ (0x5eed_0000_0000_0000u64.wrapping_add(index as u64 * 64 + li as u64));

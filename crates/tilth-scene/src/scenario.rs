@@ -3,6 +3,7 @@
 
 use crate::error::{line_col, Located, SceneError};
 use serde::Serialize;
+use tilth_engine::MaterialId;
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Scenario {
@@ -83,26 +84,53 @@ pub struct HertzMindlinDef {
     pub restitution: f64,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-#[serde(tag = "method", rename_all = "snake_case")]
-pub enum LinearStiffnessDef {
-    /// [N/m].
-    Fixed { kn: f64, ks: f64 },
-    /// Deformability method: emod [Pa], kratio.
-    Deformability { emod: f64, kratio: f64 },
+/// The linear springs of a pair: the engine's type (`Fixed { kn, ks }` [N/m] or
+/// `Deformability { emod, kratio }`), recorded as `{ "method": "fixed", "kn": …, "ks": … }`.
+pub type LinearStiffnessDef = tilth_engine::LinearStiffness;
+
+/// The parallel-bond springs: the engine's type (`Fixed { pb_kn, pb_ks }` [Pa/m] or
+/// `Deformability { pb_emod, pb_kratio }`), recorded like [`LinearStiffnessDef`].
+pub type BondStiffnessDef = tilth_engine::BondStiffness;
+
+/// `{ "method": "fixed" | "deformability", <the two values> }`: the record of a pair of
+/// springs (resolved_scenario.json, and the bin hash).
+fn serialize_springs<S: serde::Serializer>(
+    method: &'static str,
+    fields: [(&'static str, f64); 2],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeStruct;
+    let mut m = s.serialize_struct("Springs", 3)?;
+    m.serialize_field("method", method)?;
+    for (k, v) in fields {
+        m.serialize_field(k, &v)?;
+    }
+    m.end()
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-#[serde(tag = "method", rename_all = "snake_case")]
-pub enum BondStiffnessDef {
-    /// [Pa/m].
-    Fixed { pb_kn: f64, pb_ks: f64 },
-    /// pb_emod [Pa], pb_kratio.
-    Deformability { pb_emod: f64, pb_kratio: f64 },
+fn serialize_linear<S: serde::Serializer>(k: &LinearStiffnessDef, s: S) -> Result<S::Ok, S::Error> {
+    match *k {
+        LinearStiffnessDef::Fixed { kn, ks } => serialize_springs("fixed", [("kn", kn), ("ks", ks)], s),
+        LinearStiffnessDef::Deformability { emod, kratio } => {
+            serialize_springs("deformability", [("emod", emod), ("kratio", kratio)], s)
+        }
+    }
+}
+
+fn serialize_bond<S: serde::Serializer>(k: &BondStiffnessDef, s: S) -> Result<S::Ok, S::Error> {
+    match *k {
+        BondStiffnessDef::Fixed { pb_kn, pb_ks } => {
+            serialize_springs("fixed", [("pb_kn", pb_kn), ("pb_ks", pb_ks)], s)
+        }
+        BondStiffnessDef::Deformability { pb_emod, pb_kratio } => {
+            serialize_springs("deformability", [("pb_emod", pb_emod), ("pb_kratio", pb_kratio)], s)
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct BondDef {
+    #[serde(serialize_with = "serialize_bond")]
     pub stiffness: BondStiffnessDef,
     pub pb_rmul: f64,
     pub pb_mcf: f64,
@@ -117,7 +145,11 @@ pub struct BondDef {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ContactDef {
     pub materials: [String; 2],
+    /// The two materials' ids (their places in `Scenario::materials` and the world's table).
+    #[serde(skip)]
+    pub material_ids: [MaterialId; 2],
     pub model: ModelKind,
+    #[serde(serialize_with = "serialize_linear")]
     pub stiffness: LinearStiffnessDef,
     pub fric: f64,
     /// [m].
@@ -153,6 +185,8 @@ pub enum WallShapeDef {
 pub struct WallDef {
     pub name: String,
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     pub shape: WallShapeDef,
     /// [m/s].
     pub velocity: [f64; 3],
@@ -284,6 +318,8 @@ pub enum RollingDef {
 pub struct ToolDef {
     pub name: String,
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     pub shape: ToolShapeDef,
     /// Disc placement (discs only).
     pub disc: Option<DiscPoseDef>,
@@ -393,6 +429,8 @@ pub enum ArrangementDef {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SphereGen {
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     pub radius: RadiusDef,
     pub arrangement: ArrangementDef,
     /// Region box [m]; centres stay at least one radius inside.
@@ -423,12 +461,17 @@ pub struct BondInstall {
 pub struct WallVelocity {
     /// A wall name, or `box.side` for one plane of a box.
     pub wall: String,
+    /// The engine walls it names (a box: all its planes), as indices into `World::walls`.
+    #[serde(skip)]
+    pub wall_indices: Vec<usize>,
     pub velocity: [f64; 3],
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DampChange {
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     pub damp: f64,
     #[serde(skip)]
     pub line: usize,
@@ -439,6 +482,8 @@ pub struct DampChange {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LayerDef {
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     pub above: f64,
 }
 
@@ -457,6 +502,8 @@ pub enum BinAreaDef {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BulkDensityDef {
     pub materials: Vec<String>,
+    #[serde(skip)]
+    pub material_ids: Vec<MaterialId>,
     /// Target dry bulk density [kg/m³].
     pub target: f64,
     pub area: BinAreaDef,
@@ -489,6 +536,8 @@ pub struct Stage {
 pub struct ResidueDef {
     pub name: String,
     pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
     /// Piece radius r = D/2 [m].
     pub radius: f64,
     /// Overall piece length L [m].
@@ -521,6 +570,11 @@ pub struct ResidueDef {
 pub struct TracerDef {
     pub residue: String,
     pub tool: String,
+    /// `residue` and `tool` as indices into `Scenario::residue` and `Scenario::tools`.
+    #[serde(skip)]
+    pub residue_index: usize,
+    #[serde(skip)]
+    pub tool_index: usize,
     pub distances: Vec<f64>,
     /// "throw" (the disc's concave side), "left" (+y) or "right" (−y).
     pub side: String,
@@ -661,8 +715,6 @@ impl Scenario {
     }
 
     pub fn has_contact(&self, a: &str, b: &str) -> bool {
-        self.contacts.iter().any(|c| {
-            (c.materials[0] == a && c.materials[1] == b) || (c.materials[0] == b && c.materials[1] == a)
-        })
+        crate::resolve::pair_has_model(&self.contacts, a, b)
     }
 }

@@ -1,12 +1,20 @@
 //! `[[contact]]`: the contact model of each material pair (linear, linear parallel bond,
 //! Hertz–Mindlin), and the check that every pair that can touch has one.
 
+use super::material_id;
 use crate::resolve::{Ctx, R};
 use crate::scenario::*;
 use crate::schema::*;
 use crate::units::{PositiveNum, PositivePressure, Quantity};
 use std::ops::Range;
 use toml::Spanned;
+
+/// Whether `contacts` give a model for the pair of materials `a`, `b` (either order).
+pub(crate) fn pair_has_model(contacts: &[ContactDef], a: &str, b: &str) -> bool {
+    contacts
+        .iter()
+        .any(|c| (c.materials[0] == a && c.materials[1] == b) || (c.materials[0] == b && c.materials[1] == a))
+}
 
 /// A pair of springs as given: (normal, shear) stiffness, or (modulus, ratio).
 enum Springs {
@@ -108,6 +116,7 @@ impl Ctx<'_> {
                 RawModel::HertzMindlin => unreachable!("resolved above"),
             };
             out.push(ContactDef {
+                material_ids: [material_id(names, &pair[0]), material_id(names, &pair[1])],
                 materials: pair,
                 model: match model {
                     RawModel::Linear => ModelKind::Linear,
@@ -303,11 +312,7 @@ impl Ctx<'_> {
         walls: &[RawWall],
         contacts: &[ContactDef],
     ) -> R<()> {
-        let has = |a: &str, b: &str| {
-            contacts.iter().any(|c| {
-                (c.materials[0] == a && c.materials[1] == b) || (c.materials[0] == b && c.materials[1] == a)
-            })
-        };
+        let has = |a: &str, b: &str| pair_has_model(contacts, a, b);
         let missing = |a: &str, b: &str, who: String| {
             format!(
                 "materials '{a}' and '{b}' meet ({who}) but no [[contact]] gives their model; \

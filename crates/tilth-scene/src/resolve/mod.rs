@@ -50,15 +50,16 @@ fn from_toml(e: serde_path_to_error::Error<toml::de::Error>, text: &str, file: &
         // a TOML syntax error: toml's own message is already about the text there
         message = format!("invalid TOML at column {column}: {message}");
     }
-    if let Some(v) = &value {
-        // the value is shown next to the key; drop the repeated `, got <value>`
-        if let Some((head, got)) = message.rsplit_once(", got ") {
-            if got == v {
-                message = head.to_string();
-            }
-        }
-    }
+    let message = without_repeated_value(message, value.as_deref());
     SceneError::Scenario(Box::new(Located { file: file.to_string(), line, column, key, value, message }))
+}
+
+/// The value is shown next to the key: drop a repeated `, got <value>` from `message`.
+fn without_repeated_value(message: String, value: Option<&str>) -> String {
+    match (value, message.rsplit_once(", got ")) {
+        (Some(v), Some((head, got))) if got == v => head.to_string(),
+        _ => message,
+    }
 }
 
 pub(crate) struct Ctx<'a> {
@@ -70,6 +71,8 @@ pub(crate) type R<T> = Result<T, SceneError>;
 
 mod contacts;
 mod materials;
+pub(crate) use contacts::pair_has_model;
+pub(crate) use materials::material_id;
 mod simulation;
 mod spheres;
 mod stages;
@@ -89,6 +92,16 @@ impl Ctx<'_> {
     ) -> SceneError {
         let value = snippet(self.text, &span);
         self.located(span, key.into(), value, message.into())
+    }
+
+    /// Error at `span` from serde's `message` about the value there (reworded as the errors
+    /// of the first pass are).
+    pub(crate) fn value_error(&self, span: Range<usize>, key: String, message: &str) -> SceneError {
+        let message = reword(message);
+        let about_key = message.starts_with("unknown key") || message.starts_with("missing required key");
+        let value = if about_key { None } else { snippet(self.text, &span) };
+        let message = without_repeated_value(message, value.as_deref());
+        self.located(span, key, value, message)
     }
 
     /// Error at the start of `span`, without a value (the whole table or key is meant).
@@ -111,6 +124,11 @@ impl Ctx<'_> {
             value,
             message,
         }))
+    }
+
+    /// The first line that sets `key` (1 if none does), for values read without a place.
+    fn key_line(&self, key: &str) -> usize {
+        self.text.lines().position(|l| l.trim_start().starts_with(key)).map_or(1, |n| n + 1)
     }
 
     fn at_line(&self, line: usize, key: impl Into<String>, message: impl Into<String>) -> SceneError {
@@ -165,25 +183,15 @@ impl Ctx<'_> {
         };
         let (a, b) = output.steady_window;
         if !(0.0 <= a && a < b && b <= 1.0) {
-            let line = self
-                .text
-                .lines()
-                .position(|l| l.trim_start().starts_with("steady_window"))
-                .map_or(1, |n| n + 1);
             return Err(self.at_line(
-                line,
+                self.key_line("steady_window"),
                 "output.steady_window",
                 format!("[{a}, {b}]: expected two fractions of the travel with 0 ≤ from < to ≤ 1, e.g. [0.25, 0.75]"),
             ));
         }
         if output.force_interval > 1.0 / 65.0 {
-            let line = self
-                .text
-                .lines()
-                .position(|l| l.trim_start().starts_with("force_interval"))
-                .map_or(1, |n| n + 1);
             return Err(self.at_line(
-                line,
+                self.key_line("force_interval"),
                 "output.force_interval",
                 format!(
                     "{} s is too coarse: tool forces are sampled at 65 Hz or faster (at most 0.0153 s),                      like the lab dynamometer",
