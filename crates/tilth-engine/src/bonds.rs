@@ -4,7 +4,7 @@ use crate::law::parallel_bond::{BondLoad, Failure};
 use glam::DVec3;
 
 /// PFC `pb_state` of an installed bond (0, "never bonded", is simply not in the list).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum BondStatus {
     Bonded,
     BrokenTension,
@@ -23,7 +23,7 @@ impl BondStatus {
 }
 
 /// One bond failure, as logged.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BondBreak {
     pub time: f64,
     pub position: DVec3,
@@ -87,14 +87,16 @@ impl Adjacency {
 /// All installed bonds (structure of arrays). Ends are sphere slots; end 1 has the lower
 /// stable id. A bond is evaluated together with the linear part of its sphere pair (the
 /// pair list always holds every intact bond's pair), sharing its geometry and normal.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Bonds {
     pub end1: Vec<u32>,
     pub end2: Vec<u32>,
     pub model: Vec<u16>,
     pub status: Vec<BondStatus>,
     pub load: Vec<BondLoad>,
+    #[serde(skip)]
     pub(crate) fresh: Vec<Option<Failure>>,
+    #[serde(skip)]
     pub(crate) adjacency: Adjacency,
 }
 

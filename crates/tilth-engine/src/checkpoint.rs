@@ -1,412 +1,223 @@
-//! Engine state as bytes, for checkpoints: everything that evolves (spheres, capsules, contact and
-//! bond history, the neighbour list in its exact order, wall poses, time, the rebuild
-//! schedule), so that a restored world continues bit-identically. What the scenario
-//! defines (materials, models, wall geometry) is rebuilt by the caller and only checked.
-//! Plain little-endian encoding; the file container (header, checksum, atomic write)
-//! belongs to the caller.
+//! Engine state as bytes, for checkpoints and saved soil bins: everything that evolves
+//! (spheres, capsules, contact and bond history, the neighbour list in its exact order so
+//! force sums keep their order, wall poses, time, the rebuild schedule), so that a restored
+//! world continues bit-identically. What the scenario defines (materials, models, wall
+//! geometry) is rebuilt by the caller and only checked.
+//!
+//! Layout: `version` (u32 LE) · `checksum` (u64 LE, FNV-1a 64 of the compressed body) ·
+//! `body length` (u64 LE, uncompressed) · body. The body is the [`State`] below in postcard
+//! (serde, floats as their raw 8 bytes, integers as varints), compressed with zstd. The file
+//! container (header, atomic write) belongs to the caller.
 
-use crate::body::mesh::FeatureKey;
-use crate::body::{Capsules, MassModel, WallShape};
-use crate::bonds::{BondStatus, Bonds};
-use crate::contact::capsule::{CapsuleContacts, CapsuleWallHistory, MAX_CAPSULE_WALL_CONTACTS};
-use crate::contact::{
-    PairHistory, PairList, PairOut, WallContacts, WallHistory, WallSlot, MAX_WALL_CONTACTS,
-};
+use std::borrow::Cow;
+use std::io::Read;
+
+use serde::{Deserialize, Serialize};
+
+use crate::body::{Capsules, Spheres, Wall, WallShape};
+use crate::bonds::{BondBreak, Bonds};
+use crate::contact::capsule::{CapsuleContacts, MAX_CAPSULE_WALL_CONTACTS};
+use crate::contact::{PairList, PairOut, WallContacts, WallHistory, MAX_WALL_CONTACTS, NO_BOND};
 use crate::error::EngineError;
-use crate::law::linear::LinearState;
-use crate::law::parallel_bond::{BondLoad, Failure};
+use crate::hash::fnv1a64;
 use crate::world::World;
 use glam::{DQuat, DVec3};
 
-/// Version of the state encoding; bump on any change.
-pub const STATE_VERSION: u32 = 4;
+/// Version of the state encoding; bump on any change (4: hand-written little-endian bytes;
+/// 5: postcard + zstd).
+pub const STATE_VERSION: u32 = 5;
 
-#[derive(Default)]
-struct Enc(Vec<u8>);
+/// zstd level: 3 (zstd's default) packs a soil bin about as well as 9 at a fraction of the time.
+const ZSTD_LEVEL: i32 = 3;
 
-impl Enc {
-    fn u8(&mut self, v: u8) {
-        self.0.push(v);
-    }
-    fn u32(&mut self, v: u32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn u64(&mut self, v: u64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn f(&mut self, v: f64) {
-        self.u64(v.to_bits());
-    }
-    fn v(&mut self, v: DVec3) {
-        self.f(v.x);
-        self.f(v.y);
-        self.f(v.z);
-    }
-    fn len(&mut self, n: usize) {
-        self.u64(n as u64);
-    }
-    fn hist(&mut self, h: &PairHistory) {
-        self.f(h.linear.normal);
-        self.v(h.linear.shear);
-        self.u8(h.linear.slip as u8 | (h.active as u8) << 1);
-    }
+const HEADER: usize = 4 + 8 + 8;
+
+/// Pose of one wall: its geometry is the scenario's, only where it is now is saved.
+#[derive(Serialize, Deserialize)]
+enum Pose {
+    Plane { point: DVec3, normal: DVec3 },
+    Rect { center: DVec3, u: DVec3, v: DVec3, half_u: f64, half_v: f64 },
+    Mesh { triangles: u64, rotation: DQuat, translation: DVec3 },
 }
 
-struct Dec<'a> {
-    b: &'a [u8],
-    at: usize,
+#[derive(Serialize, Deserialize)]
+struct WallState {
+    pose: Pose,
+    velocity: DVec3,
+    spin: DVec3,
+    center_of_rotation: DVec3,
+    force: DVec3,
+    moment: DVec3,
+}
+
+/// Everything saved. Borrowed from the world when saving, owned when restoring.
+#[derive(Serialize, Deserialize)]
+struct State<'a> {
+    time: f64,
+    steps: u64,
+    dt: f64,
+    rebuilds: u64,
+    max_displacement: f64,
+    wall_travel: f64,
+    skin: f64,
+    speed_limit: f64,
+    next_id: u32,
+    prepared: bool,
+    /// (local damping, density) per material: both may be set after the scenario's values.
+    materials: Vec<(f64, f64)>,
+    spheres: Cow<'a, Spheres>,
+    walls: Vec<WallState>,
+    pairs: Cow<'a, PairList>,
+    wall_contacts: Cow<'a, WallContacts>,
+    bonds: Cow<'a, Bonds>,
+    bond_breaks: Cow<'a, [BondBreak]>,
+    next_capsule_id: u32,
+    capsules: Cow<'a, Capsules>,
+    capsule_contacts: Cow<'a, CapsuleContacts>,
 }
 
 fn corrupt(what: &str) -> EngineError {
     EngineError::Invalid(format!("checkpoint state is damaged or incomplete ({what})"))
 }
 
-impl Dec<'_> {
-    fn take(&mut self, n: usize) -> Result<&[u8], EngineError> {
-        let s = self.b.get(self.at..self.at + n).ok_or_else(|| corrupt("truncated"))?;
-        self.at += n;
-        Ok(s)
+fn mismatch(what: &str) -> EngineError {
+    EngineError::Invalid(format!("checkpoint does not fit this scenario: {what} differ"))
+}
+
+/// Every column of one structure of arrays has `n` entries.
+fn columns(what: &str, n: usize, lens: &[usize]) -> Result<(), EngineError> {
+    if lens.iter().all(|&l| l == n) {
+        Ok(())
+    } else {
+        Err(corrupt(what))
     }
-    fn u8(&mut self) -> Result<u8, EngineError> {
-        Ok(self.take(1)?[0])
-    }
-    fn u32(&mut self) -> Result<u32, EngineError> {
-        Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
-    }
-    fn u64(&mut self) -> Result<u64, EngineError> {
-        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
-    }
-    fn f(&mut self) -> Result<f64, EngineError> {
-        Ok(f64::from_bits(self.u64()?))
-    }
-    fn v(&mut self) -> Result<DVec3, EngineError> {
-        Ok(DVec3::new(self.f()?, self.f()?, self.f()?))
-    }
-    /// A length, bounded by what the remaining bytes could hold.
-    fn len(&mut self, min_item: usize) -> Result<usize, EngineError> {
-        let n = self.u64()? as usize;
-        if n.saturating_mul(min_item.max(1)) > self.b.len() - self.at {
-            return Err(corrupt("impossible length"));
+}
+
+fn pose_of(w: &Wall) -> WallState {
+    let pose = match &w.shape {
+        WallShape::Plane { point, normal } => Pose::Plane { point: *point, normal: *normal },
+        WallShape::Rect { center, u, v, half_u, half_v } => {
+            Pose::Rect { center: *center, u: *u, v: *v, half_u: *half_u, half_v: *half_v }
         }
-        Ok(n)
+        WallShape::Mesh(m) => Pose::Mesh {
+            triangles: m.data.triangles.len() as u64,
+            rotation: m.rotation,
+            translation: m.translation,
+        },
+    };
+    WallState {
+        pose,
+        velocity: w.velocity,
+        spin: w.spin,
+        center_of_rotation: w.center_of_rotation,
+        force: w.force,
+        moment: w.moment,
     }
-    fn hist(&mut self) -> Result<PairHistory, EngineError> {
-        let normal = self.f()?;
-        let shear = self.v()?;
-        let flags = self.u8()?;
-        Ok(PairHistory {
-            linear: LinearState { normal, shear, slip: flags & 1 != 0 },
-            active: flags & 2 != 0,
-        })
+}
+
+/// Puts the saved pose and motion on `w` (a wall of the same kind, from the scenario).
+fn apply_pose(w: &mut Wall, saved: &WallState) -> Result<(), EngineError> {
+    match (&mut w.shape, &saved.pose) {
+        (WallShape::Plane { point, normal }, Pose::Plane { point: p, normal: n }) => {
+            (*point, *normal) = (*p, *n);
+        }
+        (
+            WallShape::Rect { center, u, v, half_u, half_v },
+            Pose::Rect { center: c, u: su, v: sv, half_u: hu, half_v: hv },
+        ) => {
+            (*center, *u, *v, *half_u, *half_v) = (*c, *su, *sv, *hu, *hv);
+        }
+        (WallShape::Mesh(m), Pose::Mesh { triangles, rotation, translation }) => {
+            if *triangles != m.data.triangles.len() as u64 {
+                return Err(mismatch(&format!("the triangle counts of wall '{}'", w.name)));
+            }
+            m.rotation = *rotation;
+            m.translation = *translation;
+        }
+        _ => return Err(mismatch(&format!("the kinds of wall '{}'", w.name))),
     }
+    w.velocity = saved.velocity;
+    w.spin = saved.spin;
+    w.set_center_of_rotation(saved.center_of_rotation);
+    w.force = saved.force;
+    w.moment = saved.moment;
+    Ok(())
+}
+
+fn same_kind(shape: &WallShape, pose: &Pose) -> bool {
+    matches!(
+        (shape, pose),
+        (WallShape::Plane { .. }, Pose::Plane { .. })
+            | (WallShape::Rect { .. }, Pose::Rect { .. })
+            | (WallShape::Mesh(_), Pose::Mesh { .. })
+    )
+}
+
+/// Checks the header and checksum, decompresses and decodes.
+fn decode(bytes: &[u8]) -> Result<State<'static>, EngineError> {
+    let word = |at: usize, n: usize| bytes.get(at..at + n).ok_or_else(|| corrupt("truncated"));
+    let version = u32::from_le_bytes(word(0, 4)?.try_into().unwrap());
+    if version != STATE_VERSION {
+        return Err(EngineError::Invalid(format!(
+            "checkpoint state version {version} is not supported (this build reads version {STATE_VERSION})"
+        )));
+    }
+    let checksum = u64::from_le_bytes(word(4, 8)?.try_into().unwrap());
+    let length = u64::from_le_bytes(word(12, 8)?.try_into().unwrap());
+    let body = &bytes[HEADER.min(bytes.len())..];
+    if fnv1a64(body) != checksum {
+        return Err(corrupt("checksum"));
+    }
+    // read at most one byte past the stated length: a damaged length cannot make it
+    // allocate more than the data holds
+    let mut raw = Vec::new();
+    zstd::stream::read::Decoder::new(body)
+        .and_then(|d| d.take(length.saturating_add(1)).read_to_end(&mut raw))
+        .map_err(|_| corrupt("compressed body"))?;
+    if raw.len() as u64 != length {
+        return Err(corrupt("body length"));
+    }
+    postcard::from_bytes(&raw).map_err(|e| corrupt(&format!("body: {e}")))
 }
 
 impl World {
     /// Encodes the evolving state (see the module docs).
     pub fn save_state(&self) -> Vec<u8> {
-        let mut e = Enc::default();
-        e.u32(STATE_VERSION);
-        e.f(self.time);
-        e.u64(self.steps);
-        e.f(self.dt);
-        e.u64(self.rebuilds);
-        e.f(self.max_displacement);
-        e.f(self.wall_travel);
-        e.f(self.skin);
-        e.f(self.speed_limit);
-        e.u32(self.next_id);
-        e.u8(self.prepared as u8);
-        e.len(self.materials.len());
-        for m in 0..self.materials.len() {
-            let mat = self.materials.get(m as u16);
-            e.f(mat.local_damping);
-            e.f(mat.density);
-        }
-        let s = &self.spheres;
-        e.len(s.len());
-        for k in 0..s.len() {
-            e.u32(s.id[k]);
-            e.v(s.position[k]);
-            e.v(s.velocity[k]);
-            e.v(s.spin[k]);
-            e.f(s.radius[k]);
-            e.f(s.mass[k]);
-            e.f(s.inertia[k]);
-            e.u32(s.material[k] as u32);
-            e.u8(s.fixity[k]);
-            e.v(s.force[k]);
-            e.v(s.torque[k]);
-            e.v(s.applied_force[k]);
-            e.v(s.position_at_build[k]);
-            e.v(s.initial_position[k]);
-        }
-        e.len(self.walls.len());
-        for w in &self.walls {
-            match &w.shape {
-                WallShape::Plane { point, normal } => {
-                    e.u8(0);
-                    e.v(*point);
-                    e.v(*normal);
-                }
-                WallShape::Rect { center, u, v, half_u, half_v } => {
-                    e.u8(1);
-                    e.v(*center);
-                    e.v(*u);
-                    e.v(*v);
-                    e.f(*half_u);
-                    e.f(*half_v);
-                }
-                WallShape::Mesh(m) => {
-                    e.u8(2);
-                    e.len(m.data.triangles.len());
-                    for x in m.rotation.to_array() {
-                        e.f(x);
-                    }
-                    e.v(m.translation);
-                }
-            }
-            e.v(w.velocity);
-            e.v(w.spin);
-            e.v(w.center_of_rotation);
-            e.v(w.force);
-            e.v(w.moment);
-        }
-        let p = &self.pairs;
-        e.len(p.len());
-        for k in 0..p.len() {
-            e.u32(p.end1[k]);
-            e.u32(p.end2[k]);
-            e.u32(p.model[k] as u32);
-            e.u32(p.bond[k]);
-            e.hist(&p.history[k]);
-        }
-        let c = &self.wall_contacts;
-        e.len(c.len());
-        for k in 0..c.len() {
-            e.u32(c.sphere[k]);
-            e.u32(c.wall[k] as u32);
-            e.u32(c.model[k] as u32);
-            let h = &c.history[k];
-            e.u8(h.count);
-            for i in 0..MAX_WALL_CONTACTS {
-                e.u64(h.keys[i].0);
-                e.hist(&h.slots[i].history);
-                e.v(h.slots[i].normal_prev);
-            }
-            e.u32(c.tri_start[k]);
-        }
-        e.len(c.start.len());
-        for &x in &c.start {
-            e.u32(x);
-        }
-        e.u32(*c.tri_start.last().unwrap_or(&0));
-        e.len(c.tris.len());
-        for &t in &c.tris {
-            e.u32(t);
-        }
-        let b = &self.bonds;
-        e.len(b.len());
-        for k in 0..b.len() {
-            e.u32(b.end1[k]);
-            e.u32(b.end2[k]);
-            e.u32(b.model[k] as u32);
-            e.u8(b.status[k].pfc_state());
-            let l = &b.load[k];
-            e.f(l.normal);
-            e.v(l.shear);
-            e.f(l.twist);
-            e.v(l.bend);
-        }
-        e.len(self.bond_breaks.len());
-        for br in &self.bond_breaks {
-            e.f(br.time);
-            e.v(br.position);
-            e.u8(matches!(br.mode, Failure::Shear) as u8);
-            e.u32(br.ids.0);
-            e.u32(br.ids.1);
-        }
-        self.save_capsules(&mut e);
-        e.0
-    }
-
-    fn save_capsules(&self, e: &mut Enc) {
-        let c = &self.capsules;
-        e.u32(self.next_capsule_id);
-        e.len(c.len());
-        for k in 0..c.len() {
-            e.u32(c.id[k]);
-            e.v(c.position[k]);
-            e.v(c.velocity[k]);
-            for x in c.orientation[k].to_array() {
-                e.f(x);
-            }
-            e.v(c.angular_momentum[k]);
-            e.v(c.spin[k]);
-            e.f(c.radius[k]);
-            e.f(c.half_length[k]);
-            e.f(c.mass[k]);
-            e.f(c.inertia_transverse[k]);
-            e.f(c.inertia_axial[k]);
-            e.u32(c.material[k] as u32);
-            e.u8(matches!(c.mass_model[k], MassModel::Capsule) as u8);
-            e.u32(c.tag[k]);
-            e.v(c.force[k]);
-            e.v(c.torque[k]);
-            e.v(c.initial_position[k]);
-            e.v(c.position_at_build[k]);
-            e.v(c.axis_at_build[k]);
-        }
-        let cc = &self.capsule_contacts;
-        let slot = |e: &mut Enc, s: &WallSlot| {
-            e.hist(&s.history);
-            e.v(s.normal_prev);
+        let state = State {
+            time: self.time,
+            steps: self.steps,
+            dt: self.dt,
+            rebuilds: self.rebuilds,
+            max_displacement: self.max_displacement,
+            wall_travel: self.wall_travel,
+            skin: self.skin,
+            speed_limit: self.speed_limit,
+            next_id: self.next_id,
+            prepared: self.prepared,
+            materials: (0..self.materials.len())
+                .map(|m| {
+                    let mat = self.materials.get(m as u16);
+                    (mat.local_damping, mat.density)
+                })
+                .collect(),
+            spheres: Cow::Borrowed(&self.spheres),
+            walls: self.walls.iter().map(pose_of).collect(),
+            pairs: Cow::Borrowed(&self.pairs),
+            wall_contacts: Cow::Borrowed(&self.wall_contacts),
+            bonds: Cow::Borrowed(&self.bonds),
+            bond_breaks: Cow::Borrowed(&self.bond_breaks),
+            next_capsule_id: self.next_capsule_id,
+            capsules: Cow::Borrowed(&self.capsules),
+            capsule_contacts: Cow::Borrowed(&self.capsule_contacts),
         };
-        let l = &cc.spheres;
-        e.len(l.capsule.len());
-        for k in 0..l.capsule.len() {
-            e.u32(l.capsule[k]);
-            e.u32(l.sphere[k]);
-            e.u32(l.model[k] as u32);
-            slot(e, &l.history[k]);
-        }
-        e.len(l.start.len());
-        for &x in &l.start {
-            e.u32(x);
-        }
-        let l = &cc.pairs;
-        e.len(l.a.len());
-        for k in 0..l.a.len() {
-            e.u32(l.a[k]);
-            e.u32(l.b[k]);
-            e.u32(l.model[k] as u32);
-            slot(e, &l.history[k]);
-        }
-        let l = &cc.walls;
-        e.len(l.capsule.len());
-        for k in 0..l.capsule.len() {
-            e.u32(l.capsule[k]);
-            e.u32(l.wall[k] as u32);
-            e.u32(l.model[k] as u32);
-            let h = &l.history[k];
-            e.u8(h.count);
-            for i in 0..MAX_CAPSULE_WALL_CONTACTS {
-                e.u8(h.parts[i]);
-                e.u64(h.keys[i].0);
-                slot(e, &h.slots[i]);
-            }
-        }
-        e.len(l.tri_start.len());
-        for &x in &l.tri_start {
-            e.u32(x);
-        }
-        e.len(l.tris.len());
-        for &t in &l.tris {
-            e.u32(t);
-        }
-        e.u64(cc.piercings);
-    }
-
-    fn restore_capsules(
-        &self,
-        d: &mut Dec,
-        n_spheres: usize,
-    ) -> Result<(u32, Capsules, CapsuleContacts), EngineError> {
-        let models = self.materials.models().len() as u32;
-        let next_id = d.u32()?;
-        let nc = d.len(200)?;
-        let mut c = Capsules::default();
-        for _ in 0..nc {
-            c.id.push(d.u32()?);
-            c.position.push(d.v()?);
-            c.velocity.push(d.v()?);
-            c.orientation.push(DQuat::from_array([d.f()?, d.f()?, d.f()?, d.f()?]));
-            c.angular_momentum.push(d.v()?);
-            c.spin.push(d.v()?);
-            c.radius.push(d.f()?);
-            c.half_length.push(d.f()?);
-            c.mass.push(d.f()?);
-            c.inertia_transverse.push(d.f()?);
-            c.inertia_axial.push(d.f()?);
-            let m = d.u32()?;
-            if m as usize >= self.materials.len() {
-                return Err(corrupt("capsule material"));
-            }
-            c.material.push(m as u16);
-            c.mass_model.push(if d.u8()? == 1 { MassModel::Capsule } else { MassModel::Cylinder });
-            c.tag.push(d.u32()?);
-            c.force.push(d.v()?);
-            c.torque.push(d.v()?);
-            c.initial_position.push(d.v()?);
-            c.position_at_build.push(d.v()?);
-            c.axis_at_build.push(d.v()?);
-        }
-        let slot = |d: &mut Dec| -> Result<WallSlot, EngineError> {
-            Ok(WallSlot { history: d.hist()?, normal_prev: d.v()? })
-        };
-        let mut cc = CapsuleContacts::default();
-        let l = &mut cc.spheres;
-        for _ in 0..d.len(60)? {
-            let (cap, sph, m) = (d.u32()?, d.u32()?, d.u32()?);
-            if cap as usize >= nc || sph as usize >= n_spheres || m >= models {
-                return Err(corrupt("capsule–sphere contact"));
-            }
-            l.capsule.push(cap);
-            l.sphere.push(sph);
-            l.model.push(m as u16);
-            l.history.push(slot(d)?);
-            l.out.push(PairOut::default());
-        }
-        for _ in 0..d.len(4)? {
-            l.start.push(d.u32()?);
-        }
-        if !(l.start.is_empty() || l.start.len() == n_spheres + 1) {
-            return Err(corrupt("capsule–sphere index"));
-        }
-        let l = &mut cc.pairs;
-        for _ in 0..d.len(60)? {
-            let (a, b, m) = (d.u32()?, d.u32()?, d.u32()?);
-            if a as usize >= nc || b as usize >= nc || m >= models {
-                return Err(corrupt("capsule–capsule contact"));
-            }
-            l.a.push(a);
-            l.b.push(b);
-            l.model.push(m as u16);
-            l.history.push(slot(d)?);
-            l.out.push(PairOut::default());
-        }
-        let l = &mut cc.walls;
-        for _ in 0..d.len(13)? {
-            let (cap, wall, m) = (d.u32()?, d.u32()?, d.u32()?);
-            if cap as usize >= nc || wall as usize >= self.walls.len() || m >= models {
-                return Err(corrupt("capsule–wall contact"));
-            }
-            l.capsule.push(cap);
-            l.wall.push(wall as u16);
-            l.model.push(m as u16);
-            let count = d.u8()?;
-            let mut h = CapsuleWallHistory {
-                count: count.min(MAX_CAPSULE_WALL_CONTACTS as u8),
-                ..Default::default()
-            };
-            for i in 0..MAX_CAPSULE_WALL_CONTACTS {
-                h.parts[i] = d.u8()?;
-                h.keys[i] = FeatureKey(d.u64()?);
-                h.slots[i] = slot(d)?;
-            }
-            l.history.push(h);
-            l.out.push(PairOut::default());
-        }
-        for _ in 0..d.len(4)? {
-            l.tri_start.push(d.u32()?);
-        }
-        for _ in 0..d.len(4)? {
-            l.tris.push(d.u32()?);
-        }
-        if !(l.tri_start.is_empty() && l.capsule.is_empty() || l.tri_start.len() == l.capsule.len() + 1) {
-            return Err(corrupt("capsule–wall index"));
-        }
-        cc.piercings = d.u64()?;
-        Ok((next_id, c, cc))
+        let raw = postcard::to_allocvec(&state).expect("the state has only serialisable types");
+        let body = zstd::bulk::compress(&raw, ZSTD_LEVEL).expect("compression into memory");
+        let mut out = Vec::with_capacity(HEADER + body.len());
+        out.extend_from_slice(&STATE_VERSION.to_le_bytes());
+        out.extend_from_slice(&fnv1a64(&body).to_le_bytes());
+        out.extend_from_slice(&(raw.len() as u64).to_le_bytes());
+        out.extend_from_slice(&body);
+        out
     }
 
     /// Restores the state saved by `save_state` into a world built from the same
@@ -420,243 +231,178 @@ impl World {
     /// pose and motion: a saved soil bin reused under other tools. Those walls must be
     /// of the same kind; a kept mesh may have another triangle count.
     pub fn restore_state_keeping_walls(&mut self, bytes: &[u8], keep: &[usize]) -> Result<(), EngineError> {
-        let mut d = Dec { b: bytes, at: 0 };
-        let version = d.u32()?;
-        if version != STATE_VERSION {
-            return Err(EngineError::Invalid(format!(
-                "checkpoint state version {version} is not supported (this build reads version {STATE_VERSION})"
-            )));
-        }
-        let mismatch = |what: &str| {
-            EngineError::Invalid(format!("checkpoint does not fit this scenario: {what} differ"))
-        };
-        let time = d.f()?;
-        let steps = d.u64()?;
-        let dt = d.f()?;
-        let rebuilds = d.u64()?;
-        let max_displacement = d.f()?;
-        let wall_travel = d.f()?;
-        let skin = d.f()?;
-        let speed_limit = d.f()?;
-        let next_id = d.u32()?;
-        let prepared = d.u8()? != 0;
-        if d.len(8)? != self.materials.len() {
+        let mut st = decode(bytes)?;
+        if st.materials.len() != self.materials.len() {
             return Err(mismatch("the material counts"));
         }
-        let mut damping = Vec::new();
-        let mut density = Vec::new();
-        for _ in 0..self.materials.len() {
-            damping.push(d.f()?);
-            density.push(d.f()?);
-        }
-        let n = d.len(100)?;
-        let mut s = crate::body::Spheres::default();
-        for _ in 0..n {
-            s.id.push(d.u32()?);
-            s.position.push(d.v()?);
-            s.velocity.push(d.v()?);
-            s.spin.push(d.v()?);
-            s.radius.push(d.f()?);
-            s.mass.push(d.f()?);
-            s.inertia.push(d.f()?);
-            let m = d.u32()?;
-            if m as usize >= self.materials.len() {
-                return Err(corrupt("sphere material"));
-            }
-            s.material.push(m as u16);
-            s.fixity.push(d.u8()?);
-            s.force.push(d.v()?);
-            s.torque.push(d.v()?);
-            s.applied_force.push(d.v()?);
-            s.position_at_build.push(d.v()?);
-            s.initial_position.push(d.v()?);
-        }
-        if d.len(1)? != self.walls.len() {
+        if st.walls.len() != self.walls.len() {
             return Err(mismatch("the wall counts"));
         }
         let mut walls = self.walls.clone();
-        for (wi, w) in walls.iter_mut().enumerate() {
-            let tag = d.u8()?;
+        for (wi, (w, saved)) in walls.iter_mut().zip(&st.walls).enumerate() {
             if keep.contains(&wi) {
-                // read past the saved pose and motion of a wall that keeps its own
-                let kind_fits = matches!(
-                    (&w.shape, tag),
-                    (WallShape::Plane { .. }, 0) | (WallShape::Rect { .. }, 1) | (WallShape::Mesh(_), 2)
-                );
-                if !kind_fits {
+                if !same_kind(&w.shape, &saved.pose) {
                     return Err(mismatch(&format!("the kinds of wall '{}'", w.name)));
                 }
-                let skip = match tag {
-                    0 => 6,
-                    1 => 11,
-                    _ => {
-                        d.len(0)?;
-                        7
-                    }
-                };
-                for _ in 0..skip + 15 {
-                    d.f()?;
-                }
-                continue;
+            } else {
+                apply_pose(w, saved)?;
             }
-            match (&mut w.shape, tag) {
-                (WallShape::Plane { point, normal }, 0) => {
-                    *point = d.v()?;
-                    *normal = d.v()?;
-                }
-                (WallShape::Rect { center, u, v, half_u, half_v }, 1) => {
-                    *center = d.v()?;
-                    *u = d.v()?;
-                    *v = d.v()?;
-                    *half_u = d.f()?;
-                    *half_v = d.f()?;
-                }
-                (WallShape::Mesh(m), 2) => {
-                    if d.len(0)? != m.data.triangles.len() {
-                        return Err(mismatch(&format!("the triangle counts of wall '{}'", w.name)));
-                    }
-                    let q = [d.f()?, d.f()?, d.f()?, d.f()?];
-                    m.rotation = DQuat::from_array(q);
-                    m.translation = d.v()?;
-                }
-                _ => return Err(mismatch(&format!("the kinds of wall '{}'", w.name))),
-            }
-            w.velocity = d.v()?;
-            w.spin = d.v()?;
-            let c = d.v()?;
-            w.set_center_of_rotation(c);
-            w.force = d.v()?;
-            w.moment = d.v()?;
         }
-        let models = self.materials.models().len() as u32;
-        let np = d.len(33)?;
-        let mut p = PairList::default();
-        for _ in 0..np {
-            let (a, b, m, bond) = (d.u32()?, d.u32()?, d.u32()?, d.u32()?);
-            if a as usize >= n || b as usize >= n || m >= models {
-                return Err(corrupt("pair"));
-            }
-            p.end1.push(a);
-            p.end2.push(b);
-            p.model.push(m as u16);
-            p.bond.push(bond);
-            p.history.push(d.hist()?);
-            p.out.push(PairOut::default());
-        }
-        let nc = d.len(20)?;
-        let mut c = WallContacts::default();
-        for _ in 0..nc {
-            let (sph, wall, m) = (d.u32()?, d.u32()?, d.u32()?);
-            if sph as usize >= n || wall as usize >= self.walls.len() || m >= models {
-                return Err(corrupt("wall contact"));
-            }
-            c.sphere.push(sph);
-            c.wall.push(wall as u16);
-            c.model.push(m as u16);
-            let count = d.u8()?;
-            let mut h = WallHistory { count: count.min(MAX_WALL_CONTACTS as u8), ..Default::default() };
-            for i in 0..MAX_WALL_CONTACTS {
-                h.keys[i] = FeatureKey(d.u64()?);
-                h.slots[i] = WallSlot { history: d.hist()?, normal_prev: d.v()? };
-            }
-            c.history.push(h);
-            c.out.push(PairOut::default());
-            c.tri_start.push(d.u32()?);
-        }
-        let ns = d.len(4)?;
-        for _ in 0..ns {
-            c.start.push(d.u32()?);
-        }
-        c.tri_start.push(d.u32()?);
-        let nt = d.len(4)?;
-        for _ in 0..nt {
-            c.tris.push(d.u32()?);
-        }
-        if c.start.len() != n + 1 || c.tri_start.last().copied() != Some(nt as u32) {
-            return Err(corrupt("wall contact index"));
-        }
-        let nb = d.len(60)?;
-        let mut bonds = Bonds::default();
-        for _ in 0..nb {
-            let (a, b, m) = (d.u32()?, d.u32()?, d.u32()?);
-            if a as usize >= n || b as usize >= n || m >= models {
-                return Err(corrupt("bond"));
-            }
-            bonds.push(a, b, m as u16);
-            let k = bonds.len() - 1;
-            bonds.status[k] = match d.u8()? {
-                3 => BondStatus::Bonded,
-                1 => BondStatus::BrokenTension,
-                2 => BondStatus::BrokenShear,
-                _ => return Err(corrupt("bond state")),
-            };
-            bonds.load[k] = BondLoad { normal: d.f()?, shear: d.v()?, twist: d.f()?, bend: d.v()? };
-        }
-        let nbr = d.len(41)?;
-        let mut breaks = Vec::with_capacity(nbr);
-        for _ in 0..nbr {
-            breaks.push(crate::bonds::BondBreak {
-                time: d.f()?,
-                position: d.v()?,
-                mode: if d.u8()? == 1 { Failure::Shear } else { Failure::Tension },
-                ids: (d.u32()?, d.u32()?),
-            });
-        }
-        let (next_capsule_id, capsules, mut capsule_contacts) = self.restore_capsules(&mut d, n)?;
-        if d.at != bytes.len() {
-            return Err(corrupt("trailing bytes"));
-        }
-        if p.bond.iter().any(|&b| b != crate::contact::NO_BOND && b as usize >= nb) {
-            return Err(corrupt("pair bond index"));
-        }
+        self.check_bodies(&st)?;
+        self.check_contacts(&mut st)?;
         // all checks passed: commit
-        for (m, (a, rho)) in damping.iter().zip(&density).enumerate() {
-            self.materials.set_local_damping(m as u16, *a)?;
+        for (m, &(a, rho)) in st.materials.iter().enumerate() {
+            self.materials.set_local_damping(m as u16, a)?;
             // densities may have been set from a bulk density (Eq. 6.2); wall-only
             // materials carry none
-            if *rho > 0.0 {
-                self.materials.set_density(m as u16, *rho)?;
+            if rho > 0.0 {
+                self.materials.set_density(m as u16, rho)?;
             }
         }
-        self.damping_of_material = damping;
-        self.spheres = s;
+        self.damping_of_material = st.materials.iter().map(|m| m.0).collect();
         self.walls = walls;
-        bonds.adjacency.build(n, &bonds.end1, &bonds.end2);
-        self.bonds = bonds;
-        self.adjacency.build(n, &p.end1, &p.end2);
-        self.pairs = p;
-        self.wall_contacts = c;
-        self.bond_breaks = breaks;
-        if !keep.is_empty() {
-            for k in 0..capsule_contacts.walls.capsule.len() {
-                if keep.contains(&(capsule_contacts.walls.wall[k] as usize)) {
-                    capsule_contacts.walls.history[k] = Default::default();
-                }
-            }
+        self.commit(st, keep);
+        Ok(())
+    }
+
+    /// Sphere, capsule and bond columns have their lengths and valid material indices.
+    fn check_bodies(&self, st: &State) -> Result<(), EngineError> {
+        let s = &st.spheres;
+        let n = s.id.len();
+        #[rustfmt::skip]
+        columns("spheres", n, &[s.position.len(), s.velocity.len(), s.spin.len(), s.radius.len(),
+            s.mass.len(), s.inertia.len(), s.material.len(), s.fixity.len(), s.force.len(),
+            s.torque.len(), s.applied_force.len(), s.position_at_build.len(), s.initial_position.len()])?;
+        if s.material.iter().any(|&m| m as usize >= self.materials.len()) {
+            return Err(corrupt("sphere material"));
         }
-        self.capsules = capsules;
-        self.capsule_contacts = capsule_contacts;
-        self.next_capsule_id = next_capsule_id;
-        self.time = time;
-        self.steps = steps;
-        self.dt = dt;
-        self.rebuilds = rebuilds;
-        self.max_displacement = max_displacement;
-        self.wall_travel = wall_travel;
-        self.skin = skin;
-        self.speed_limit = speed_limit;
-        self.next_id = next_id;
-        self.prepared = prepared;
+        let c = &st.capsules;
+        #[rustfmt::skip]
+        columns("capsules", c.id.len(), &[c.position.len(), c.velocity.len(), c.orientation.len(),
+            c.angular_momentum.len(), c.spin.len(), c.radius.len(), c.half_length.len(), c.mass.len(),
+            c.inertia_transverse.len(), c.inertia_axial.len(), c.material.len(), c.mass_model.len(),
+            c.tag.len(), c.force.len(), c.torque.len(), c.initial_position.len(),
+            c.position_at_build.len(), c.axis_at_build.len()])?;
+        if c.material.iter().any(|&m| m as usize >= self.materials.len()) {
+            return Err(corrupt("capsule material"));
+        }
+        let b = &st.bonds;
+        let models = self.materials.models().len();
+        columns("bonds", b.end1.len(), &[b.end2.len(), b.model.len(), b.status.len(), b.load.len()])?;
+        let ok = |a: u32, e: u32, m: u16| (a as usize) < n && (e as usize) < n && (m as usize) < models;
+        if !(0..b.end1.len()).all(|k| ok(b.end1[k], b.end2[k], b.model[k])) {
+            return Err(corrupt("bond"));
+        }
+        Ok(())
+    }
+
+    /// Contact lists have their lengths and indices within the bodies, walls and models;
+    /// history counts are clamped to the slots there are.
+    fn check_contacts(&self, st: &mut State) -> Result<(), EngineError> {
+        let (n, nc, nb) = (st.spheres.id.len(), st.capsules.id.len(), st.bonds.end1.len());
+        let (nw, models) = (self.walls.len(), self.materials.models().len());
+        let model = |m: &[u16]| m.iter().all(|&m| (m as usize) < models);
+        let below = |x: &[u32], n: usize| x.iter().all(|&i| (i as usize) < n);
+        let p = &st.pairs;
+        columns("pair", p.end1.len(), &[p.end2.len(), p.model.len(), p.bond.len(), p.history.len()])?;
+        if !(below(&p.end1, n) && below(&p.end2, n) && model(&p.model)) {
+            return Err(corrupt("pair"));
+        }
+        if p.bond.iter().any(|&b| b != NO_BOND && b as usize >= nb) {
+            return Err(corrupt("pair bond index"));
+        }
+        let c = st.wall_contacts.to_mut();
+        columns("wall contact", c.sphere.len(), &[c.wall.len(), c.model.len(), c.history.len()])?;
+        if !(below(&c.sphere, n) && c.wall.iter().all(|&w| (w as usize) < nw) && model(&c.model)) {
+            return Err(corrupt("wall contact"));
+        }
+        if c.tri_start.is_empty() {
+            c.tri_start.push(0);
+        }
+        if c.start.len() != n + 1
+            || c.tri_start.len() != c.sphere.len() + 1
+            || c.tri_start.last().copied() != Some(c.tris.len() as u32)
+        {
+            return Err(corrupt("wall contact index"));
+        }
+        c.history.iter_mut().for_each(|h| h.count = h.count.min(MAX_WALL_CONTACTS as u8));
+        let cc = st.capsule_contacts.to_mut();
+        let l = &cc.spheres;
+        columns(
+            "capsule–sphere contact",
+            l.capsule.len(),
+            &[l.sphere.len(), l.model.len(), l.history.len()],
+        )?;
+        if !(below(&l.capsule, nc) && below(&l.sphere, n) && model(&l.model)) {
+            return Err(corrupt("capsule–sphere contact"));
+        }
+        if !(l.start.is_empty() || l.start.len() == n + 1) {
+            return Err(corrupt("capsule–sphere index"));
+        }
+        let l = &cc.pairs;
+        columns("capsule–capsule contact", l.a.len(), &[l.b.len(), l.model.len(), l.history.len()])?;
+        if !(below(&l.a, nc) && below(&l.b, nc) && model(&l.model)) {
+            return Err(corrupt("capsule–capsule contact"));
+        }
+        let l = &mut cc.walls;
+        columns("capsule–wall contact", l.capsule.len(), &[l.wall.len(), l.model.len(), l.history.len()])?;
+        if !(below(&l.capsule, nc) && l.wall.iter().all(|&w| (w as usize) < nw) && model(&l.model)) {
+            return Err(corrupt("capsule–wall contact"));
+        }
+        if !(l.tri_start.is_empty() && l.capsule.is_empty() || l.tri_start.len() == l.capsule.len() + 1) {
+            return Err(corrupt("capsule–wall index"));
+        }
+        l.history.iter_mut().for_each(|h| h.count = h.count.min(MAX_CAPSULE_WALL_CONTACTS as u8));
+        Ok(())
+    }
+
+    /// Moves a checked state into the world and rebuilds what is derived from it (scratch
+    /// outputs, adjacency); contacts with kept walls are dropped.
+    fn commit(&mut self, st: State, keep: &[usize]) {
+        let n = st.spheres.id.len();
+        let mut bonds = st.bonds.into_owned();
+        bonds.fresh = vec![None; bonds.end1.len()];
+        bonds.adjacency.build(n, &bonds.end1, &bonds.end2);
+        let mut p = st.pairs.into_owned();
+        p.out = vec![PairOut::default(); p.end1.len()];
+        self.adjacency.build(n, &p.end1, &p.end2);
+        let mut c = st.wall_contacts.into_owned();
+        c.out = vec![PairOut::default(); c.sphere.len()];
+        let mut cc = st.capsule_contacts.into_owned();
+        cc.spheres.out = vec![PairOut::default(); cc.spheres.capsule.len()];
+        cc.pairs.out = vec![PairOut::default(); cc.pairs.a.len()];
+        cc.walls.out = vec![PairOut::default(); cc.walls.capsule.len()];
         if !keep.is_empty() {
             // contacts with the kept walls belong to their old pose: drop them, and let the
             // next step rebuild the lists against the walls as they are now
-            for k in 0..self.wall_contacts.len() {
-                if keep.contains(&(self.wall_contacts.wall[k] as usize)) {
-                    self.wall_contacts.history[k] = WallHistory::default();
+            for k in 0..c.sphere.len() {
+                if keep.contains(&(c.wall[k] as usize)) {
+                    c.history[k] = WallHistory::default();
                 }
             }
-            self.prepared = false;
+            for k in 0..cc.walls.capsule.len() {
+                if keep.contains(&(cc.walls.wall[k] as usize)) {
+                    cc.walls.history[k] = Default::default();
+                }
+            }
         }
-        Ok(())
+        self.spheres = st.spheres.into_owned();
+        self.bonds = bonds;
+        self.pairs = p;
+        self.wall_contacts = c;
+        self.bond_breaks = st.bond_breaks.into_owned();
+        self.capsules = st.capsules.into_owned();
+        self.capsule_contacts = cc;
+        self.next_capsule_id = st.next_capsule_id;
+        self.time = st.time;
+        self.steps = st.steps;
+        self.dt = st.dt;
+        self.rebuilds = st.rebuilds;
+        self.max_displacement = st.max_displacement;
+        self.wall_travel = st.wall_travel;
+        self.skin = st.skin;
+        self.speed_limit = st.speed_limit;
+        self.next_id = st.next_id;
+        self.prepared = st.prepared && keep.is_empty();
     }
 }

@@ -1,22 +1,56 @@
-//! `state_hash`: one number for the whole final state, so anyone can check determinism
-//! (thread counts, restarts) from outside.
+//! The one hash of tilth, FNV-1a 64 (the state hash, the saved-bin content key, study
+//! case keys, checkpoint checksums), and `state_hash`: one number for the whole final
+//! state, so anyone can check determinism (thread counts, restarts) from outside.
 
 use crate::bonds::BondStatus;
 use crate::world::World;
 
-/// FNV-1a over 64-bit words.
-struct Fnv(u64);
+const OFFSET_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
+const PRIME: u64 = 0x100_0000_01b3;
 
-impl Fnv {
-    fn word(&mut self, w: u64) {
-        for b in w.to_le_bytes() {
+/// FNV-1a 64 of `bytes` (the values written in manifests and bin names rest on it: never
+/// change it).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h = Fnv1a::new();
+    h.bytes(bytes);
+    h.finish()
+}
+
+/// Incremental FNV-1a 64: `bytes` fed in pieces hash as if fed at once.
+#[derive(Clone, Copy, Debug)]
+pub struct Fnv1a(u64);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Fnv1a(OFFSET_BASIS)
+    }
+}
+
+impl Fnv1a {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn bytes(&mut self, bytes: &[u8]) {
+        for &b in bytes {
             self.0 ^= b as u64;
-            self.0 = self.0.wrapping_mul(0x100_0000_01b3);
+            self.0 = self.0.wrapping_mul(PRIME);
         }
     }
+
+    /// A 64-bit word, as its little-endian bytes.
+    pub fn word(&mut self, w: u64) {
+        self.bytes(&w.to_le_bytes());
+    }
+
+    pub fn finish(self) -> u64 {
+        self.0
+    }
+
     fn f(&mut self, x: f64) {
         self.word(x.to_bits());
     }
+
     fn v(&mut self, v: glam::DVec3) {
         self.f(v.x);
         self.f(v.y);
@@ -30,7 +64,7 @@ impl World {
     /// and every bond's state and load (in id-pair order), and the time.
     pub fn state_hash(&self) -> u64 {
         let s = &self.spheres;
-        let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+        let mut h = Fnv1a::new();
         h.f(self.time);
         let mut order: Vec<usize> = (0..s.len()).collect();
         order.sort_unstable_by_key(|&k| s.id[k]);
@@ -118,6 +152,6 @@ impl World {
             h.f(l.twist);
             h.v(l.bend);
         }
-        h.0
+        h.finish()
     }
 }

@@ -13,7 +13,7 @@ pub mod equilibrium;
 pub mod error;
 mod forces;
 pub mod guard;
-mod hash;
+pub mod hash;
 pub mod integrate;
 pub mod law;
 pub mod material;

@@ -6,7 +6,7 @@ use crate::material::MaterialId;
 use glam::{DQuat, DVec3};
 
 /// Which mass properties a capsule gets.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum MassModel {
     /// A solid cylinder of the overall length and diameter (the thesis's PFC rigid-block
     /// cylinders): `m = ρπr²L`, `I_ax = m r²/2`, `I_tr = m(3r² + L²)/12`. The rounded ends
@@ -74,7 +74,7 @@ impl CapsuleInit {
 }
 
 /// All capsules.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Capsules {
     pub id: Vec<u32>,
     pub position: Vec<DVec3>,

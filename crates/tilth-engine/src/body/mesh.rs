@@ -59,7 +59,9 @@ pub fn closest_point_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (DVec3,
 
 /// Mesh-wide identity of a feature: the same edge or vertex seen from two triangles has
 /// the same key (global vertex ids), so duplicates can be merged.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
 pub struct FeatureKey(pub u64);
 
 impl FeatureKey {

@@ -39,7 +39,7 @@ impl SphereInit {
 }
 
 /// All spheres. Velocities are the leapfrog mid-step values v(n−½) (PHYSICS.md §4.1).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Spheres {
     pub id: Vec<u32>,
     pub position: Vec<DVec3>,

@@ -20,31 +20,33 @@ pub const INTERIOR: u8 = 2;
 
 /// Capsule–sphere neighbour pairs, sorted by sphere slot (then capsule), with a CSR index
 /// `start[s]..start[s+1]` per sphere slot so the sphere gather reads them in order.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct CapsuleSphereList {
     pub capsule: Vec<u32>,
     pub sphere: Vec<u32>,
     pub model: Vec<u16>,
     pub history: Vec<WallSlot>,
     /// `force2`: force on the sphere; `torque1`: on the capsule; `torque2`: on the sphere.
+    #[serde(skip)]
     pub out: Vec<PairOut>,
     pub start: Vec<u32>,
 }
 
 /// Capsule–capsule neighbour pairs (a < b), sorted.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct CapsulePairList {
     pub a: Vec<u32>,
     pub b: Vec<u32>,
     pub model: Vec<u16>,
     pub history: Vec<WallSlot>,
     /// `force2`: force on b; `torque1`: on a; `torque2`: on b.
+    #[serde(skip)]
     pub out: Vec<PairOut>,
 }
 
 /// History of one capsule's contacts with one wall: per slot the capsule part (end P, end
 /// Q, interior) and the wall feature it touches.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CapsuleWallHistory {
     pub count: u8,
     pub parts: [u8; MAX_CAPSULE_WALL_CONTACTS],
@@ -54,7 +56,7 @@ pub struct CapsuleWallHistory {
 
 /// Capsule–wall entries, sorted by (capsule, wall); meshes list the triangles near the
 /// capsule (`tri_start[e]..tri_start[e+1]` in `tris`).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct CapsuleWallList {
     pub capsule: Vec<u32>,
     pub wall: Vec<u16>,
@@ -62,13 +64,14 @@ pub struct CapsuleWallList {
     pub history: Vec<CapsuleWallHistory>,
     /// `force2`: force on the wall; `torque1`: torque on the capsule; `torque2`: moment on
     /// the wall about its centre of rotation.
+    #[serde(skip)]
     pub out: Vec<PairOut>,
     pub tri_start: Vec<u32>,
     pub tris: Vec<u32>,
 }
 
 /// All capsule contact lists.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct CapsuleContacts {
     pub spheres: CapsuleSphereList,
     pub pairs: CapsulePairList,

@@ -10,7 +10,7 @@ pub const NO_BOND: u32 = u32::MAX;
 /// History a contact carries from step to step. A sphere pair needs no stored previous
 /// normal: the leapfrog positions give it back exactly enough, x(n−1) = x(n) − v(n−½)Δt
 /// (to round-off), which keeps the history at 40 bytes — the pair loop is memory-bound.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PairHistory {
     pub linear: LinearState,
     /// Active in the previous step (for the activation correction).
@@ -18,7 +18,7 @@ pub struct PairHistory {
 }
 
 /// One sphere–wall contact's history: a wall's previous pose is not kept, so its normal is.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WallSlot {
     pub history: PairHistory,
     /// Contact normal of the previous step (for carrying the shear force).
@@ -34,7 +34,7 @@ pub struct PairOut {
 }
 
 /// Sphere–sphere neighbour pairs; end 1 is the sphere with the lower stable id.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct PairList {
     pub end1: Vec<u32>,
     pub end2: Vec<u32>,
@@ -43,6 +43,7 @@ pub struct PairList {
     /// Index into the bond list or `NO_BOND`.
     pub bond: Vec<u32>,
     pub history: Vec<PairHistory>,
+    #[serde(skip)]
     pub out: Vec<PairOut>,
 }
 
@@ -70,7 +71,7 @@ pub const MAX_WALL_CONTACTS: usize = 3;
 
 /// History of one sphere's contacts with one wall: one slot for planes and rectangles,
 /// up to `MAX_WALL_CONTACTS` for meshes, each with the mesh feature it sits on.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WallHistory {
     pub count: u8,
     pub keys: [FeatureKey; MAX_WALL_CONTACTS],
@@ -85,7 +86,7 @@ impl WallHistory {
 
 /// Sphere–wall entries, grouped by sphere slot (`start[s]..start[s+1]`). For a mesh, an
 /// entry lists the triangles near the sphere (`tri_start[e]..tri_start[e+1]` in `tris`).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct WallContacts {
     pub sphere: Vec<u32>,
     pub wall: Vec<u16>,
@@ -93,6 +94,7 @@ pub struct WallContacts {
     pub history: Vec<WallHistory>,
     /// `force2`: force on the wall; `torque1`: torque on the sphere; `torque2`: moment on
     /// the wall about its centre of rotation.
+    #[serde(skip)]
     pub out: Vec<PairOut>,
     pub start: Vec<u32>,
     pub tri_start: Vec<u32>,

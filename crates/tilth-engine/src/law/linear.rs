@@ -6,7 +6,7 @@ use glam::DVec3;
 
 /// History of the linear part of one contact. `normal` is compression-positive; `shear`
 /// is the force on end 2, a world vector in the current contact plane.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinearState {
     pub normal: f64,
     pub shear: DVec3,

@@ -6,7 +6,7 @@ use glam::DVec3;
 
 /// Bond force and moment. `normal` is compression-positive; `shear` and `bend` are world
 /// vectors in the contact plane; all act on end 2.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BondLoad {
     pub normal: f64,
     pub shear: DVec3,
@@ -15,7 +15,7 @@ pub struct BondLoad {
 }
 
 /// How a bond failed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Failure {
     Tension,
     Shear,
