@@ -34,14 +34,22 @@ fn bed() -> World {
         pb_fa: 0.0,
     };
     let (t, b, wm) = table(0.3, ContactModel { linear: p, bond: Some(bond) }, linear(p));
-    let mut w = World::new(t, Settings { timestep: Timestep::Fixed(2e-5), ..Settings::default() });
-    for (name, shape) in box_planes(DVec3::ZERO, DVec3::new(0.12, 0.12, 0.5), true) {
+    let g = DVec3::new(0.0, 0.0, -9.81);
+    let mut w = World::new(t, settings(g, 2e-5));
+    for (name, shape) in box_planes(DVec3::ZERO, DVec3::new(0.1, 0.1, 0.5), true) {
         w.add_wall(Wall::new(name, shape, wm)).unwrap();
     }
+    let mut seed: u64 = 7;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
     for k in 0..3000 {
         let (i, j, l) = (k % 10, (k / 10) % 10, k / 100);
-        let x = DVec3::new((i as f64 + 0.5) * 0.012, (j as f64 + 0.5) * 0.012, (l as f64 + 0.5) * 0.012);
-        w.add_sphere(SphereInit::at(x, R * (0.8 + 0.02 * (k % 10) as f64), b)).unwrap();
+        let x = DVec3::new((i as f64 + 0.5) * 0.01, (j as f64 + 0.5) * 0.01, (l as f64 + 0.5) * 0.01);
+        let mut s = SphereInit::at(x, R * (0.8 + 0.19 * rnd()), b);
+        s.velocity = DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.2;
+        w.add_sphere(s).unwrap();
     }
     w
 }
@@ -49,9 +57,9 @@ fn bed() -> World {
 #[test]
 fn state_round_trips_bit_exactly_and_is_smaller_than_v4() {
     let mut w = bed();
-    w.run_steps(800).unwrap();
+    w.run_steps(3000).unwrap();
     w.install_bonds(f64::NEG_INFINITY, 1e-4, true).unwrap();
-    w.run_steps(50).unwrap();
+    w.run_steps(200).unwrap();
 
     let t0 = Instant::now();
     let saved = w.save_state();
@@ -73,4 +81,8 @@ fn state_round_trips_bit_exactly_and_is_smaller_than_v4() {
         old as f64 / saved.len() as f64
     );
     assert!(saved.len() < old);
+    // for comparing compressors by hand: the bytes, whose body (after 20 bytes) is a zstd frame
+    if let Some(out) = std::env::var_os("TILTH_STATE_OUT") {
+        std::fs::write(out, &saved).unwrap();
+    }
 }

@@ -1,24 +1,51 @@
-//! A small buffered CSV writer for columns of numbers.
+//! A buffered CSV writer for columns of numbers, on the `csv` crate (quoting, parsing).
 //!
 //! Unlike the VTK and PNG writers it appends as it goes (a time history should survive a
 //! run that dies), so the file under its final name grows row by row; call
 //! [`CsvWriter::finish`] (or [`CsvWriter::flush`] at checkpoints) to be sure rows are on disk.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::MeasureError;
 
-/// Writes a header line, then rows of `f64` as `{:.9e}` (ten significant digits), separated
-/// by commas, lines ended by `\n`. Non-finite values are written `NaN`, `inf`, `-inf`.
+/// A `csv` writer as tilth writes every CSV file: comma-separated, `\n` line ends, fields
+/// quoted only when they hold a comma, quote or line break.
+pub fn writer<W: std::io::Write>(w: W) -> ::csv::Writer<W> {
+    ::csv::WriterBuilder::new()
+        .terminator(::csv::Terminator::Any(b'\n'))
+        .buffer_capacity(1 << 16)
+        .from_writer(w)
+}
+
+/// A number as [`CsvWriter`] writes it: `{:.9e}` (ten significant digits); non-finite
+/// values as `NaN`, `inf`, `-inf`.
+fn number(v: f64, text: &mut String) {
+    use std::fmt::Write as _;
+    text.clear();
+    if v.is_finite() {
+        let _ = write!(text, "{v:.9e}");
+    } else {
+        let _ = write!(text, "{v}");
+    }
+}
+
+fn csv_error(path: &Path, e: ::csv::Error) -> MeasureError {
+    match e.into_kind() {
+        ::csv::ErrorKind::Io(e) => MeasureError::io(path, e),
+        other => MeasureError::Invalid(format!("{}: {other:?}", path.display())),
+    }
+}
+
+/// Writes a header line, then rows of `f64` as `{:.9e}` (ten significant digits; `NaN`,
+/// `inf`, `-inf`), separated by commas, lines ended by `\n`.
 #[derive(Debug)]
 pub struct CsvWriter {
     path: PathBuf,
-    w: BufWriter<File>,
+    w: ::csv::Writer<File>,
     columns: usize,
     rows: u64,
-    line: String,
+    fields: Vec<String>,
 }
 
 impl CsvWriter {
@@ -27,18 +54,9 @@ impl CsvWriter {
     pub fn create<S: AsRef<str>>(path: impl AsRef<Path>, header: &[S]) -> Result<Self, MeasureError> {
         let path = path.as_ref().to_path_buf();
         let file = File::create(&path).map_err(|e| MeasureError::io(&path, e))?;
-        let mut w = BufWriter::with_capacity(1 << 16, file);
-        let mut line = String::new();
-        for (i, h) in header.iter().enumerate() {
-            if i > 0 {
-                line.push(',');
-            }
-            push_field(&mut line, h.as_ref());
-        }
-        line.push('\n');
-        w.write_all(line.as_bytes()).map_err(|e| MeasureError::io(&path, e))?;
-        line.clear();
-        Ok(CsvWriter { path, w, columns: header.len(), rows: 0, line })
+        let mut w = writer(file);
+        w.write_record(header.iter().map(|h| h.as_ref())).map_err(|e| csv_error(&path, e))?;
+        Ok(CsvWriter { path, w, columns: header.len(), rows: 0, fields: vec![String::new(); header.len()] })
     }
 
     /// Opens an existing file to append rows (a resumed run). Its header must be exactly
@@ -49,29 +67,22 @@ impl CsvWriter {
     ) -> Result<(Self, Vec<Vec<f64>>), MeasureError> {
         let path = path.as_ref().to_path_buf();
         let text = std::fs::read_to_string(&path).map_err(|e| MeasureError::io(&path, e))?;
-        let mut expected = String::new();
-        for (i, h) in header.iter().enumerate() {
-            if i > 0 {
-                expected.push(',');
-            }
-            push_field(&mut expected, h.as_ref());
-        }
-        let mut lines = text.lines();
-        if lines.next() != Some(expected.as_str()) {
+        // a last line without its newline was cut short by a crash: drop it
+        let complete = &text[..text.rfind('\n').map_or(0, |i| i + 1)];
+        let mut r = ::csv::ReaderBuilder::new().from_reader(complete.as_bytes());
+        let same = r.headers().is_ok_and(|h| h.iter().eq(header.iter().map(|s| s.as_ref())));
+        if !same {
             return Err(MeasureError::Invalid(format!(
                 "{}: its header does not match this run's columns, so rows cannot be appended",
                 path.display()
             )));
         }
-        // a last line without its newline was cut short by a crash: drop it
-        let complete: Vec<&str> = lines.collect();
-        let complete =
-            if text.ends_with('\n') { &complete[..] } else { &complete[..complete.len().saturating_sub(1)] };
         let mut rows = Vec::new();
-        for (n, l) in complete.iter().enumerate() {
-            let row: Result<Vec<f64>, _> = l.split(',').map(|v| v.parse::<f64>()).collect();
+        for (n, record) in r.records().enumerate() {
+            let row: Option<Vec<f64>> =
+                record.ok().and_then(|rec| rec.iter().map(|v| v.parse::<f64>().ok()).collect());
             match row {
-                Ok(r) if r.len() == header.len() => rows.push(r),
+                Some(row) if row.len() == header.len() => rows.push(row),
                 _ => {
                     return Err(MeasureError::Invalid(format!(
                         "{}: row {} is unreadable",
@@ -82,24 +93,16 @@ impl CsvWriter {
             }
         }
         // rewrite without any torn last line, then append
-        let mut keep = String::with_capacity(text.len());
-        keep.push_str(&expected);
-        keep.push('\n');
-        for l in text.lines().skip(1).take(rows.len()) {
-            keep.push_str(l);
-            keep.push('\n');
-        }
-        std::fs::write(&path, keep).map_err(|e| MeasureError::io(&path, e))?;
+        std::fs::write(&path, complete).map_err(|e| MeasureError::io(&path, e))?;
         let file =
             std::fs::OpenOptions::new().append(true).open(&path).map_err(|e| MeasureError::io(&path, e))?;
-        let w = BufWriter::with_capacity(1 << 16, file);
         let n = rows.len() as u64;
-        Ok((CsvWriter { path, w, columns: header.len(), rows: n, line: String::new() }, rows))
+        let fields = vec![String::new(); header.len()];
+        Ok((CsvWriter { path, w: writer(file), columns: header.len(), rows: n, fields }, rows))
     }
 
     /// Writes one row; it must have one value per header column.
     pub fn row(&mut self, values: &[f64]) -> Result<(), MeasureError> {
-        use std::fmt::Write as _;
         if values.len() != self.columns {
             return Err(MeasureError::RowLength {
                 path: self.path.clone(),
@@ -108,19 +111,10 @@ impl CsvWriter {
                 expected: self.columns,
             });
         }
-        self.line.clear();
-        for (i, v) in values.iter().enumerate() {
-            if i > 0 {
-                self.line.push(',');
-            }
-            if v.is_finite() {
-                let _ = write!(self.line, "{v:.9e}");
-            } else {
-                let _ = write!(self.line, "{v}");
-            }
+        for (f, &v) in self.fields.iter_mut().zip(values) {
+            number(v, f);
         }
-        self.line.push('\n');
-        self.w.write_all(self.line.as_bytes()).map_err(|e| MeasureError::io(&self.path, e))?;
+        self.w.write_record(&self.fields).map_err(|e| csv_error(&self.path, e))?;
         self.rows += 1;
         Ok(())
     }
@@ -143,16 +137,6 @@ impl CsvWriter {
     /// too, but silently).
     pub fn finish(mut self) -> Result<(), MeasureError> {
         self.flush()
-    }
-}
-
-fn push_field(line: &mut String, s: &str) {
-    if s.contains([',', '"', '\n', '\r']) {
-        line.push('"');
-        line.push_str(&s.replace('"', "\"\""));
-        line.push('"');
-    } else {
-        line.push_str(s);
     }
 }
 

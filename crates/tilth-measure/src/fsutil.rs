@@ -1,4 +1,6 @@
-//! Atomic whole-file writes: write beside the target, then rename over it.
+//! Atomic whole-file writes: write beside the target, then rename over it. The one
+//! atomic write of tilth (outputs, study manifests and case files): readers — other
+//! processes of a Slurm array or MPI job, a resumed run — never see half a file.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -31,10 +33,31 @@ pub(crate) fn commit(tmp: &Path, path: &Path) -> Result<(), MeasureError> {
     })
 }
 
+/// Syncs the folder holding `path`, so that a rename into it survives a power cut.
+/// Folders that cannot be opened for syncing (some platforms) are left as they are.
+fn sync_parent(path: &Path) -> Result<(), MeasureError> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match File::open(dir) {
+        Ok(d) => d.sync_all().map_err(|e| MeasureError::io(dir, e)),
+        Err(_) => Ok(()),
+    }
+}
+
+/// Writes `bytes` as the whole of `path`, durably: a temporary file beside it, synced,
+/// renamed over `path`, then the folder synced. On any error the temporary file is removed
+/// and `path` is left as it was. The folder must exist.
+pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), MeasureError> {
+    write_atomic_with(path.as_ref(), true, |w| w.write_all(bytes))
+}
+
 /// Writes a whole file atomically: `fill` writes into a buffered temporary file, which is
-/// flushed (and with `sync`, synced to disk) and renamed over `path`. On any error the
-/// temporary file is removed and `path` is left as it was.
-pub(crate) fn write_atomic(
+/// flushed and renamed over `path`. With `sync`, the file is synced before the rename and
+/// the folder after it (frames written many times a run skip that cost: a lost frame is
+/// rewritten by the resumed run).
+pub(crate) fn write_atomic_with(
     path: &Path,
     sync: bool,
     fill: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
@@ -52,7 +75,13 @@ pub(crate) fn write_atomic(
         Ok(())
     })();
     match result {
-        Ok(()) => commit(&tmp, path),
+        Ok(()) => {
+            commit(&tmp, path)?;
+            if sync {
+                sync_parent(path)?;
+            }
+            Ok(())
+        }
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
             Err(MeasureError::io(path, e))

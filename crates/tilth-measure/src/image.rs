@@ -7,7 +7,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use crate::fsutil::write_atomic;
+use crate::fsutil::write_atomic_with;
 use crate::MeasureError;
 
 /// Writes an 8-bit RGB PNG: `rgb` holds `width × height` pixels, three bytes each, row by
@@ -55,7 +55,7 @@ fn write_png(
             per: if channels == 1 { "pixel" } else { "pixel channel" },
         });
     }
-    write_atomic(path, false, |w| {
+    write_atomic_with(path, false, |w| {
         let mut enc = png::Encoder::new(&mut *w, width, height);
         enc.set_color(color);
         enc.set_depth(png::BitDepth::Eight);

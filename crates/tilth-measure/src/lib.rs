@@ -51,7 +51,7 @@
 pub mod csv;
 mod error;
 pub mod frames;
-mod fsutil;
+pub mod fsutil;
 pub mod image;
 pub mod plot;
 pub mod stats;

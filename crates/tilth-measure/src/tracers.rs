@@ -21,7 +21,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::fsutil::write_atomic;
+use crate::fsutil::write_atomic_with;
 use crate::{line_plot, MeasureError, Series};
 
 /// The header of `tracers.csv`.
@@ -172,7 +172,7 @@ impl TracerLog {
             keep.push_str(l);
             keep.push('\n');
         }
-        write_atomic(&path, true, |w| w.write_all(keep.as_bytes()))?;
+        write_atomic_with(&path, true, |w| w.write_all(keep.as_bytes()))?;
         let file =
             std::fs::OpenOptions::new().append(true).open(&path).map_err(|e| MeasureError::io(&path, e))?;
         let next = samples[0]

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
-use crate::fsutil::write_atomic;
+use crate::fsutil::write_atomic_with;
 use crate::MeasureError;
 
 /// The values of one named array: one entry per point (or per cell).
@@ -482,7 +482,7 @@ impl Pvd {
             );
         }
         xml.push_str("  </Collection>\n</VTKFile>\n");
-        write_atomic(&self.path, true, |w| w.write_all(xml.as_bytes()))
+        write_atomic_with(&self.path, true, |w| w.write_all(xml.as_bytes()))
     }
 }
 
@@ -635,7 +635,7 @@ impl<'a> Doc<'a> {
     fn write(mut self, path: &Path) -> Result<(), MeasureError> {
         self.xml.push_str("  <AppendedData encoding=\"raw\">\n   _");
         let Doc { xml, blocks, .. } = self;
-        write_atomic(path, false, |w| {
+        write_atomic_with(path, false, |w| {
             w.write_all(xml.as_bytes())?;
             for b in &blocks {
                 w.write_all(&b.byte_len().to_le_bytes())?;

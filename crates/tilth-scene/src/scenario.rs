@@ -583,12 +583,7 @@ impl Scenario {
             "tools": self.tools.len(),
         });
         let text = key.to_string();
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in text.bytes() {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x100_0000_01b3);
-        }
-        Some(format!("{h:016x}"))
+        Some(format!("{:016x}", tilth_engine::hash::fnv1a64(text.as_bytes())))
     }
 
     /// An error at `line` of this scenario's file.

@@ -79,12 +79,7 @@ pub struct CaseJob {
 pub type Runner<'a> = dyn Fn(&CaseJob) -> Result<(), String> + Sync + 'a;
 
 pub fn fnv1a(text: &str) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.as_bytes() {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{h:016x}")
+    format!("{:016x}", tilth_engine::hash::fnv1a64(text.as_bytes()))
 }
 
 fn now_unix() -> f64 {

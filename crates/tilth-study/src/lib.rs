@@ -43,6 +43,9 @@ pub enum StudyError {
     /// A case (or several) failed; the study is otherwise intact.
     #[error("{0}")]
     Cases(String),
+    /// Writing an output through tilth-measure failed.
+    #[error(transparent)]
+    Output(#[from] tilth_measure::MeasureError),
 }
 
 pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> StudyError + '_ {
@@ -61,16 +64,14 @@ pub fn resolve_relative(file: &Path, written: &str) -> PathBuf {
     }
 }
 
-/// Writes a file whole: to a temporary beside it, then renamed over it, so readers (other
-/// processes of a Slurm array or MPI job) never see half a file.
+/// Writes a file whole and durably through [`tilth_measure::fsutil::write_atomic`], creating
+/// its folder first, so readers (other processes of a Slurm array or MPI job) never see
+/// half a file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StudyError> {
     if let Some(d) = path.parent() {
         std::fs::create_dir_all(d).map_err(io(d))?;
     }
-    let tmp = path.with_extension(format!("tmp{}.{:?}", std::process::id(), std::thread::current().id()));
-    let tmp = PathBuf::from(tmp.to_string_lossy().replace(['(', ')'], ""));
-    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io(path))
+    tilth_measure::fsutil::write_atomic(path, bytes).map_err(StudyError::from)
 }
 
 /// Min and max of the finite values (for plot ranges).

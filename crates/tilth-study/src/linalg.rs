@@ -1,8 +1,11 @@
-//! Small dense linear algebra on `f64`: Householder QR least squares (the sequential sums of
-//! squares of a type-I ANOVA fall out of `Qᵀy`) and Gaussian elimination for the Newton and
-//! Levenberg–Marquardt steps. The problems are tiny (a few dozen runs, ≤ 10 terms), so
-//! clarity beats blocking; QR rather than normal equations keeps cubic surfaces on log
-//! stiffnesses (condition numbers of 1e6 and more) accurate.
+//! Small dense linear algebra on `f64`, through nalgebra: Householder QR least squares (the
+//! sequential sums of squares of a type-I ANOVA fall out of `Qᵀy`) and LU with partial
+//! pivoting for the Newton and Levenberg–Marquardt steps. QR rather than normal equations
+//! keeps cubic surfaces on log stiffnesses (condition numbers of 1e6 and more) accurate.
+//! This module only adds what the analyses need on top: the dependence test on R's
+//! diagonal and the singularity threshold of a step.
+
+use nalgebra::{DMatrix, DVector};
 
 /// The QR factorisation of a design matrix `X` (n × p, n ≥ p) applied to one response.
 #[derive(Clone, Debug)]
@@ -33,58 +36,29 @@ impl QrLs {
         if n < p {
             return Err(LsError::TooFewRows { n, p });
         }
-        // column-major working copy
-        let mut a = vec![0.0; n * p];
-        for (i, row) in rows.iter().enumerate() {
-            for (j, &v) in row.iter().enumerate() {
-                a[j * n + i] = v;
-            }
+        let x = DMatrix::from_fn(n, p, |i, j| rows[i][j]);
+        let col_norm: Vec<f64> = x.column_iter().map(|c| c.norm()).collect();
+        let qr = x.qr();
+        let r = qr.r();
+        // |R_kk| is what is left of column k after removing the earlier columns
+        if let Some(col) = (0..p).find(|&k| r[(k, k)].abs() <= 1e-11 * col_norm[k].max(f64::MIN_POSITIVE)) {
+            return Err(LsError::Dependent { col });
         }
-        let col_norm: Vec<f64> =
-            (0..p).map(|j| a[j * n..(j + 1) * n].iter().map(|v| v * v).sum::<f64>().sqrt()).collect();
-        let mut b = y.to_vec();
-        let mut r = vec![0.0; p * p];
-        for k in 0..p {
-            let norm: f64 = a[k * n + k..(k + 1) * n].iter().map(|v| v * v).sum::<f64>().sqrt();
-            // what is left of column k after removing the earlier columns, relative to its size
-            if norm <= 1e-11 * col_norm[k].max(f64::MIN_POSITIVE) {
-                return Err(LsError::Dependent { col: k });
-            }
-            let x0 = a[k * n + k];
-            let alpha = if x0 >= 0.0 { -norm } else { norm };
-            let mut v: Vec<f64> = a[k * n + k..(k + 1) * n].to_vec();
-            v[0] -= alpha;
-            let vv: f64 = v.iter().map(|t| t * t).sum();
-            let reflect = |col: &mut [f64]| {
-                let d: f64 = v.iter().zip(col.iter()).map(|(a, b)| a * b).sum();
-                let s = 2.0 * d / vv;
-                for (c, vi) in col.iter_mut().zip(&v) {
-                    *c -= s * vi;
-                }
-            };
-            for j in k..p {
-                reflect(&mut a[j * n + k..(j + 1) * n]);
-            }
-            reflect(&mut b[k..]);
-            for j in k..p {
-                r[k * p + j] = a[j * n + k];
-            }
-        }
-        Ok(QrLs { n, p, r, qty: b })
+        let mut qty = DVector::from_column_slice(y);
+        qr.q_tr_mul(&mut qty);
+        let r = (0..p * p).map(|k| r[(k / p, k % p)]).collect();
+        Ok(QrLs { n, p, r, qty: qty.as_slice().to_vec() })
+    }
+
+    fn r_matrix(&self) -> DMatrix<f64> {
+        DMatrix::from_row_slice(self.p, self.p, &self.r)
     }
 
     /// The least-squares coefficients: R β = (Qᵀy)[..p].
     pub fn coefficients(&self) -> Vec<f64> {
-        let p = self.p;
-        let mut beta = self.qty[..p].to_vec();
-        for i in (0..p).rev() {
-            let mut s = beta[i];
-            for j in i + 1..p {
-                s -= self.r[i * p + j] * beta[j];
-            }
-            beta[i] = s / self.r[i * p + i];
-        }
-        beta
+        let b = DVector::from_column_slice(&self.qty[..self.p]);
+        let beta = self.r_matrix().solve_upper_triangular(&b).expect("R has a non-zero diagonal");
+        beta.as_slice().to_vec()
     }
 
     /// The residual sum of squares ‖y − Xβ‖².
@@ -94,61 +68,27 @@ impl QrLs {
 
     /// diag((XᵀX)⁻¹) = squared row norms of R⁻¹ (the variance factors of the coefficients).
     pub fn inverse_diag(&self) -> Vec<f64> {
-        let p = self.p;
-        // R⁻¹ column by column (upper triangular)
-        let mut inv = vec![0.0; p * p];
-        for c in 0..p {
-            for i in (0..=c).rev() {
-                let mut s = if i == c { 1.0 } else { 0.0 };
-                for j in i + 1..=c {
-                    s -= self.r[i * p + j] * inv[j * p + c];
-                }
-                inv[i * p + c] = s / self.r[i * p + i];
-            }
-        }
-        (0..p).map(|i| (0..p).map(|c| inv[i * p + c] * inv[i * p + c]).sum()).collect()
+        let eye = DMatrix::identity(self.p, self.p);
+        let inv = self.r_matrix().solve_upper_triangular(&eye).expect("R has a non-zero diagonal");
+        inv.row_iter().map(|row| row.norm_squared()).collect()
     }
 }
 
-/// Solves the square system `a x = b` (row-major, n × n) by Gaussian elimination with
-/// partial pivoting; `None` when the matrix is singular to working precision.
+/// Solves the square system `a x = b` (row-major, n × n) by LU with partial pivoting;
+/// `None` when the matrix is singular to working precision (a pivot below 1e-14 of the
+/// largest entry), so a Newton or Levenberg–Marquardt step is refused rather than huge.
 pub fn solve(a: &[f64], b: &[f64]) -> Option<Vec<f64>> {
     let n = b.len();
-    let mut m = a.to_vec();
-    let mut x = b.to_vec();
-    let scale = m.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    let scale = a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
     if !(scale > 0.0) || !scale.is_finite() {
         return None;
     }
-    for k in 0..n {
-        let piv = (k..n).max_by(|&i, &j| m[i * n + k].abs().total_cmp(&m[j * n + k].abs()))?;
-        if m[piv * n + k].abs() <= 1e-14 * scale {
-            return None;
-        }
-        if piv != k {
-            for j in 0..n {
-                m.swap(k * n + j, piv * n + j);
-            }
-            x.swap(k, piv);
-        }
-        for i in k + 1..n {
-            let f = m[i * n + k] / m[k * n + k];
-            if f != 0.0 {
-                for j in k..n {
-                    m[i * n + j] -= f * m[k * n + j];
-                }
-                x[i] -= f * x[k];
-            }
-        }
+    let lu = DMatrix::from_row_slice(n, n, a).lu();
+    if lu.u().diagonal().iter().any(|d| d.abs() <= 1e-14 * scale) {
+        return None;
     }
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for j in i + 1..n {
-            s -= m[i * n + j] * x[j];
-        }
-        x[i] = s / m[i * n + i];
-    }
-    x.iter().all(|v| v.is_finite()).then_some(x)
+    let x = lu.solve(&DVector::from_column_slice(b))?;
+    x.iter().all(|v| v.is_finite()).then(|| x.as_slice().to_vec())
 }
 
 #[cfg(test)]

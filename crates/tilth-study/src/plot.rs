@@ -1,50 +1,21 @@
 //! PNG plots of a study: a response-surface contour map with the sampled points (and
 //! roots/optima), fitted against simulated, the Pareto front, and trend lines.
 //!
-//! Text needs a TrueType font read at run time, as in tilth-measure: `$TILTH_FONT`, else
-//! DejaVu Sans or Liberation Sans from the usual system folders (Debian:
-//! `fonts-dejavu-core`). Without one the plots are skipped with a note.
+//! Text needs a TrueType font read at run time, found by [`tilth_measure::plot::font`]:
+//! `$TILTH_FONT`, else DejaVu Sans or Liberation Sans from the usual system folders
+//! (Debian: `fonts-dejavu-core`). Without one the plots are skipped with a note.
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::path::Path;
 
-const FONT: &str = "sans-serif";
-const CANDIDATES: [&str; 5] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-    "/usr/share/fonts/liberation-sans/LiberationSans-Regular.ttf",
-];
+use tilth_measure::plot::FONT;
 
-/// Registers the plot font once per process; the error lists what was tried.
+/// Registers the plot font once per process (tilth-measure's search); the error lists what
+/// was tried.
 pub fn font() -> Result<(), String> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
-        let env = std::env::var_os("TILTH_FONT").map(PathBuf::from);
-        let mut tried = Vec::new();
-        for p in env.into_iter().chain(CANDIDATES.iter().map(PathBuf::from)) {
-            match std::fs::read(&p) {
-                Ok(bytes) => {
-                    // plotters keeps a 'static reference: one font file, read once
-                    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                    if plotters::style::register_font(FONT, FontStyle::Normal, bytes).is_ok() {
-                        return Ok(());
-                    }
-                    tried.push(format!("{} (not a usable font)", p.display()));
-                }
-                Err(_) => tried.push(format!("{} (not readable)", p.display())),
-            }
-        }
-        Err(format!(
-            "no font for plot text (tried {}; install fonts-dejavu-core or set TILTH_FONT)",
-            tried.join(", ")
-        ))
-    })
-    .clone()
+    tilth_measure::plot::font().map(|_| ()).map_err(|e| e.to_string())
 }
 
 type R = Result<(), String>;

@@ -218,44 +218,26 @@ pub fn collect(study: &Study, plans: &[CasePlan]) -> Result<Results, StudyError>
 /// `results.csv`: case, seed, status, factor values (with units in the header), outputs.
 /// No timings, so runs on different machines give the same file.
 pub fn csv(study: &Study, r: &Results) -> String {
-    let mut s = String::from("case,seed,status");
-    for f in &study.factors {
-        s.push(',');
-        s.push_str(&f.name);
-        if let Some(u) = &f.unit {
-            s.push_str(&format!(" [{u}]"));
-        }
-    }
-    for o in &study.outputs {
-        s.push(',');
-        s.push_str(&o.name);
-        if let Some(u) = &o.unit {
-            s.push_str(&format!(" [{u}]"));
-        }
-    }
-    s.push('\n');
+    let named = |name: &str, unit: &Option<String>| match unit {
+        Some(u) => format!("{name} [{u}]"),
+        None => name.to_string(),
+    };
+    let mut header = vec!["case".to_string(), "seed".into(), "status".into()];
+    header.extend(study.factors.iter().map(|f| named(&f.name, &f.unit)));
+    header.extend(study.outputs.iter().map(|o| named(&o.name, &o.unit)));
+    let mut w = tilth_measure::csv::writer(Vec::new());
+    w.write_record(&header).expect("writing into memory");
     for row in &r.rows {
-        s.push_str(&format!(
-            "{},{},{}",
-            row.case,
-            row.seed.map_or(String::new(), |x| x.to_string()),
-            serde_json::to_value(row.status)
-                .ok()
-                .and_then(|v| v.as_str().map(str::to_string))
-                .unwrap_or_default()
-        ));
-        for f in &study.factors {
-            s.push_str(&format!(",{}", row.factors[&f.name]));
-        }
-        for o in &study.outputs {
-            s.push(',');
-            if let Some(v) = row.outputs[&o.name] {
-                s.push_str(&format!("{v}"));
-            }
-        }
-        s.push('\n');
+        let status = serde_json::to_value(row.status).ok().and_then(|v| v.as_str().map(str::to_string));
+        let mut fields = vec![row.case.to_string(), row.seed.map_or(String::new(), |x| x.to_string())];
+        fields.push(status.unwrap_or_default());
+        fields.extend(study.factors.iter().map(|f| row.factors[&f.name].to_string()));
+        fields.extend(
+            study.outputs.iter().map(|o| row.outputs[&o.name].map_or(String::new(), |v| v.to_string())),
+        );
+        w.write_record(&fields).expect("writing into memory");
     }
-    s
+    String::from_utf8(w.into_inner().expect("writing into memory")).expect("UTF-8 fields")
 }
 
 /// Reads `results.json` of the study (written by `collect`).

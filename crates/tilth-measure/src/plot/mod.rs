@@ -84,7 +84,7 @@ pub fn line_plot_with(
             options.height
         )));
     }
-    let font = ensure_font()?;
+    let font = font()?;
 
     let (x0, x1) = match options.x_range {
         Some(r) => checked_range(r, path, "x")?,
@@ -122,7 +122,8 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(240, 228, 66),
 ];
 
-const FONT: &str = "sans-serif";
+/// The family name the plot font is registered under with plotters (see [`font`]).
+pub const FONT: &str = "sans-serif";
 
 #[allow(clippy::too_many_arguments)]
 fn draw(
@@ -359,9 +360,10 @@ const FONT_CANDIDATES: [&str; 7] = [
     "/Library/Fonts/Arial.ttf",
 ];
 
-/// Loads the plot font once per process: registered with plotters (which sizes legend boxes
-/// with it) and returned for [`text::WithText`], which draws all text.
-fn ensure_font() -> Result<&'static ab_glyph::FontRef<'static>, MeasureError> {
+/// Loads the plot font once per process: registered with plotters under [`FONT`] (which
+/// sizes legend boxes with it, and draws the study's plots with it) and returned for
+/// [`text::WithText`], which draws this crate's text. The one font search of tilth.
+pub fn font() -> Result<&'static ab_glyph::FontRef<'static>, MeasureError> {
     static LOADED: OnceLock<Result<ab_glyph::FontRef<'static>, String>> = OnceLock::new();
     let r = LOADED.get_or_init(|| {
         let mut tried = Vec::new();
