@@ -11,7 +11,7 @@ pub mod contact;
 pub mod equilibrium;
 pub mod error;
 pub mod guard;
-mod hash;
+pub mod hash;
 /// The timestep and local damping under their historical path (`motion::` is the home).
 pub mod integrate {
     pub use crate::motion::leapfrog::locally_damped;
