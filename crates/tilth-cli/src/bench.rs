@@ -68,7 +68,8 @@ pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
         counts.push(world.active_contacts());
     }
     let n = world.spheres.len();
-    let mean = |f: fn(&(usize, usize)) -> usize| counts.iter().map(f).sum::<usize>() as f64 / counts.len() as f64;
+    let mean =
+        |f: fn(&(usize, usize)) -> usize| counts.iter().map(f).sum::<usize>() as f64 / counts.len() as f64;
     let (pairs, walls) = (mean(|c| c.0), mean(|c| c.1));
     let bonds = world.bonds.intact() as f64;
     let interactions = pairs + walls + bonds;

@@ -130,7 +130,7 @@ fn leapfrog_conserves_energy_without_drift() {
     let steps_per_period = (2.0 * std::f64::consts::PI / 0.05).round() as u64;
     w.step().unwrap();
     let e0 = energy(&w);
-    let mut spread = |w: &mut World, periods: u64| {
+    let spread = |w: &mut World, periods: u64| {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for _ in 0..periods * steps_per_period {
             w.step().unwrap();

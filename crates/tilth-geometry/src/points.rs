@@ -147,13 +147,15 @@ fn parse_lammps(text: &str, source_name: &str) -> Result<Vec<PointSphere>, Geome
         let st = *style.get_or_insert(match fields.len() {
             7 | 10 => Style::Sphere,
             5 | 8 => Style::Atomic,
-            n => return Err(bad(
-                source_name,
-                line,
-                format!(
+            n => {
+                return Err(bad(
+                    source_name,
+                    line,
+                    format!(
                     "cannot tell the atom style from {n} columns; add '# sphere' or '# atomic' after 'Atoms'"
                 ),
-            )),
+                ))
+            }
         });
         let (need, xyz, diameter) = match st {
             Style::Sphere => (7, 4, Some(2)),

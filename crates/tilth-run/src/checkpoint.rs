@@ -1,13 +1,14 @@
 //! Checkpoint files: a versioned container around the engine state and the run's place
-//! in its scenario, with a checksum, written atomically (temporary file, sync, rename).
+//! in its scenario, with a checksum, written atomically (temporary file, sync, rename, folder sync).
 //!
 //! Layout: `TILTHCKP` · format version (u32) · header length (u64) · header (JSON) ·
 //! state length (u64) · engine state · FNV-1a 64 checksum of everything before it.
 
-use crate::error::{io, Result, RunError};
+use crate::error::{Result, RunError};
 use serde::{Deserialize, Serialize};
-use std::io::Write;
 use std::path::Path;
+use tilth_engine::hash::fnv1a64;
+use tilth_measure::fsutil::write_atomic;
 
 const MAGIC: &[u8; 8] = b"TILTHCKP";
 const FORMAT: u32 = 1;
@@ -31,18 +32,7 @@ pub struct Header {
     pub threads_note: String,
 }
 
-fn fnv(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x100_0000_01b3);
-    }
-    h
-}
-
 /// Writes the checkpoint atomically: a crash leaves the previous checkpoint intact.
-// TODO(coordinator): switch the checksum to `tilth_engine::hash::fnv1a64` and the write to
-// `tilth_measure::fsutil::write_atomic` once the util helper's branch is merged.
 pub fn write(path: &Path, header: &Header, state: &[u8]) -> Result<()> {
     let head = serde_json::to_vec(header).expect("a header always serialises");
     let mut buf = Vec::with_capacity(head.len() + state.len() + 40);
@@ -52,15 +42,9 @@ pub fn write(path: &Path, header: &Header, state: &[u8]) -> Result<()> {
     buf.extend_from_slice(&head);
     buf.extend_from_slice(&(state.len() as u64).to_le_bytes());
     buf.extend_from_slice(state);
-    let sum = fnv(&buf);
+    let sum = fnv1a64(&buf);
     buf.extend_from_slice(&sum.to_le_bytes());
-    let tmp = path.with_extension("tcp.tmp");
-    {
-        let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-        f.write_all(&buf).map_err(io(&tmp))?;
-        f.sync_all().map_err(io(&tmp))?;
-    }
-    std::fs::rename(&tmp, path).map_err(io(path))
+    Ok(write_atomic(path, &buf)?)
 }
 
 /// Reads and verifies a checkpoint; damaged, truncated or foreign files are refused.
@@ -79,7 +63,7 @@ pub fn read(path: &Path) -> Result<(Header, Vec<u8>)> {
         return bail(format!("{name} is a checkpoint of format {format}; this tilth reads format {FORMAT}"));
     }
     let (body, tail) = buf.split_at(buf.len() - 8);
-    if fnv(body) != u64::from_le_bytes(tail.try_into().unwrap()) {
+    if fnv1a64(body) != u64::from_le_bytes(tail.try_into().unwrap()) {
         return bail(format!(
             "{name} is damaged (checksum mismatch): it was truncated or changed after it was written"
         ));

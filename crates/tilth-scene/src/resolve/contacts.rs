@@ -59,7 +59,7 @@ impl Ctx<'_> {
             }
             let model_span = c.model.span();
             if *c.model.get_ref() == RawModel::HertzMindlin {
-                out.push(self.hertz_mindlin(c, i, pair)?);
+                out.push(self.hertz_mindlin(c, i, pair, names)?);
                 continue;
             }
             let hertz_keys = [
@@ -140,7 +140,7 @@ impl Ctx<'_> {
 
     /// A `hertz_mindlin` contact: shear_modulus, poisson, restitution required, fric
     /// optional; every linear and bond key is rejected.
-    fn hertz_mindlin(&self, c: &RawContact, i: usize, pair: [String; 2]) -> R<ContactDef> {
+    fn hertz_mindlin(&self, c: &RawContact, i: usize, pair: [String; 2], names: &[&str]) -> R<ContactDef> {
         let key = |k: &str| format!("contact[{i}].{k}");
         let model_span = c.model.span();
         let spanned: [(&str, Option<Range<usize>>); 13] = [
@@ -187,6 +187,7 @@ impl Ctx<'_> {
             return Err(self.at(nu.span(), key("poisson"), "must lie in (−1, 0.5)"));
         }
         Ok(ContactDef {
+            material_ids: [material_id(names, &pair[0]), material_id(names, &pair[1])],
             materials: pair,
             model: ModelKind::HertzMindlin,
             stiffness: LinearStiffnessDef::Fixed { kn: 0.0, ks: 0.0 },
