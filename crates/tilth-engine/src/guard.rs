@@ -48,13 +48,15 @@ impl fmt::Display for BlowUpReport {
         for (other, ov) in &self.contacts {
             writeln!(f, "  contact with {other}: overlap = {:.3} × radius", ov)?;
         }
-        writeln!(
-            f,
-            "  timestep {:.3e} s; stable timestep for the current contacts ≈ {:.3e} s",
-            self.dt, self.stable_dt
-        )?;
-        write!(f, "  likely cause: {}", self.likely_cause)
+        write_tail(f, self.dt, self.stable_dt, &self.likely_cause)
     }
+}
+
+/// The closing lines every blow-up report shares: the timestep against the stable one,
+/// and the likely cause.
+fn write_tail(f: &mut std::fmt::Formatter<'_>, dt: f64, stable_dt: f64, cause: &str) -> std::fmt::Result {
+    writeln!(f, "  timestep {dt:.3e} s; stable timestep for the current contacts ≈ {stable_dt:.3e} s")?;
+    write!(f, "  likely cause: {cause}")
 }
 
 /// Builds the report for `slot`.
@@ -149,12 +151,7 @@ impl fmt::Display for CapsuleBlowUpReport {
         writeln!(f, "  position {:?} m, velocity {:?} m/s", self.position, self.velocity)?;
         let (s, c, w) = self.contacts;
         writeln!(f, "  active contacts: {s} with spheres, {c} with capsules, {w} with walls")?;
-        writeln!(
-            f,
-            "  timestep {:.3e} s; stable timestep for the current contacts ≈ {:.3e} s",
-            self.dt, self.stable_dt
-        )?;
-        write!(f, "  likely cause: {}", self.likely_cause)
+        write_tail(f, self.dt, self.stable_dt, &self.likely_cause)
     }
 }
 

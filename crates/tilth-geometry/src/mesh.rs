@@ -195,7 +195,13 @@ impl TriMesh {
                 }
             }
         }
-        let removed = n - kept.len();
+        self.replace_vertices(kept, &remap)
+    }
+
+    /// Installs `kept` as the vertex list, renumbering the triangles through `remap` (old
+    /// index → new); returns how many vertices went.
+    fn replace_vertices(&mut self, kept: Vec<DVec3>, remap: &[u32]) -> usize {
+        let removed = self.vertices.len() - kept.len();
         self.vertices = kept;
         for t in &mut self.triangles {
             for v in t.iter_mut() {
@@ -226,16 +232,7 @@ impl TriMesh {
                 kept.push(self.vertices[i]);
             }
         }
-        let removed = n - kept.len();
-        self.vertices = kept;
-        for t in &mut self.triangles {
-            for v in t.iter_mut() {
-                if let Some(&r) = remap.get(*v as usize) {
-                    *v = r;
-                }
-            }
-        }
-        removed
+        self.replace_vertices(kept, &remap)
     }
 
     /// Unique edges, sorted by their vertex pair, each with the triangles using it.

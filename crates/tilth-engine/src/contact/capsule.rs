@@ -5,7 +5,9 @@
 use super::pairs::{PairOut, WallSlot};
 use crate::body::mesh::FeatureKey;
 use crate::body::segment::{closest_on_segment, closest_segment_triangle, closest_segments};
-use crate::body::WallShape;
+use crate::body::{Capsules, Spheres, Wall, WallShape};
+use crate::contact::grid::SizeLevels;
+use crate::material::MaterialTable;
 use crate::world::World;
 use rayon::prelude::*;
 
@@ -102,13 +104,31 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, margin: f64) {
         return;
     }
     let old = std::mem::take(&mut w.capsule_contacts);
-    let caps = &w.capsules;
-    let s = &w.spheres;
-    let levels = &w.levels;
-    let materials = &w.materials;
+    let (caps, s, materials) = (&w.capsules, &w.spheres, &w.materials);
+    let cs = sphere_list(caps, s, &w.levels, materials, &old.spheres, perm, margin);
+    let cp = pair_list(caps, materials, &old.pairs, margin);
+    let cw = wall_list(caps, &w.walls, materials, &old.walls, &mut w.mesh_scratch, margin);
+    w.capsule_contacts = CapsuleContacts { spheres: cs, pairs: cp, walls: cw, piercings: old.piercings };
+    let caps = &mut w.capsules;
+    for c in 0..nc {
+        caps.position_at_build[c] = caps.position[c];
+        caps.axis_at_build[c] = caps.axis(c);
+    }
+}
 
-    // capsule–sphere: balls along each segment over every size level's grid
-    let found: Vec<Vec<u32>> = (0..nc)
+/// Capsule–sphere list: balls along each segment over every size level's grid, sorted
+/// by sphere (with a CSR index) so spheres gather in a fixed order; history carried by
+/// identity from `old` (`perm`: new sphere slot → old slot).
+fn sphere_list(
+    caps: &Capsules,
+    s: &Spheres,
+    levels: &SizeLevels,
+    materials: &MaterialTable,
+    old: &CapsuleSphereList,
+    perm: Option<&[u32]>,
+    margin: f64,
+) -> CapsuleSphereList {
+    let found: Vec<Vec<u32>> = (0..caps.len())
         .into_par_iter()
         .map(|c| {
             let (p, q) = caps.ends(c);
@@ -145,10 +165,10 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, margin: f64) {
     let mut cs = CapsuleSphereList { start: vec![0; n + 1], ..Default::default() };
     for &(j, c) in &pairs {
         let os = perm.map_or(j as usize, |p| p[j as usize] as usize);
-        let hist = if os + 1 < old.spheres.start.len() {
-            (old.spheres.start[os] as usize..old.spheres.start[os + 1] as usize)
-                .find(|&e| old.spheres.capsule[e] == c)
-                .map(|e| old.spheres.history[e])
+        let hist = if os + 1 < old.start.len() {
+            (old.start[os] as usize..old.start[os + 1] as usize)
+                .find(|&e| old.capsule[e] == c)
+                .map(|e| old.history[e])
                 .filter(|h| h.history.active)
                 .unwrap_or_default()
         } else {
@@ -168,8 +188,18 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, margin: f64) {
     for k in 0..n {
         cs.start[k + 1] += cs.start[k];
     }
+    cs
+}
 
-    // capsule–capsule: all pairs (residue counts are small)
+/// Capsule–capsule list: all pairs within reach (residue counts are small), history
+/// carried by identity from `old`.
+fn pair_list(
+    caps: &Capsules,
+    materials: &MaterialTable,
+    old: &CapsulePairList,
+    margin: f64,
+) -> CapsulePairList {
+    let nc = caps.len();
     let mut cp = CapsulePairList::default();
     for a in 0..nc {
         let (pa, qa) = caps.ends(a);
@@ -181,12 +211,11 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, margin: f64) {
                 continue;
             }
             let hist = old
-                .pairs
                 .a
                 .iter()
-                .zip(&old.pairs.b)
+                .zip(&old.b)
                 .position(|(&oa, &ob)| oa as usize == a && ob as usize == b)
-                .map(|e| old.pairs.history[e])
+                .map(|e| old.history[e])
                 .filter(|h| h.history.active)
                 .unwrap_or_default();
             cp.a.push(a as u32);
@@ -200,14 +229,25 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, margin: f64) {
             cp.out.push(PairOut::default());
         }
     }
+    cp
+}
 
-    // capsule–wall
+/// Capsule–wall list: walls (and mesh triangles) within reach of each capsule, history
+/// carried by identity from `old`.
+fn wall_list(
+    caps: &Capsules,
+    walls: &[Wall],
+    materials: &MaterialTable,
+    old: &CapsuleWallList,
+    seen: &mut Vec<u32>,
+    margin: f64,
+) -> CapsuleWallList {
+    let nc = caps.len();
     let mut cw = CapsuleWallList { tri_start: vec![0], ..Default::default() };
-    let seen = &mut w.mesh_scratch;
     for c in 0..nc {
         let (p, q) = caps.ends(c);
         let (r, hl) = (caps.radius[c], caps.half_length[c]);
-        for (k, wall) in w.walls.iter().enumerate() {
+        for (k, wall) in walls.iter().enumerate() {
             let near = match &wall.shape {
                 WallShape::Mesh(m) => {
                     let (pl, ql) = (m.to_local(p), m.to_local(q));
@@ -226,12 +266,11 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, margin: f64) {
                 continue;
             }
             let hist = old
-                .walls
                 .capsule
                 .iter()
-                .zip(&old.walls.wall)
+                .zip(&old.wall)
                 .position(|(&oc, &ow)| oc as usize == c && ow as usize == k)
-                .map(|e| old.walls.history[e])
+                .map(|e| old.history[e])
                 .unwrap_or_default();
             cw.capsule.push(c as u32);
             cw.wall.push(k as u16);
@@ -245,10 +284,5 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, margin: f64) {
             cw.tri_start.push(cw.tris.len() as u32);
         }
     }
-    w.capsule_contacts = CapsuleContacts { spheres: cs, pairs: cp, walls: cw, piercings: old.piercings };
-    let caps = &mut w.capsules;
-    for c in 0..nc {
-        caps.position_at_build[c] = caps.position[c];
-        caps.axis_at_build[c] = caps.axis(c);
-    }
+    cw
 }

@@ -86,17 +86,7 @@ impl Ctx<'_> {
                     ))
                 }
             };
-            let bond_keys: [(&str, Option<Range<usize>>); 9] = [
-                ("pb_kn", c.pb_kn.as_ref().map(|s| s.span())),
-                ("pb_ks", c.pb_ks.as_ref().map(|s| s.span())),
-                ("pb_emod", c.pb_emod.as_ref().map(|s| s.span())),
-                ("pb_kratio", c.pb_kratio.as_ref().map(|s| s.span())),
-                ("pb_rmul", c.pb_rmul.as_ref().map(|s| s.span())),
-                ("pb_mcf", c.pb_mcf.as_ref().map(|s| s.span())),
-                ("pb_ten", c.pb_ten.as_ref().map(|s| s.span())),
-                ("pb_coh", c.pb_coh.as_ref().map(|s| s.span())),
-                ("pb_fa", c.pb_fa.as_ref().map(|s| s.span())),
-            ];
+            let bond_keys = bond_key_spans(c);
             let model = *c.model.get_ref();
             let bond = match model {
                 RawModel::Linear => {
@@ -143,21 +133,15 @@ impl Ctx<'_> {
     fn hertz_mindlin(&self, c: &RawContact, i: usize, pair: [String; 2], names: &[&str]) -> R<ContactDef> {
         let key = |k: &str| format!("contact[{i}].{k}");
         let model_span = c.model.span();
-        let spanned: [(&str, Option<Range<usize>>); 13] = [
+        let spanned: Vec<(&str, Option<Range<usize>>)> = [
             ("kn", c.kn.as_ref().map(|s| s.span())),
             ("ks", c.ks.as_ref().map(|s| s.span())),
             ("emod", c.emod.as_ref().map(|s| s.span())),
             ("kratio", c.kratio.as_ref().map(|s| s.span())),
-            ("pb_kn", c.pb_kn.as_ref().map(|s| s.span())),
-            ("pb_ks", c.pb_ks.as_ref().map(|s| s.span())),
-            ("pb_emod", c.pb_emod.as_ref().map(|s| s.span())),
-            ("pb_kratio", c.pb_kratio.as_ref().map(|s| s.span())),
-            ("pb_rmul", c.pb_rmul.as_ref().map(|s| s.span())),
-            ("pb_mcf", c.pb_mcf.as_ref().map(|s| s.span())),
-            ("pb_ten", c.pb_ten.as_ref().map(|s| s.span())),
-            ("pb_coh", c.pb_coh.as_ref().map(|s| s.span())),
-            ("pb_fa", c.pb_fa.as_ref().map(|s| s.span())),
-        ];
+        ]
+        .into_iter()
+        .chain(bond_key_spans(c))
+        .collect();
         let misplaced = |k: &str| format!("{k} does not apply to model = \"hertz_mindlin\"; remove {k}");
         if let Some((k, Some(span))) = spanned.iter().find(|(_, s)| s.is_some()) {
             return Err(self.at(span.clone(), key(k), misplaced(k)));
@@ -354,4 +338,19 @@ impl Ctx<'_> {
         }
         Ok(())
     }
+}
+
+/// Where each parallel-bond key of a contact table stands, if given.
+fn bond_key_spans(c: &RawContact) -> [(&'static str, Option<Range<usize>>); 9] {
+    [
+        ("pb_kn", c.pb_kn.as_ref().map(|s| s.span())),
+        ("pb_ks", c.pb_ks.as_ref().map(|s| s.span())),
+        ("pb_emod", c.pb_emod.as_ref().map(|s| s.span())),
+        ("pb_kratio", c.pb_kratio.as_ref().map(|s| s.span())),
+        ("pb_rmul", c.pb_rmul.as_ref().map(|s| s.span())),
+        ("pb_mcf", c.pb_mcf.as_ref().map(|s| s.span())),
+        ("pb_ten", c.pb_ten.as_ref().map(|s| s.span())),
+        ("pb_coh", c.pb_coh.as_ref().map(|s| s.span())),
+        ("pb_fa", c.pb_fa.as_ref().map(|s| s.span())),
+    ]
 }
