@@ -8,16 +8,17 @@
 # the rest run to the end. --quick runs the short ones only.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tilth=${TILTH:-target/release/tilth}
+tilth=$(realpath "${TILTH:-target/release/tilth}")
 threads=${THREADS:-2}
 quick=0; [ "${1:-}" = "--quick" ] && quick=1
 out=$(mktemp -d)
 hash_of() { grep -o '"state_hash": *"[0-9a-f]*"' "$1/summary.json" | grep -o '[0-9a-f]\{16\}'; }
 run() { # name scenario [stop-at]
   local name=$1 sc=$2 stop=${3:-}
-  local args=(run "$sc" --out "$out/$name" --threads "$threads" --quiet)
-  [ -n "$stop" ] && args+=(--stop-at "$stop")
-  "$tilth" "${args[@]}" >/dev/null 2>"$out/$name.err" || { echo "$name FAILED: $(tail -1 "$out/$name.err")"; return; }
+  local args=(run "$PWD/$sc" --out "$out/$name" --threads "$threads" --quiet) cwd=$PWD
+  # a stopped run starts in its own folder, so no saved bin (bins/) moves its start
+  [ -n "$stop" ] && { args+=(--stop-at "$stop"); cwd=$(mktemp -d -p "$out"); }
+  (cd "$cwd" && "$tilth" "${args[@]}") >/dev/null 2>"$out/$name.err" || { echo "$name FAILED: $(tail -1 "$out/$name.err")"; return; }
   if [ -n "$stop" ]; then
     echo "$name (stop-at $stop s) history-md5 $(md5sum < "$out/$name/history.csv" | cut -c1-16)"
   else
