@@ -6,7 +6,7 @@ use crate::fit::{self, SurfaceFit, Term};
 use crate::inverse::{self, Root, System};
 use crate::optimise::{self, TwoObjective};
 use crate::results::{self, Results};
-use crate::spec::{Analysis, Study, SurfaceSpec};
+use crate::spec::{Analysis, InverseSpec, OptimiseSpec, Study, SurfaceSpec, TrendSpec};
 use crate::trend::{self, Model, TrendFit};
 use crate::StudyError;
 use serde::Serialize;
@@ -62,122 +62,136 @@ fn box_keys(
 
 /// Checks every analysis against the study's factors, outputs and other analyses.
 pub fn check(study: &Study) -> Result<(), String> {
-    let outputs: Vec<&str> = study.outputs.iter().map(|o| o.name.as_str()).collect();
-    let vars = names(study);
     for (i, a) in study.analyses.iter().enumerate() {
-        let at = format!("analysis[{i}] ({})", a.name());
-        let e = |m: String| format!("{at}: {m}");
-        match a {
-            Analysis::Surface(s) => {
-                if !outputs.contains(&s.output.as_str()) {
-                    return Err(e(format!(
-                        "output = \"{}\": no such [[output]] (outputs: {})",
-                        s.output,
-                        outputs.join(", ")
-                    )));
-                }
-                if s.terms.is_empty() {
-                    return Err(e(
-                        "terms = [...] lists at least one term, e.g. [\"1\", \"x\", \"x^2\"]".into()
-                    ));
-                }
-                for t in &s.terms {
-                    Term::parse(t, &vars).map_err(e)?;
-                }
-            }
-            Analysis::Inverse(v) => {
-                let mut used = Vec::new();
-                for s in &v.surfaces {
-                    let sp = surface_spec(study, s)
-                        .ok_or_else(|| e(format!("surfaces: \"{s}\" is not a surface analysis")))?;
-                    for u in used_vars(study, sp).map_err(e)? {
-                        if !used.contains(&u) {
-                            used.push(u);
-                        }
-                    }
-                }
-                if v.targets.len() != v.surfaces.len() {
-                    return Err(e(format!(
-                        "{} surfaces need {} targets; there are {}",
-                        v.surfaces.len(),
-                        v.surfaces.len(),
-                        v.targets.len()
-                    )));
-                }
-                if used.len() != v.surfaces.len() {
-                    return Err(e(format!(
-                        "{} equations in {} unknowns ({}): an inverse solution needs as many surfaces as factors",
-                        v.surfaces.len(),
-                        used.len(),
-                        used.iter().map(|&u| vars[u].as_str()).collect::<Vec<_>>().join(", ")
-                    )));
-                }
-                box_keys(study, "search", &v.search, &used).map_err(e)?;
-                if let Some(w) = v.widen {
-                    if !(w >= 0.0) || !w.is_finite() {
-                        return Err(e(format!("widen = {w}: a span fraction ≥ 0")));
-                    }
-                }
-            }
-            Analysis::Optimise(o) => {
-                if o.objectives.is_empty() || o.objectives.len() > 2 {
-                    return Err(e(
-                        "objectives: give one or two { surface = \"…\", goal = \"min\" | \"max\" }".into(),
-                    ));
-                }
-                let mut used = Vec::new();
-                for ob in &o.objectives {
-                    let sp = surface_spec(study, &ob.surface).ok_or_else(|| {
-                        e(format!("objective surface \"{}\" is not a surface analysis", ob.surface))
-                    })?;
-                    if ob.goal != "min" && ob.goal != "max" {
-                        return Err(e(format!("goal = \"{}\": allowed are \"min\", \"max\"", ob.goal)));
-                    }
-                    for u in used_vars(study, sp).map_err(e)? {
-                        if !used.contains(&u) {
-                            used.push(u);
-                        }
-                    }
-                }
-                box_keys(study, "bounds", &o.bounds, &used).map_err(e)?;
-                match o.method.as_deref() {
-                    None | Some("weighted_sum") | Some("desirability") => {}
-                    Some(m) => {
-                        return Err(e(format!(
-                            "method = \"{m}\": allowed are \"weighted_sum\", \"desirability\""
-                        )))
-                    }
-                }
-                if let Some(w) = &o.weights {
-                    if w.len() != 2 || w.iter().any(|v| !(*v >= 0.0)) || w.iter().sum::<f64>() <= 0.0 {
-                        return Err(e("weights = [w1, w2]: two non-negative numbers, not both 0".into()));
-                    }
-                }
-            }
-            Analysis::Trend(t) => {
-                if !outputs.contains(&t.output.as_str()) {
-                    return Err(e(format!("output = \"{}\": no such [[output]]", t.output)));
-                }
-                if study.factor_index(&t.factor).is_none() {
-                    return Err(e(format!(
-                        "factor = \"{}\": no such factor (factors: {})",
-                        t.factor,
-                        vars.join(", ")
-                    )));
-                }
-                for m in t.models.iter().flatten() {
-                    if Model::parse(m).is_none() {
-                        return Err(e(format!(
-                            "model \"{m}\": allowed are \"linear\", \"exponential\", \"logarithmic\", \"plateau\""
-                        )));
-                    }
-                }
-                for k in t.hold.iter().flat_map(|h| h.keys()) {
-                    if study.factor_index(k).is_none() || *k == t.factor {
-                        return Err(e(format!("hold.{k}: not another factor of the study")));
-                    }
-                }
-            }
+        let checked = match a {
+            Analysis::Surface(s) => check_surface(study, s),
+            Analysis::Inverse(v) => check_inverse(study, v),
+            Analysis::Optimise(o) => check_optimise(study, o),
+            Analysis::Trend(t) => check_trend(study, t),
+        };
+        checked.map_err(|m| format!("analysis[{i}] ({}): {m}", a.name()))?;
+    }
+    Ok(())
+}
+
+/// The study's output names, for messages and look-ups.
+fn output_names(study: &Study) -> Vec<&str> {
+    study.outputs.iter().map(|o| o.name.as_str()).collect()
+}
+
+/// Adds to `used` the factor indices of `more` it does not hold yet (first-use order).
+fn push_new(used: &mut Vec<usize>, more: Vec<usize>) {
+    for u in more {
+        if !used.contains(&u) {
+            used.push(u);
+        }
+    }
+}
+
+/// A surface names an output and at least one term, each of known factors.
+fn check_surface(study: &Study, s: &SurfaceSpec) -> Result<(), String> {
+    let outputs = output_names(study);
+    if !outputs.contains(&s.output.as_str()) {
+        return Err(format!(
+            "output = \"{}\": no such [[output]] (outputs: {})",
+            s.output,
+            outputs.join(", ")
+        ));
+    }
+    if s.terms.is_empty() {
+        return Err("terms = [...] lists at least one term, e.g. [\"1\", \"x\", \"x^2\"]".into());
+    }
+    let vars = names(study);
+    for t in &s.terms {
+        Term::parse(t, &vars)?;
+    }
+    Ok(())
+}
+
+/// An inverse solution is a square system: as many surfaces (and targets) as the factors
+/// they use.
+fn check_inverse(study: &Study, v: &InverseSpec) -> Result<(), String> {
+    let vars = names(study);
+    let mut used = Vec::new();
+    for s in &v.surfaces {
+        let sp =
+            surface_spec(study, s).ok_or_else(|| format!("surfaces: \"{s}\" is not a surface analysis"))?;
+        push_new(&mut used, used_vars(study, sp)?);
+    }
+    if v.targets.len() != v.surfaces.len() {
+        return Err(format!(
+            "{} surfaces need {} targets; there are {}",
+            v.surfaces.len(),
+            v.surfaces.len(),
+            v.targets.len()
+        ));
+    }
+    if used.len() != v.surfaces.len() {
+        return Err(format!(
+            "{} equations in {} unknowns ({}): an inverse solution needs as many surfaces as factors",
+            v.surfaces.len(),
+            used.len(),
+            used.iter().map(|&u| vars[u].as_str()).collect::<Vec<_>>().join(", ")
+        ));
+    }
+    box_keys(study, "search", &v.search, &used)?;
+    if let Some(w) = v.widen {
+        if !(w >= 0.0) || !w.is_finite() {
+            return Err(format!("widen = {w}: a span fraction ≥ 0"));
+        }
+    }
+    Ok(())
+}
+
+/// An optimisation has one or two objectives on surfaces, a known method and sane weights.
+fn check_optimise(study: &Study, o: &OptimiseSpec) -> Result<(), String> {
+    if o.objectives.is_empty() || o.objectives.len() > 2 {
+        return Err("objectives: give one or two { surface = \"…\", goal = \"min\" | \"max\" }".into());
+    }
+    let mut used = Vec::new();
+    for ob in &o.objectives {
+        let sp = surface_spec(study, &ob.surface)
+            .ok_or_else(|| format!("objective surface \"{}\" is not a surface analysis", ob.surface))?;
+        if ob.goal != "min" && ob.goal != "max" {
+            return Err(format!("goal = \"{}\": allowed are \"min\", \"max\"", ob.goal));
+        }
+        push_new(&mut used, used_vars(study, sp)?);
+    }
+    box_keys(study, "bounds", &o.bounds, &used)?;
+    match o.method.as_deref() {
+        None | Some("weighted_sum") | Some("desirability") => {}
+        Some(m) => return Err(format!("method = \"{m}\": allowed are \"weighted_sum\", \"desirability\"")),
+    }
+    if let Some(w) = &o.weights {
+        if w.len() != 2 || w.iter().any(|v| !(*v >= 0.0)) || w.iter().sum::<f64>() <= 0.0 {
+            return Err("weights = [w1, w2]: two non-negative numbers, not both 0".into());
+        }
+    }
+    Ok(())
+}
+
+/// A trend names an output, a factor, known models and only other factors to hold.
+fn check_trend(study: &Study, t: &TrendSpec) -> Result<(), String> {
+    if !output_names(study).contains(&t.output.as_str()) {
+        return Err(format!("output = \"{}\": no such [[output]]", t.output));
+    }
+    if study.factor_index(&t.factor).is_none() {
+        return Err(format!(
+            "factor = \"{}\": no such factor (factors: {})",
+            t.factor,
+            names(study).join(", ")
+        ));
+    }
+    for m in t.models.iter().flatten() {
+        if Model::parse(m).is_none() {
+            return Err(format!(
+                "model \"{m}\": allowed are \"linear\", \"exponential\", \"logarithmic\", \"plateau\""
+            ));
+        }
+    }
+    for k in t.hold.iter().flat_map(|h| h.keys()) {
+        if study.factor_index(k).is_none() || *k == t.factor {
+            return Err(format!("hold.{k}: not another factor of the study"));
         }
     }
     Ok(())
@@ -322,250 +336,306 @@ pub fn run(
     confirm: Option<(&Runner, usize)>,
 ) -> Result<AnalysisOutput, StudyError> {
     let mut out = AnalysisOutput::default();
-    let err = |m: String| StudyError::Invalid(format!("{}: {m}", study.file.display()));
-    let vars = names(study);
     let done: Vec<&results::ResultRow> =
         res.rows.iter().filter(|r| r.status == cases::Status::Done).collect();
     // surfaces first: the others refer to them
     for a in &study.analyses {
         let Analysis::Surface(s) = a else { continue };
-        let terms: Vec<Term> =
-            s.terms.iter().map(|t| Term::parse(t, &vars)).collect::<Result<_, _>>().map_err(err)?;
-        let mut x = Vec::new();
-        let mut y = Vec::new();
-        let mut used_cases = Vec::new();
-        for r in &done {
-            if let Some(Some(v)) = r.outputs.get(&s.output) {
-                x.push(row_x(study, r));
-                y.push(*v);
-                used_cases.push(r.case);
-            }
-        }
-        let missing = res.rows.len() - used_cases.len();
-        if missing > 0 {
-            out.notes.push(format!(
-                "surface {}: {} of {} cases have no {} yet (not done or value missing); fitted to {}",
-                s.name,
-                missing,
-                res.rows.len(),
-                s.output,
-                used_cases.len()
-            ));
-        }
-        let fit = fit::fit_surface(&vars, &terms, &x, &y)
-            .map_err(|e| err(format!("surface {} ({}): {e}", s.name, s.output)))?;
-        let used = used_vars(study, s).map_err(err)?;
-        out.surfaces.push(SurfaceResult {
-            name: s.name.clone(),
-            output: s.output.clone(),
-            fit,
-            used,
-            cases: used_cases,
-            x,
-        });
+        let fitted = fit_surface(study, s, res, &done, &mut out.notes)?;
+        out.surfaces.push(fitted);
     }
-    let surface = |name: &str| out.surfaces.iter().find(|s| s.name == name).cloned();
-
     for a in &study.analyses {
         match a {
             Analysis::Surface(_) => {}
             Analysis::Inverse(v) => {
-                let ss: Vec<SurfaceResult> =
-                    v.surfaces.iter().map(|n| surface(n).expect("checked")).collect();
-                let mut used: Vec<usize> = ss.iter().flat_map(|s| s.used.clone()).collect();
-                used.sort();
-                used.dedup();
-                let all_x: Vec<Vec<f64>> = ss.iter().flat_map(|s| s.x.clone()).collect();
-                let sampled = sampled_box(study, &all_x, &used);
-                let widen = v.widen.unwrap_or(0.5);
-                let search: Vec<(f64, f64)> = used
-                    .iter()
-                    .zip(&sampled)
-                    .map(|(&u, &(lo, hi))| match v.search.as_ref().and_then(|b| b.get(&vars[u])) {
-                        Some([a, b]) => (*a, *b),
-                        None => {
-                            let span = (hi - lo).max(1e-12);
-                            (lo - widen * span, hi + widen * span)
-                        }
-                    })
-                    .collect();
-                let scale: Vec<f64> = ss
-                    .iter()
-                    .map(|s| {
-                        let (a, b) = s
-                            .fit
-                            .observed
-                            .iter()
-                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-                        (b - a)
-                            .abs()
-                            .max(s.fit.observed.iter().map(|v| v.abs()).fold(0.0, f64::max) * 1e-6)
-                            .max(1e-300)
-                    })
-                    .collect();
-                let sys = Reduced {
-                    inner: inverse::Surfaces {
-                        surfaces: ss.iter().map(|s| &s.fit).collect(),
-                        targets: v.targets.clone(),
-                    },
-                    used: used.clone(),
-                    nfactors: vars.len(),
-                };
-                let roots = inverse::solve_all(&sys, &search, &sampled, v.starts.unwrap_or(15), &scale);
-                let roots: Vec<RootOut> = roots
-                    .into_iter()
-                    .map(|root| {
-                        let raw = used
-                            .iter()
-                            .zip(&root.x)
-                            .map(|(&u, &x)| (vars[u].clone(), study.factors[u].transform.invert(x)))
-                            .collect();
-                        RootOut { root, raw }
-                    })
-                    .collect();
-                let centre: Vec<f64> = sampled.iter().map(|(a, b)| 0.5 * (a + b)).collect();
-                let chosen = match v.choose {
-                    Some(k) if k < roots.len() => Some(k),
-                    Some(k) => {
-                        out.notes.push(format!(
-                            "inverse {}: choose = {k}, but there are {} roots",
-                            v.name,
-                            roots.len()
-                        ));
-                        None
-                    }
-                    None => roots.iter().position(|r| r.root.inside).or_else(|| {
-                        (0..roots.len()).min_by(|&a, &b| {
-                            let d = |r: &RootOut| {
-                                r.root
-                                    .x
-                                    .iter()
-                                    .zip(&centre)
-                                    .zip(&sampled)
-                                    .map(|((x, c), (lo, hi))| ((x - c) / (hi - lo).max(1e-12)).powi(2))
-                                    .sum::<f64>()
-                            };
-                            d(&roots[a]).total_cmp(&d(&roots[b]))
-                        })
-                    }),
-                };
-                let confirmation = match (confirm, chosen) {
-                    (Some((runner, threads)), Some(k)) => {
-                        Some(confirm_run(study, &v.name, &roots[k], &ss, &v.targets, runner, threads)?)
-                    }
-                    _ => None,
-                };
-                out.inverses.push(InverseResult {
-                    name: v.name.clone(),
-                    surfaces: v.surfaces.clone(),
-                    targets: v.targets.clone(),
-                    variables: used.iter().map(|&u| vars[u].clone()).collect(),
-                    search,
-                    sampled,
-                    roots,
-                    chosen,
-                    confirmation,
-                });
+                let r = inverse_result(study, v, &out.surfaces, confirm, &mut out.notes)?;
+                out.inverses.push(r);
             }
             Analysis::Optimise(o) => {
-                let ss: Vec<SurfaceResult> =
-                    o.objectives.iter().map(|ob| surface(&ob.surface).expect("checked")).collect();
-                let mut used: Vec<usize> = ss.iter().flat_map(|s| s.used.clone()).collect();
-                used.sort();
-                used.dedup();
-                let all_x: Vec<Vec<f64>> = ss.iter().flat_map(|s| s.x.clone()).collect();
-                let sampled = sampled_box(study, &all_x, &used);
-                let bounds: Vec<(f64, f64)> = used
-                    .iter()
-                    .zip(&sampled)
-                    .map(|(&u, &s)| {
-                        o.bounds.as_ref().and_then(|b| b.get(&vars[u])).map_or(s, |[a, b]| (*a, *b))
-                    })
-                    .collect();
-                let nf = vars.len();
-                let full = |x: &[f64]| {
-                    let mut v = vec![0.0; nf];
-                    for (k, &u) in used.iter().enumerate() {
-                        v[u] = x[k];
-                    }
-                    v
-                };
-                let m = o.grid.unwrap_or(201);
-                let method = o.method.clone().unwrap_or_else(|| "weighted_sum".into());
-                let mut r = OptimiseResult {
-                    name: o.name.clone(),
-                    variables: used.iter().map(|&u| vars[u].clone()).collect(),
-                    bounds: bounds.clone(),
-                    objectives: o.objectives.iter().map(|ob| (ob.surface.clone(), ob.goal.clone())).collect(),
-                    single: None,
-                    two: None,
-                    method,
-                };
-                if ss.len() == 1 {
-                    let sign = if o.objectives[0].goal == "min" { 1.0 } else { -1.0 };
-                    let f = |x: &[f64]| sign * ss[0].fit.eval(&full(x));
-                    let (x, v) = optimise::minimise(&f, &bounds, m);
-                    r.single = Some((x, sign * v));
-                } else {
-                    let f0 = |x: &[f64]| ss[0].fit.eval(&full(x));
-                    let f1 = |x: &[f64]| ss[1].fit.eval(&full(x));
-                    let w = o.weights.clone().unwrap_or(vec![0.5, 0.5]);
-                    let sum = w[0] + w[1];
-                    r.two = optimise::two_objective(
-                        [&f0, &f1],
-                        [o.objectives[0].goal == "min", o.objectives[1].goal == "min"],
-                        &bounds,
-                        m,
-                        [w[0] / sum, w[1] / sum],
-                    );
-                }
+                let r = optimise_result(study, o, &out.surfaces);
                 out.optimisations.push(r);
             }
             Analysis::Trend(t) => {
-                let fi = study.factor_index(&t.factor).expect("checked");
-                let hold: BTreeMap<String, f64> = match (&t.hold, &study.design) {
-                    (Some(h), _) => h.clone(),
-                    (None, crate::spec::DesignKind::Ofat { base }) => study
-                        .factors
-                        .iter()
-                        .zip(base)
-                        .filter(|(f, _)| f.name != t.factor)
-                        .map(|(f, b)| (f.name.clone(), *b))
-                        .collect(),
-                    _ => BTreeMap::new(),
-                };
-                let mut pts: Vec<(f64, f64, usize)> = done
-                    .iter()
-                    .filter(|r| {
-                        hold.iter().all(|(k, v)| {
-                            r.factors.get(k).is_some_and(|x| (x - v).abs() <= 1e-9 * v.abs().max(1e-300))
-                        })
-                    })
-                    .filter_map(|r| {
-                        r.outputs.get(&t.output).copied().flatten().map(|y| (row_x(study, r)[fi], y, r.case))
-                    })
-                    .collect();
-                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
-                let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
-                let models: Vec<Model> = match &t.models {
-                    Some(ms) => ms.iter().map(|m| Model::parse(m).expect("checked")).collect(),
-                    None => Model::ALL.to_vec(),
-                };
-                let fits = models.iter().map(|&m| (m, trend::fit(m, &x, &y))).collect();
-                out.trends.push(TrendResult {
-                    name: t.name.clone(),
-                    output: t.output.clone(),
-                    factor: t.factor.clone(),
-                    x,
-                    y,
-                    cases: pts.iter().map(|p| p.2).collect(),
-                    fits,
-                });
+                let r = trend_result(study, t, &done);
+                out.trends.push(r);
             }
         }
     }
     Ok(out)
+}
+
+/// An error of the analysis, named by the study file.
+fn invalid(study: &Study, m: String) -> StudyError {
+    StudyError::Invalid(format!("{}: {m}", study.file.display()))
+}
+
+/// Fits one surface to the done cases that have its output; a note says how many lack it.
+fn fit_surface(
+    study: &Study,
+    s: &SurfaceSpec,
+    res: &Results,
+    done: &[&results::ResultRow],
+    notes: &mut Vec<String>,
+) -> Result<SurfaceResult, StudyError> {
+    let err = |m: String| invalid(study, m);
+    let vars = names(study);
+    let terms: Vec<Term> =
+        s.terms.iter().map(|t| Term::parse(t, &vars)).collect::<Result<_, _>>().map_err(err)?;
+    let mut x = Vec::new();
+    let mut y = Vec::new();
+    let mut used_cases = Vec::new();
+    for r in done {
+        if let Some(Some(v)) = r.outputs.get(&s.output) {
+            x.push(row_x(study, r));
+            y.push(*v);
+            used_cases.push(r.case);
+        }
+    }
+    let missing = res.rows.len() - used_cases.len();
+    if missing > 0 {
+        notes.push(format!(
+            "surface {}: {} of {} cases have no {} yet (not done or value missing); fitted to {}",
+            s.name,
+            missing,
+            res.rows.len(),
+            s.output,
+            used_cases.len()
+        ));
+    }
+    let fit = fit::fit_surface(&vars, &terms, &x, &y)
+        .map_err(|e| err(format!("surface {} ({}): {e}", s.name, s.output)))?;
+    let used = used_vars(study, s).map_err(err)?;
+    Ok(SurfaceResult { name: s.name.clone(), output: s.output.clone(), fit, used, cases: used_cases, x })
+}
+
+/// The fitted surface of the given name (checked to exist).
+fn surface_named(surfaces: &[SurfaceResult], name: &str) -> SurfaceResult {
+    surfaces.iter().find(|s| s.name == name).cloned().expect("checked")
+}
+
+/// The factors a set of surfaces uses together (sorted) and the box their cases sampled.
+fn used_and_sampled(study: &Study, ss: &[SurfaceResult]) -> (Vec<usize>, Vec<(f64, f64)>) {
+    let mut used: Vec<usize> = ss.iter().flat_map(|s| s.used.clone()).collect();
+    used.sort();
+    used.dedup();
+    let all_x: Vec<Vec<f64>> = ss.iter().flat_map(|s| s.x.clone()).collect();
+    let sampled = sampled_box(study, &all_x, &used);
+    (used, sampled)
+}
+
+/// Solves an inverse: the roots in the search box, the chosen one and, with `confirm`, its
+/// confirmation run.
+fn inverse_result(
+    study: &Study,
+    v: &InverseSpec,
+    surfaces: &[SurfaceResult],
+    confirm: Option<(&Runner, usize)>,
+    notes: &mut Vec<String>,
+) -> Result<InverseResult, StudyError> {
+    let vars = names(study);
+    let ss: Vec<SurfaceResult> = v.surfaces.iter().map(|n| surface_named(surfaces, n)).collect();
+    let (used, sampled) = used_and_sampled(study, &ss);
+    let search = search_box(v, &vars, &used, &sampled);
+    let scale = residual_scale(&ss);
+    let sys = Reduced {
+        inner: inverse::Surfaces {
+            surfaces: ss.iter().map(|s| &s.fit).collect(),
+            targets: v.targets.clone(),
+        },
+        used: used.clone(),
+        nfactors: vars.len(),
+    };
+    let roots = inverse::solve_all(&sys, &search, &sampled, v.starts.unwrap_or(15), &scale);
+    let roots: Vec<RootOut> = roots
+        .into_iter()
+        .map(|root| {
+            let raw = used
+                .iter()
+                .zip(&root.x)
+                .map(|(&u, &x)| (vars[u].clone(), study.factors[u].transform.invert(x)))
+                .collect();
+            RootOut { root, raw }
+        })
+        .collect();
+    let chosen = choose_root(v, &roots, &sampled, notes);
+    let confirmation = match (confirm, chosen) {
+        (Some((runner, threads)), Some(k)) => {
+            Some(confirm_run(study, &v.name, &roots[k], &ss, &v.targets, runner, threads)?)
+        }
+        _ => None,
+    };
+    Ok(InverseResult {
+        name: v.name.clone(),
+        surfaces: v.surfaces.clone(),
+        targets: v.targets.clone(),
+        variables: used.iter().map(|&u| vars[u].clone()).collect(),
+        search,
+        sampled,
+        roots,
+        chosen,
+        confirmation,
+    })
+}
+
+/// The inverse's search box: `search` where given, else the sampled box widened by
+/// `widen` (default 0.5) × its span on each side.
+fn search_box(v: &InverseSpec, vars: &[String], used: &[usize], sampled: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let widen = v.widen.unwrap_or(0.5);
+    used.iter()
+        .zip(sampled)
+        .map(|(&u, &(lo, hi))| match v.search.as_ref().and_then(|b| b.get(&vars[u])) {
+            Some([a, b]) => (*a, *b),
+            None => {
+                let span = (hi - lo).max(1e-12);
+                (lo - widen * span, hi + widen * span)
+            }
+        })
+        .collect()
+}
+
+/// The scale of each surface's residual: the span of its observed values (never zero), so
+/// that roots are judged alike for outputs of different sizes.
+fn residual_scale(ss: &[SurfaceResult]) -> Vec<f64> {
+    ss.iter()
+        .map(|s| {
+            let (a, b) = s
+                .fit
+                .observed
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            (b - a).abs().max(s.fit.observed.iter().map(|v| v.abs()).fold(0.0, f64::max) * 1e-6).max(1e-300)
+        })
+        .collect()
+}
+
+/// The root to confirm: `choose` if it is a root's index (else a note and none), else the
+/// first inside the sampled box, else the one nearest its centre (in span units).
+fn choose_root(
+    v: &InverseSpec,
+    roots: &[RootOut],
+    sampled: &[(f64, f64)],
+    notes: &mut Vec<String>,
+) -> Option<usize> {
+    let centre: Vec<f64> = sampled.iter().map(|(a, b)| 0.5 * (a + b)).collect();
+    match v.choose {
+        Some(k) if k < roots.len() => Some(k),
+        Some(k) => {
+            notes.push(format!("inverse {}: choose = {k}, but there are {} roots", v.name, roots.len()));
+            None
+        }
+        None => roots.iter().position(|r| r.root.inside).or_else(|| {
+            (0..roots.len()).min_by(|&a, &b| {
+                let d = |r: &RootOut| {
+                    r.root
+                        .x
+                        .iter()
+                        .zip(&centre)
+                        .zip(sampled)
+                        .map(|((x, c), (lo, hi))| ((x - c) / (hi - lo).max(1e-12)).powi(2))
+                        .sum::<f64>()
+                };
+                d(&roots[a]).total_cmp(&d(&roots[b]))
+            })
+        }),
+    }
+}
+
+/// Optimises on the fitted surfaces in the bounds (default: the sampled box): one
+/// objective's optimum, or two objectives' Pareto front and compromises.
+fn optimise_result(study: &Study, o: &OptimiseSpec, surfaces: &[SurfaceResult]) -> OptimiseResult {
+    let vars = names(study);
+    let ss: Vec<SurfaceResult> = o.objectives.iter().map(|ob| surface_named(surfaces, &ob.surface)).collect();
+    let (used, sampled) = used_and_sampled(study, &ss);
+    let bounds: Vec<(f64, f64)> = used
+        .iter()
+        .zip(&sampled)
+        .map(|(&u, &s)| o.bounds.as_ref().and_then(|b| b.get(&vars[u])).map_or(s, |[a, b]| (*a, *b)))
+        .collect();
+    let nf = vars.len();
+    let full = |x: &[f64]| {
+        let mut v = vec![0.0; nf];
+        for (k, &u) in used.iter().enumerate() {
+            v[u] = x[k];
+        }
+        v
+    };
+    let m = o.grid.unwrap_or(201);
+    let method = o.method.clone().unwrap_or_else(|| "weighted_sum".into());
+    let mut r = OptimiseResult {
+        name: o.name.clone(),
+        variables: used.iter().map(|&u| vars[u].clone()).collect(),
+        bounds: bounds.clone(),
+        objectives: o.objectives.iter().map(|ob| (ob.surface.clone(), ob.goal.clone())).collect(),
+        single: None,
+        two: None,
+        method,
+    };
+    if ss.len() == 1 {
+        let sign = if o.objectives[0].goal == "min" { 1.0 } else { -1.0 };
+        let f = |x: &[f64]| sign * ss[0].fit.eval(&full(x));
+        let (x, v) = optimise::minimise(&f, &bounds, m);
+        r.single = Some((x, sign * v));
+    } else {
+        let f0 = |x: &[f64]| ss[0].fit.eval(&full(x));
+        let f1 = |x: &[f64]| ss[1].fit.eval(&full(x));
+        let w = o.weights.clone().unwrap_or(vec![0.5, 0.5]);
+        let sum = w[0] + w[1];
+        r.two = optimise::two_objective(
+            [&f0, &f1],
+            [o.objectives[0].goal == "min", o.objectives[1].goal == "min"],
+            &bounds,
+            m,
+            [w[0] / sum, w[1] / sum],
+        );
+    }
+    r
+}
+
+/// Fits the trend models to the done cases that hold the other factors at their values.
+fn trend_result(study: &Study, t: &TrendSpec, done: &[&results::ResultRow]) -> TrendResult {
+    let fi = study.factor_index(&t.factor).expect("checked");
+    let hold = trend_hold(study, t);
+    let mut pts: Vec<(f64, f64, usize)> = done
+        .iter()
+        .filter(|r| {
+            hold.iter()
+                .all(|(k, v)| r.factors.get(k).is_some_and(|x| (x - v).abs() <= 1e-9 * v.abs().max(1e-300)))
+        })
+        .filter_map(|r| r.outputs.get(&t.output).copied().flatten().map(|y| (row_x(study, r)[fi], y, r.case)))
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    let models: Vec<Model> = match &t.models {
+        Some(ms) => ms.iter().map(|m| Model::parse(m).expect("checked")).collect(),
+        None => Model::ALL.to_vec(),
+    };
+    let fits = models.iter().map(|&m| (m, trend::fit(m, &x, &y))).collect();
+    TrendResult {
+        name: t.name.clone(),
+        output: t.output.clone(),
+        factor: t.factor.clone(),
+        x,
+        y,
+        cases: pts.iter().map(|p| p.2).collect(),
+        fits,
+    }
+}
+
+/// The other factors' values a trend's cases must have: `hold`, else the OFAT base, else
+/// none.
+fn trend_hold(study: &Study, t: &TrendSpec) -> BTreeMap<String, f64> {
+    match (&t.hold, &study.design) {
+        (Some(h), _) => h.clone(),
+        (None, crate::spec::DesignKind::Ofat { base }) => study
+            .factors
+            .iter()
+            .zip(base)
+            .filter(|(f, _)| f.name != t.factor)
+            .map(|(f, b)| (f.name.clone(), *b))
+            .collect(),
+        _ => BTreeMap::new(),
+    }
 }
 
 /// Runs (or reuses) the confirmation case of an inverse solution and its RE (Eq. 3.1).

@@ -24,11 +24,59 @@ fn e<E: std::fmt::Display>(x: E) -> String {
     x.to_string()
 }
 
+/// The chart of every plot: f64 axes on a bitmap drawing area.
+type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A white canvas of `size` pixels that writes to `path`, once the font is registered: how
+/// every plot starts.
+fn canvas(path: &Path, size: (u32, u32)) -> Result<DrawingArea<BitMapBackend<'_>, Shift>, String> {
+    font()?;
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    Ok(root)
+}
+
+/// The titled chart over `xr` × `yr` on `area` with its axes labelled, the set-up all plots
+/// share; `y_area` is the width of the y labels, `grid` false leaves the mesh lines out.
+fn axes<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    (xr, yr): ((f64, f64), (f64, f64)),
+    y_area: u32,
+    grid: bool,
+) -> Result<Chart<'a, 'b>, String> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 24))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(y_area)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+        .map_err(e)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(x_label).y_desc(y_label).label_style((FONT, 15));
+    if !grid {
+        mesh.disable_mesh();
+    }
+    mesh.draw().map_err(e)?;
+    Ok(chart)
+}
+
+/// The marks (roots, chosen optima) as filled triangles of `size`, each with its legend entry.
+fn draw_marks(chart: &mut Chart, marks: &[Mark], size: i32) -> R {
+    for m in marks {
+        let c = m.colour;
+        chart
+            .draw_series(std::iter::once(TriangleMarker::new((m.x, m.y), size, c.filled())))
+            .map_err(e)?
+            .label(m.label.as_str())
+            .legend(move |(x, y)| TriangleMarker::new((x, y), 7, c.filled()));
+    }
+    Ok(())
+}
+
 /// The legend box every plot draws, at `position`.
-fn legend<'a>(
-    chart: &mut ChartContext<'a, BitMapBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-    position: SeriesLabelPosition,
-) -> R {
+fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, position: SeriesLabelPosition) -> R {
     chart
         .configure_series_labels()
         .position(position)
@@ -124,31 +172,15 @@ pub fn contour(
     points: &[(f64, f64)],
     marks: &[Mark],
 ) -> R {
-    font()?;
     let n = 120;
     let xs: Vec<f64> = (0..=n).map(|i| xr.0 + (xr.1 - xr.0) * i as f64 / n as f64).collect();
     let ys: Vec<f64> = (0..=n).map(|j| yr.0 + (yr.1 - yr.0) * j as f64 / n as f64).collect();
     let z: Vec<Vec<f64>> = xs.iter().map(|&x| ys.iter().map(|&y| f(x, y)).collect()).collect();
     let (zmin, zmax) = span(z.iter().flatten().copied());
     let zs = if zmax > zmin { zmax - zmin } else { 1.0 };
-    let root = BitMapBackend::new(path, (1000, 800)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
+    let root = canvas(path, (1000, 800))?;
     let (main, bar) = root.split_horizontally(880);
-    let mut chart = ChartBuilder::on(&main)
-        .caption(title, (FONT, 24))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
-        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .disable_mesh()
-        .label_style((FONT, 15))
-        .draw()
-        .map_err(e)?;
+    let mut chart = axes(&main, title, (x_label, y_label), (xr, yr), 70, false)?;
     chart
         .draw_series((0..n).flat_map(|i| {
             let z = &z;
@@ -178,14 +210,7 @@ pub fn contour(
     chart
         .draw_series(points.iter().map(|&(x, y)| Circle::new((x, y), 5, BLACK.stroke_width(1))))
         .map_err(e)?;
-    for m in marks {
-        let c = m.colour;
-        chart
-            .draw_series(std::iter::once(TriangleMarker::new((m.x, m.y), 9, c.filled())))
-            .map_err(e)?
-            .label(m.label.as_str())
-            .legend(move |(x, y)| TriangleMarker::new((x, y), 7, c.filled()));
-    }
+    draw_marks(&mut chart, marks, 9)?;
     legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     colour_bar(&bar, zmin, zmax)?;
     root.present().map_err(e)
@@ -213,24 +238,10 @@ fn colour_bar(area: &DrawingArea<BitMapBackend, Shift>, zmin: f64, zmax: f64) ->
 
 /// Fitted against simulated with the 1:1 line.
 pub fn parity(path: &Path, title: &str, unit_label: &str, observed: &[f64], fitted: &[f64]) -> R {
-    font()?;
     let r = pad(span(observed.iter().chain(fitted).copied()), 0.08);
-    let root = BitMapBackend::new(path, (800, 800)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FONT, 24))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(r.0..r.1, r.0..r.1)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc(format!("simulated {unit_label}"))
-        .y_desc(format!("fitted {unit_label}"))
-        .label_style((FONT, 15))
-        .draw()
-        .map_err(e)?;
+    let root = canvas(path, (800, 800))?;
+    let labels = (format!("simulated {unit_label}"), format!("fitted {unit_label}"));
+    let mut chart = axes(&root, title, (&labels.0, &labels.1), (r, r), 80, true)?;
     chart
         .draw_series(std::iter::once(PathElement::new(
             vec![(r.0, r.0), (r.1, r.1)],
@@ -262,19 +273,10 @@ pub fn pareto(
     front: &[(f64, f64)],
     chosen: &[Mark],
 ) -> R {
-    font()?;
     let xr = pad(span(front.iter().map(|p| p.0)), 0.05);
     let yr = pad(span(front.iter().map(|p| p.1)), 0.05);
-    let root = BitMapBackend::new(path, (1000, 750)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FONT, 24))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-        .map_err(e)?;
-    chart.configure_mesh().x_desc(x_label).y_desc(y_label).label_style((FONT, 15)).draw().map_err(e)?;
+    let root = canvas(path, (1000, 750))?;
+    let mut chart = axes(&root, title, (x_label, y_label), (xr, yr), 80, true)?;
     let mut pts = front.to_vec();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     chart
@@ -282,14 +284,7 @@ pub fn pareto(
         .map_err(e)?
         .label("Pareto front (non-dominated grid points)")
         .legend(|(x, y)| Circle::new((x, y), 4, RGBColor(0, 114, 178).filled()));
-    for m in chosen {
-        let c = m.colour;
-        chart
-            .draw_series(std::iter::once(TriangleMarker::new((m.x, m.y), 10, c.filled())))
-            .map_err(e)?
-            .label(m.label.as_str())
-            .legend(move |(x, y)| TriangleMarker::new((x, y), 7, c.filled()));
-    }
+    draw_marks(&mut chart, chosen, 10)?;
     legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(e)
 }
@@ -306,22 +301,13 @@ pub fn trend(
     points: &[(f64, f64)],
     curves: &[(String, Vec<(f64, f64)>)],
 ) -> R {
-    font()?;
     let xr = pad(span(points.iter().map(|p| p.0)), 0.05);
     let yr = pad(
         span(points.iter().map(|p| p.1).chain(curves.iter().flat_map(|c| c.1.iter().map(|p| p.1)))),
         0.08,
     );
-    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FONT, 24))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-        .map_err(e)?;
-    chart.configure_mesh().x_desc(x_label).y_desc(y_label).label_style((FONT, 15)).draw().map_err(e)?;
+    let root = canvas(path, (1000, 700))?;
+    let mut chart = axes(&root, title, (x_label, y_label), (xr, yr), 80, true)?;
     for (k, (name, pts)) in curves.iter().enumerate() {
         let c = PALETTE[k % PALETTE.len()];
         chart

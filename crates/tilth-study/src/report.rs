@@ -1,14 +1,17 @@
 //! `study_report.md` (with `analysis.json` beside it) and the PNG plots under `plots/`.
 
-use crate::analysis::{AnalysisOutput, SurfaceResult};
+use crate::analysis::{
+    AnalysisOutput, Confirmation, InverseResult, OptimiseResult, SurfaceResult, TrendResult,
+};
 use crate::fit::fmt_sig;
+use crate::optimise::TwoObjective;
 use crate::plot::{self, Mark};
 use crate::results::Results;
 use crate::spec::{Study, Transform};
 use crate::{write_atomic, StudyError};
 use plotters::style::RGBColor;
 use std::fmt::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn opt(v: Option<f64>) -> String {
     v.map_or("—".into(), fmt_sig)
@@ -57,6 +60,54 @@ pub fn write(study: &Study, res: &Results, a: &AnalysisOutput) -> Result<PathBuf
     let mut notes = a.notes.clone();
     let mut md = String::new();
     let w = &mut md;
+    header(study, res, w);
+    factor_table(study, w);
+    results_table(study, res, w);
+    for s in &a.surfaces {
+        surface_section(study, s, a, w, &plots, &mut notes);
+    }
+    for v in &a.inverses {
+        inverse_section(study, v, w);
+    }
+    for o in &a.optimisations {
+        optimise_section(study, o, a, w, &plots, &mut notes);
+    }
+    for t in &a.trends {
+        trend_section(study, t, w, &plots, &mut notes);
+    }
+    if !notes.is_empty() {
+        let _ = writeln!(w, "\n## Notes\n");
+        for n in &notes {
+            let _ = writeln!(w, "- {n}");
+        }
+    }
+    let path = out.join("study_report.md");
+    write_atomic(&path, md.as_bytes())?;
+    write_atomic(&out.join("analysis.json"), serde_json::to_string_pretty(a).expect("json").as_bytes())?;
+    Ok(path)
+}
+
+/// Draws the plot `name` under `plots` and links it into the report as `alt`; a plot that
+/// cannot be drawn (no font) leaves a note instead of the link.
+fn embed(
+    w: &mut String,
+    notes: &mut Vec<String>,
+    plots: &Path,
+    name: &str,
+    alt: &str,
+    draw: impl FnOnce(&Path) -> Result<(), String>,
+) {
+    let file = plots.join(name);
+    match draw(&file) {
+        Ok(()) => {
+            let _ = writeln!(w, "\n![{alt}](plots/{name})");
+        }
+        Err(e) => notes.push(format!("plot {}: {e}", file.display())),
+    }
+}
+
+/// The title, description and one line on the study's files, design and cases.
+fn header(study: &Study, res: &Results, w: &mut String) {
     let _ = writeln!(w, "# Study {}\n", study.name);
     if let Some(d) = &study.description {
         let _ = writeln!(w, "{d}\n");
@@ -73,6 +124,10 @@ pub fn write(study: &Study, res: &Results, a: &AnalysisOutput) -> Result<PathBuf
         done,
         wall
     );
+}
+
+/// The factors: units, transform, the scenario keys they set and their levels (or range).
+fn factor_table(study: &Study, w: &mut String) {
     let _ = writeln!(
         w,
         "## Factors\n\n| factor | unit | analysed as | scenario keys | levels |\n|---|---|---|---|---|"
@@ -104,6 +159,11 @@ pub fn write(study: &Study, res: &Results, a: &AnalysisOutput) -> Result<PathBuf
             lv
         );
     }
+}
+
+/// One row a case: status, factor values, outputs and wall time; then the values that
+/// could not be read.
+fn results_table(study: &Study, res: &Results, w: &mut String) {
     let _ = writeln!(w, "\n## Results\n");
     let mut head = String::from("| case | status |");
     let mut rule = String::from("|---|---|");
@@ -139,235 +199,249 @@ pub fn write(study: &Study, res: &Results, a: &AnalysisOutput) -> Result<PathBuf
             let _ = writeln!(w, "- {m}");
         }
     }
+}
 
-    for s in &a.surfaces {
-        surface_section(study, s, a, w, &plots, &mut notes);
-    }
-
-    for v in &a.inverses {
-        let _ = writeln!(w, "\n## Inverse solution {}\n", v.name);
-        let eqs: Vec<String> =
-            v.surfaces.iter().zip(&v.targets).map(|(s, t)| format!("{s} = {}", fmt_sig(*t))).collect();
-        let _ = writeln!(w, "Solved {} for {} (analysis units).", eqs.join(", "), v.variables.join(", "));
-        let bx = |b: &[(f64, f64)]| {
-            v.variables
-                .iter()
-                .zip(b)
-                .map(|(n, (a, c))| format!("{n} ∈ [{}, {}]", fmt_sig(*a), fmt_sig(*c)))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let _ = writeln!(
-            w,
-            "Search box {}; sampled box {}. Damped Newton from a grid of starts; roots deduplicated.\n",
-            bx(&v.search),
-            bx(&v.sampled)
-        );
-        if v.roots.is_empty() {
-            let _ =
-                writeln!(w, "No root found in the search box: the surfaces do not reach both targets there.");
-        } else {
-            let mut h = String::from("| root |");
-            for n in &v.variables {
-                h.push_str(&format!(" {n} (analysis) | {n} |"));
-            }
-            h.push_str(" inside sampled box | max residual | starts |");
-            let _ = writeln!(w, "{h}\n|{}", "---|".repeat(4 + 2 * v.variables.len()));
-            for (k, r) in v.roots.iter().enumerate() {
-                let mut l = format!("| {k}{} |", if Some(k) == v.chosen { " (chosen)" } else { "" });
-                for (i, n) in v.variables.iter().enumerate() {
-                    l.push_str(&format!(" {} | {} |", fmt_sig(r.root.x[i]), raw_text(study, n, r.raw[n])));
-                }
-                let res_max = r.root.residual.iter().map(|v| v.abs()).fold(0.0, f64::max);
-                l.push_str(&format!(
-                    " {} | {:.1e} | {} |",
-                    if r.root.inside { "yes" } else { "no" },
-                    res_max,
-                    r.root.starts
-                ));
-                let _ = writeln!(w, "{l}");
-            }
-            let _ = writeln!(
-                w,
-                "\nThe chosen root is the `choose` index of the study file if given, else the first inside the sampled box, else the one nearest its centre; discard roots that are not physically realistic by setting `choose`."
-            );
-        }
-        match &v.confirmation {
-            Some(c) => {
-                let _ = writeln!(w, "\nConfirmation run in `{}` ({}):\n\n| output | simulated | measured | RE [%] |\n|---|---|---|---|", c.dir, c.status);
-                for (o, sim, meas, re) in &c.compared {
-                    let _ = writeln!(
-                        w,
-                        "| {o} | {} | {} | {} |",
-                        opt(*sim),
-                        fmt_sig(*meas),
-                        re.map_or("—".into(), |r| format!("{r:.2}"))
-                    );
-                }
-                let _ = writeln!(
-                    w,
-                    "\nOverall RE (Eq. 3.1, N = {}): {}",
-                    c.compared.len(),
-                    c.re_percent.map_or("—".into(), |r| format!("{r:.2} %"))
-                );
-            }
-            None => {
-                let _ = writeln!(w, "\nNo confirmation run (run `tilth study analyse STUDY --confirm` to simulate the chosen root and get its RE, Eq. 3.1).");
-            }
-        }
-    }
-
-    for o in &a.optimisations {
-        let _ = writeln!(w, "\n## Optimisation {}\n", o.name);
-        let goals: Vec<String> = o.objectives.iter().map(|(s, g)| format!("{g} {s}")).collect();
-        let bx: Vec<String> = o
-            .variables
+/// An inverse solution: the equations, the boxes, the roots and the confirmation run.
+fn inverse_section(study: &Study, v: &InverseResult, w: &mut String) {
+    let _ = writeln!(w, "\n## Inverse solution {}\n", v.name);
+    let eqs: Vec<String> =
+        v.surfaces.iter().zip(&v.targets).map(|(s, t)| format!("{s} = {}", fmt_sig(*t))).collect();
+    let _ = writeln!(w, "Solved {} for {} (analysis units).", eqs.join(", "), v.variables.join(", "));
+    let bx = |b: &[(f64, f64)]| {
+        v.variables
             .iter()
-            .zip(&o.bounds)
-            .map(|(n, (a, b))| format!("{} ≤ {n} ≤ {}", fmt_sig(*a), fmt_sig(*b)))
-            .collect();
+            .zip(b)
+            .map(|(n, (a, c))| format!("{n} ∈ [{}, {}]", fmt_sig(*a), fmt_sig(*c)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let _ = writeln!(
+        w,
+        "Search box {}; sampled box {}. Damped Newton from a grid of starts; roots deduplicated.\n",
+        bx(&v.search),
+        bx(&v.sampled)
+    );
+    if v.roots.is_empty() {
+        let _ = writeln!(w, "No root found in the search box: the surfaces do not reach both targets there.");
+    } else {
+        roots_table(study, v, w);
+    }
+    match &v.confirmation {
+        Some(c) => confirmation_table(c, w),
+        None => {
+            let _ = writeln!(w, "\nNo confirmation run (run `tilth study analyse STUDY --confirm` to simulate the chosen root and get its RE, Eq. 3.1).");
+        }
+    }
+}
+
+/// The roots of an inverse solution, in analysis and raw units, and how the chosen one is
+/// picked.
+fn roots_table(study: &Study, v: &InverseResult, w: &mut String) {
+    let mut h = String::from("| root |");
+    for n in &v.variables {
+        h.push_str(&format!(" {n} (analysis) | {n} |"));
+    }
+    h.push_str(" inside sampled box | max residual | starts |");
+    let _ = writeln!(w, "{h}\n|{}", "---|".repeat(4 + 2 * v.variables.len()));
+    for (k, r) in v.roots.iter().enumerate() {
+        let mut l = format!("| {k}{} |", if Some(k) == v.chosen { " (chosen)" } else { "" });
+        for (i, n) in v.variables.iter().enumerate() {
+            l.push_str(&format!(" {} | {} |", fmt_sig(r.root.x[i]), raw_text(study, n, r.raw[n])));
+        }
+        let res_max = r.root.residual.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        l.push_str(&format!(
+            " {} | {:.1e} | {} |",
+            if r.root.inside { "yes" } else { "no" },
+            res_max,
+            r.root.starts
+        ));
+        let _ = writeln!(w, "{l}");
+    }
+    let _ = writeln!(
+        w,
+        "\nThe chosen root is the `choose` index of the study file if given, else the first inside the sampled box, else the one nearest its centre; discard roots that are not physically realistic by setting `choose`."
+    );
+}
+
+/// The confirmation run's outputs against the targets and the overall RE (Eq. 3.1).
+fn confirmation_table(c: &Confirmation, w: &mut String) {
+    let _ = writeln!(
+        w,
+        "\nConfirmation run in `{}` ({}):\n\n| output | simulated | measured | RE [%] |\n|---|---|---|---|",
+        c.dir, c.status
+    );
+    for (o, sim, meas, re) in &c.compared {
         let _ = writeln!(
             w,
-            "Objectives: {}; box {} (analysis units), on the fitted surfaces.\n",
-            goals.join(", "),
-            bx.join(", ")
+            "| {o} | {} | {} | {} |",
+            opt(*sim),
+            fmt_sig(*meas),
+            re.map_or("—".into(), |r| format!("{r:.2}"))
         );
-        if let Some((x, v)) = &o.single {
-            let xs: Vec<String> =
-                o.variables.iter().zip(x).map(|(n, v)| format!("{n} = {}", fmt_sig(*v))).collect();
-            let _ = writeln!(
-                w,
-                "Optimum: {} → {} = {} (grid search, then compass search in the box).",
-                xs.join(", "),
-                o.objectives[0].0,
-                fmt_sig(*v)
-            );
-        }
-        if let Some(t) = &o.two {
-            let pt = |p: &crate::optimise::ParetoPoint| {
-                let xs: Vec<String> =
-                    o.variables.iter().zip(&p.x).map(|(n, v)| format!("{n} = {}", fmt_sig(*v))).collect();
-                format!(
-                    "{} → {} = {}, {} = {}",
-                    xs.join(", "),
-                    o.objectives[0].0,
-                    fmt_sig(p.f[0]),
-                    o.objectives[1].0,
-                    fmt_sig(p.f[1])
-                )
-            };
-            let _ = writeln!(w, "Pareto front: {} non-dominated points of the grid.\n", t.front.len());
-            let _ = writeln!(
-                w,
-                "- normalised weighted sum (weights {:.3}, {:.3}; each objective scaled to [0, 1] over the front){}: {}",
-                t.weights[0],
-                t.weights[1],
-                if o.method == "weighted_sum" { " — **chosen**" } else { "" },
-                pt(&t.weighted_sum)
-            );
-            let _ = writeln!(
-                w,
-                "- desirability (linear, best/worst over the box, geometric mean D = {:.3}){}: {}",
-                t.desirability_value,
-                if o.method == "desirability" { " — **chosen**" } else { "" },
-                pt(&t.desirability)
-            );
-            let file = plots.join(format!("pareto_{}.png", o.name));
-            let front: Vec<(f64, f64)> = t.front.iter().map(|p| (p.f[0], p.f[1])).collect();
-            let marks = [
-                Mark {
-                    x: t.weighted_sum.f[0],
-                    y: t.weighted_sum.f[1],
-                    label: "weighted sum".into(),
-                    colour: RGBColor(213, 94, 0),
-                },
-                Mark {
-                    x: t.desirability.f[0],
-                    y: t.desirability.f[1],
-                    label: "desirability".into(),
-                    colour: RGBColor(0, 158, 115),
-                },
-            ];
-            let fl = |k: usize| {
-                let s = &o.objectives[k].0;
-                let out =
-                    a.surfaces.iter().find(|x| &x.name == s).map(|x| x.output.clone()).unwrap_or_default();
-                format!("{s}: {out} {} ({})", out_unit(study, &out), o.objectives[k].1)
-            };
-            match plot::pareto(&file, &format!("Pareto front — {}", o.name), &fl(0), &fl(1), &front, &marks)
-            {
-                Ok(()) => {
-                    let _ = writeln!(w, "\n![Pareto front](plots/pareto_{}.png)", o.name);
-                }
-                Err(e) => notes.push(format!("plot {}: {e}", file.display())),
+    }
+    let _ = writeln!(
+        w,
+        "\nOverall RE (Eq. 3.1, N = {}): {}",
+        c.compared.len(),
+        c.re_percent.map_or("—".into(), |r| format!("{r:.2} %"))
+    );
+}
+
+/// An optimisation: objectives, box and the optimum (one objective) or the Pareto front
+/// and its two compromises (two).
+fn optimise_section(
+    study: &Study,
+    o: &OptimiseResult,
+    a: &AnalysisOutput,
+    w: &mut String,
+    plots: &Path,
+    notes: &mut Vec<String>,
+) {
+    let _ = writeln!(w, "\n## Optimisation {}\n", o.name);
+    let goals: Vec<String> = o.objectives.iter().map(|(s, g)| format!("{g} {s}")).collect();
+    let bx: Vec<String> = o
+        .variables
+        .iter()
+        .zip(&o.bounds)
+        .map(|(n, (a, b))| format!("{} ≤ {n} ≤ {}", fmt_sig(*a), fmt_sig(*b)))
+        .collect();
+    let _ = writeln!(
+        w,
+        "Objectives: {}; box {} (analysis units), on the fitted surfaces.\n",
+        goals.join(", "),
+        bx.join(", ")
+    );
+    if let Some((x, v)) = &o.single {
+        let xs: Vec<String> =
+            o.variables.iter().zip(x).map(|(n, v)| format!("{n} = {}", fmt_sig(*v))).collect();
+        let _ = writeln!(
+            w,
+            "Optimum: {} → {} = {} (grid search, then compass search in the box).",
+            xs.join(", "),
+            o.objectives[0].0,
+            fmt_sig(*v)
+        );
+    }
+    if let Some(t) = &o.two {
+        pareto_section(study, o, t, a, w, plots, notes);
+    }
+}
+
+/// Two objectives: the size of the Pareto front, the weighted-sum and desirability
+/// compromises (the chosen one marked) and the front's plot.
+fn pareto_section(
+    study: &Study,
+    o: &OptimiseResult,
+    t: &TwoObjective,
+    a: &AnalysisOutput,
+    w: &mut String,
+    plots: &Path,
+    notes: &mut Vec<String>,
+) {
+    let pt = |p: &crate::optimise::ParetoPoint| {
+        let xs: Vec<String> =
+            o.variables.iter().zip(&p.x).map(|(n, v)| format!("{n} = {}", fmt_sig(*v))).collect();
+        format!(
+            "{} → {} = {}, {} = {}",
+            xs.join(", "),
+            o.objectives[0].0,
+            fmt_sig(p.f[0]),
+            o.objectives[1].0,
+            fmt_sig(p.f[1])
+        )
+    };
+    let _ = writeln!(w, "Pareto front: {} non-dominated points of the grid.\n", t.front.len());
+    let _ = writeln!(
+        w,
+        "- normalised weighted sum (weights {:.3}, {:.3}; each objective scaled to [0, 1] over the front){}: {}",
+        t.weights[0],
+        t.weights[1],
+        if o.method == "weighted_sum" { " — **chosen**" } else { "" },
+        pt(&t.weighted_sum)
+    );
+    let _ = writeln!(
+        w,
+        "- desirability (linear, best/worst over the box, geometric mean D = {:.3}){}: {}",
+        t.desirability_value,
+        if o.method == "desirability" { " — **chosen**" } else { "" },
+        pt(&t.desirability)
+    );
+    let front: Vec<(f64, f64)> = t.front.iter().map(|p| (p.f[0], p.f[1])).collect();
+    let marks = [
+        Mark {
+            x: t.weighted_sum.f[0],
+            y: t.weighted_sum.f[1],
+            label: "weighted sum".into(),
+            colour: RGBColor(213, 94, 0),
+        },
+        Mark {
+            x: t.desirability.f[0],
+            y: t.desirability.f[1],
+            label: "desirability".into(),
+            colour: RGBColor(0, 158, 115),
+        },
+    ];
+    let fl = |k: usize| {
+        let s = &o.objectives[k].0;
+        let out = a.surfaces.iter().find(|x| &x.name == s).map(|x| x.output.clone()).unwrap_or_default();
+        format!("{s}: {out} {} ({})", out_unit(study, &out), o.objectives[k].1)
+    };
+    embed(w, notes, plots, &format!("pareto_{}.png", o.name), "Pareto front", |file| {
+        plot::pareto(file, &format!("Pareto front — {}", o.name), &fl(0), &fl(1), &front, &marks)
+    });
+}
+
+/// A trend: the models' fits to the one-factor sweep and, with two points or more, the plot.
+fn trend_section(study: &Study, t: &TrendResult, w: &mut String, plots: &Path, notes: &mut Vec<String>) {
+    let fi = study.factor_index(&t.factor).expect("checked");
+    let _ = writeln!(w, "\n## Trend {}: {} against {}\n", t.name, t.output, var_label(study, fi));
+    let _ = writeln!(
+        w,
+        "{} points (cases {}).\n",
+        t.x.len(),
+        t.cases.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")
+    );
+    let _ = writeln!(w, "| model | fit | R² |\n|---|---|---|");
+    let mut curves = Vec::new();
+    let (x0, x1) = t.x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    for (m, f) in &t.fits {
+        match f {
+            Ok(f) => {
+                let _ = writeln!(w, "| {m:?} | {} | {:.4} |", f.formula, f.r2);
+                let pts: Vec<(f64, f64)> = (0..=100)
+                    .map(|i| x0 + (x1 - x0) * i as f64 / 100.0)
+                    .map(|x| (x, m.eval(&f.params, x)))
+                    .collect();
+                curves.push((format!("{m:?} (R² = {:.3})", f.r2).to_lowercase(), pts));
+            }
+            Err(e) => {
+                let _ = writeln!(w, "| {m:?} | not fitted: {e} | — |");
             }
         }
     }
-
-    for t in &a.trends {
-        let fi = study.factor_index(&t.factor).expect("checked");
-        let _ = writeln!(w, "\n## Trend {}: {} against {}\n", t.name, t.output, var_label(study, fi));
-        let _ = writeln!(
-            w,
-            "{} points (cases {}).\n",
-            t.x.len(),
-            t.cases.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")
-        );
-        let _ = writeln!(w, "| model | fit | R² |\n|---|---|---|");
-        let mut curves = Vec::new();
-        let (x0, x1) = t.x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-        for (m, f) in &t.fits {
-            match f {
-                Ok(f) => {
-                    let _ = writeln!(w, "| {m:?} | {} | {:.4} |", f.formula, f.r2);
-                    let pts: Vec<(f64, f64)> = (0..=100)
-                        .map(|i| x0 + (x1 - x0) * i as f64 / 100.0)
-                        .map(|x| (x, m.eval(&f.params, x)))
-                        .collect();
-                    curves.push((format!("{m:?} (R² = {:.3})", f.r2).to_lowercase(), pts));
-                }
-                Err(e) => {
-                    let _ = writeln!(w, "| {m:?} | not fitted: {e} | — |");
-                }
-            }
-        }
-        let file = plots.join(format!("trend_{}.png", t.name));
-        let pts: Vec<(f64, f64)> = t.x.iter().copied().zip(t.y.iter().copied()).collect();
-        if pts.len() >= 2 {
-            match plot::trend(
-                &file,
+    let pts: Vec<(f64, f64)> = t.x.iter().copied().zip(t.y.iter().copied()).collect();
+    if pts.len() >= 2 {
+        embed(w, notes, plots, &format!("trend_{}.png", t.name), "trend", |file| {
+            plot::trend(
+                file,
                 &format!("{} — {}", t.name, t.output),
                 &var_label(study, fi),
                 &format!("{} {}", t.output, out_unit(study, &t.output)),
                 &pts,
                 &curves,
-            ) {
-                Ok(()) => {
-                    let _ = writeln!(w, "\n![trend](plots/trend_{}.png)", t.name);
-                }
-                Err(e) => notes.push(format!("plot {}: {e}", file.display())),
-            }
-        }
+            )
+        });
     }
-
-    if !notes.is_empty() {
-        let _ = writeln!(w, "\n## Notes\n");
-        for n in &notes {
-            let _ = writeln!(w, "- {n}");
-        }
-    }
-    let path = out.join("study_report.md");
-    write_atomic(&path, md.as_bytes())?;
-    write_atomic(&out.join("analysis.json"), serde_json::to_string_pretty(a).expect("json").as_bytes())?;
-    Ok(path)
 }
 
+/// A fitted surface: its equation, coefficients, ANOVA, the parity plot and, in two
+/// variables, the contour map.
 fn surface_section(
     study: &Study,
     s: &SurfaceResult,
     a: &AnalysisOutput,
     w: &mut String,
-    plots: &std::path::Path,
+    plots: &Path,
     notes: &mut Vec<String>,
 ) {
     let f = &s.fit;
@@ -409,49 +483,18 @@ fn surface_section(
         );
     }
     let unit = out_unit(study, &s.output);
-    let file = plots.join(format!("parity_{}.png", s.name));
-    match plot::parity(
-        &file,
-        &format!("{} — fitted against simulated", s.name),
-        &format!("{} {unit}", s.output),
-        &f.observed,
-        &f.fitted,
-    ) {
-        Ok(()) => {
-            let _ = writeln!(w, "\n![fitted vs simulated](plots/parity_{}.png)", s.name);
-        }
-        Err(e) => notes.push(format!("plot {}: {e}", file.display())),
-    }
+    embed(w, notes, plots, &format!("parity_{}.png", s.name), "fitted vs simulated", |file| {
+        plot::parity(
+            file,
+            &format!("{} — fitted against simulated", s.name),
+            &format!("{} {unit}", s.output),
+            &f.observed,
+            &f.fitted,
+        )
+    });
     if s.used.len() == 2 {
         let (u, v) = (s.used[0], s.used[1]);
-        let pts: Vec<(f64, f64)> = s.x.iter().map(|x| (x[u], x[v])).collect();
-        let (mut xr, mut yr) =
-            (crate::plot_span(pts.iter().map(|p| p.0)), crate::plot_span(pts.iter().map(|p| p.1)));
-        // include inverse roots and optima that use this surface
-        let mut marks = Vec::new();
-        for inv in a.inverses.iter().filter(|i| i.surfaces.contains(&s.name)) {
-            for (k, r) in inv.roots.iter().enumerate() {
-                let iu = inv.variables.iter().position(|n| *n == study.factors[u].name);
-                let iv = inv.variables.iter().position(|n| *n == study.factors[v].name);
-                if let (Some(iu), Some(iv)) = (iu, iv) {
-                    marks.push(Mark {
-                        x: r.root.x[iu],
-                        y: r.root.x[iv],
-                        label: format!("{} root {k}", inv.name),
-                        colour: RGBColor(213, 94, 0),
-                    });
-                }
-            }
-        }
-        for m in &marks {
-            xr = (xr.0.min(m.x), xr.1.max(m.x));
-            yr = (yr.0.min(m.y), yr.1.max(m.y));
-        }
-        let pad = |(a, b): (f64, f64)| {
-            let d = if b > a { 0.05 * (b - a) } else { 1.0 };
-            (a - d, b + d)
-        };
-        let (xr, yr) = (pad(xr), pad(yr));
+        let c = contour_points(study, s, a);
         let nf = study.factors.len();
         let eval = |x: f64, y: f64| {
             let mut p = vec![0.0; nf];
@@ -459,22 +502,60 @@ fn surface_section(
             p[v] = y;
             f.eval(&p)
         };
-        let file = plots.join(format!("contour_{}.png", s.name));
-        match plot::contour(
-            &file,
-            &format!("{} — {} {unit}", s.name, s.output),
-            &var_label(study, u),
-            &var_label(study, v),
-            &eval,
-            xr,
-            yr,
-            &pts,
-            &marks,
-        ) {
-            Ok(()) => {
-                let _ = writeln!(w, "\n![response surface](plots/contour_{}.png)", s.name);
+        embed(w, notes, plots, &format!("contour_{}.png", s.name), "response surface", |file| {
+            plot::contour(
+                file,
+                &format!("{} — {} {unit}", s.name, s.output),
+                &var_label(study, u),
+                &var_label(study, v),
+                &eval,
+                c.xr,
+                c.yr,
+                &c.pts,
+                &c.marks,
+            )
+        });
+    }
+}
+
+/// What the contour map of a surface in two variables shows: its cases and the roots of the
+/// inverse solutions that use it, and the padded box around them all.
+fn contour_points(study: &Study, s: &SurfaceResult, a: &AnalysisOutput) -> ContourPoints {
+    let (u, v) = (s.used[0], s.used[1]);
+    let pts: Vec<(f64, f64)> = s.x.iter().map(|x| (x[u], x[v])).collect();
+    let (mut xr, mut yr) =
+        (crate::plot_span(pts.iter().map(|p| p.0)), crate::plot_span(pts.iter().map(|p| p.1)));
+    // include inverse roots and optima that use this surface
+    let mut marks = Vec::new();
+    for inv in a.inverses.iter().filter(|i| i.surfaces.contains(&s.name)) {
+        for (k, r) in inv.roots.iter().enumerate() {
+            let iu = inv.variables.iter().position(|n| *n == study.factors[u].name);
+            let iv = inv.variables.iter().position(|n| *n == study.factors[v].name);
+            if let (Some(iu), Some(iv)) = (iu, iv) {
+                marks.push(Mark {
+                    x: r.root.x[iu],
+                    y: r.root.x[iv],
+                    label: format!("{} root {k}", inv.name),
+                    colour: RGBColor(213, 94, 0),
+                });
             }
-            Err(e) => notes.push(format!("plot {}: {e}", file.display())),
         }
     }
+    for m in &marks {
+        xr = (xr.0.min(m.x), xr.1.max(m.x));
+        yr = (yr.0.min(m.y), yr.1.max(m.y));
+    }
+    let pad = |(a, b): (f64, f64)| {
+        let d = if b > a { 0.05 * (b - a) } else { 1.0 };
+        (a - d, b + d)
+    };
+    ContourPoints { pts, marks, xr: pad(xr), yr: pad(yr) }
+}
+
+/// The points, marks and box of a contour map (see [`contour_points`]).
+struct ContourPoints {
+    pts: Vec<(f64, f64)>,
+    marks: Vec<Mark>,
+    xr: (f64, f64),
+    yr: (f64, f64),
 }

@@ -290,276 +290,11 @@ impl Study {
             )));
         }
         let scenario = crate::resolve_relative(path, &s.scenario);
-        let seeds = match (s.seeds.as_deref(), s.seed) {
-            (None | Some("per_case"), Some(seed)) => SeedMode::PerCase(seed),
-            (Some("common"), Some(seed)) => SeedMode::Common(seed),
-            (None | Some("scenario"), None) => SeedMode::Scenario,
-            (Some("per_case" | "common"), None) => {
-                return Err(err("study.seeds = \"per_case\" or \"common\" needs study.seed".into()))
-            }
-            (Some("scenario"), Some(_)) => {
-                return Err(err(
-                    "study.seeds = \"scenario\" keeps the scenario's seed; remove study.seed".into()
-                ))
-            }
-            (Some(o), _) => {
-                return Err(err(format!(
-                    "study.seeds = \"{o}\": allowed are \"per_case\", \"common\", \"scenario\""
-                )))
-            }
-        };
-
-        if raw.factor.is_empty() {
-            return Err(err("a study needs at least one [[factor]]".into()));
-        }
-        let mut factors = Vec::new();
-        for (i, f) in raw.factor.into_iter().enumerate() {
-            let at = format!("factor[{i}] ({})", f.name);
-            if !ident(&f.name) {
-                return Err(err(format!(
-                    "factor[{i}].name = \"{}\": use a name like K_s or alpha (letters, digits, '_'; it is \
-                     used in analysis terms)",
-                    f.name
-                )));
-            }
-            if factors.iter().any(|g: &Factor| g.name == f.name) {
-                return Err(err(format!("{at}: the name is used twice")));
-            }
-            if f.set.is_empty() {
-                return Err(err(format!("{at}: set = [{{ key = \"…\" }}] names at least one scenario key")));
-            }
-            let mut sets = Vec::new();
-            for (k, st) in f.set.iter().enumerate() {
-                let path = KeyPath::parse(&st.key).map_err(|e| err(format!("{at}, set[{k}]: {e}")))?;
-                let scale = st.scale.unwrap_or(1.0);
-                if !scale.is_finite() || scale == 0.0 {
-                    return Err(err(format!("{at}, set[{k}].scale = {scale}: must be finite and non-zero")));
-                }
-                sets.push(SetKey { path, scale, create: st.create.unwrap_or(false) });
-            }
-            let transform = match f.transform.as_deref() {
-                None | Some("raw") => Transform::Raw,
-                Some("log10") => Transform::Log10,
-                Some("ln") => Transform::Ln,
-                Some(o) => {
-                    return Err(err(format!(
-                        "{at}: transform = \"{o}\": allowed are \"raw\", \"log10\", \"ln\""
-                    )))
-                }
-            };
-            let levels = f.levels.unwrap_or_default();
-            if let Some(v) = levels.iter().find(|v| !v.is_finite()) {
-                return Err(err(format!("{at}: level {v} is not a finite number")));
-            }
-            let range = match (f.min, f.max) {
-                (Some(a), Some(b)) if a < b && a.is_finite() && b.is_finite() => Some((a, b)),
-                (None, None) => None,
-                (a, b) => {
-                    return Err(err(format!(
-                        "{at}: min = {a:?}, max = {b:?}: give both, finite, with min < max (Latin hypercube)"
-                    )))
-                }
-            };
-            let check_positive = |vals: &[f64]| -> Result<(), StudyError> {
-                if transform != Transform::Raw {
-                    if let Some(v) = vals.iter().find(|v| **v <= 0.0) {
-                        return Err(err(format!(
-                            "{at}: transform {transform:?} needs positive values; {v} is not"
-                        )));
-                    }
-                }
-                Ok(())
-            };
-            check_positive(&levels)?;
-            if let Some((a, b)) = range {
-                check_positive(&[a, b])?;
-            }
-            if let Some(u) = &f.unit {
-                if u.trim().is_empty() || u.contains('"') {
-                    return Err(err(format!("{at}: unit = \"{u}\" is not a unit (e.g. \"N/m\", \"deg\")")));
-                }
-            }
-            factors.push(Factor {
-                name: f.name,
-                unit: f.unit.map(|u| u.trim().to_string()),
-                sets,
-                levels,
-                range,
-                transform,
-                integer: f.integer.unwrap_or(false),
-            });
-        }
-
-        // the design
-        let d = raw.design;
-        let need_levels = |kind: &str| -> Result<(), StudyError> {
-            for f in &factors {
-                if f.levels.is_empty() {
-                    return Err(err(format!("design {kind}: factor {} has no levels = [...]", f.name)));
-                }
-            }
-            Ok(())
-        };
-        let unused = |what: &str, present: bool, kind: &str| -> Result<(), StudyError> {
-            if present {
-                Err(err(format!("design.{what} does not apply to design type \"{kind}\"")))
-            } else {
-                Ok(())
-            }
-        };
-        let levels: Vec<Vec<f64>> = factors.iter().map(|f| f.levels.clone()).collect();
-        let (design, runs) = match d.kind.as_str() {
-            "full_factorial" => {
-                need_levels("full_factorial")?;
-                unused("base", d.base.is_some(), &d.kind)?;
-                unused("runs", d.runs.is_some(), &d.kind)?;
-                unused("samples", d.samples.is_some(), &d.kind)?;
-                (DesignKind::FullFactorial, design::full_factorial(&levels))
-            }
-            "ofat" => {
-                need_levels("ofat")?;
-                let base = d.base.ok_or_else(|| {
-                    err("design type \"ofat\" needs base = { <factor> = <value>, … } for every factor".into())
-                })?;
-                for k in base.keys() {
-                    if !factors.iter().any(|f| &f.name == k) {
-                        return Err(err(format!(
-                            "design.base.{k}: no such factor (factors: {})",
-                            factors.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
-                        )));
-                    }
-                }
-                let b: Vec<f64> = factors
-                    .iter()
-                    .map(|f| base.get(&f.name).copied().ok_or_else(|| err(format!("design.base has no value for {}", f.name))))
-                    .collect::<Result<_, _>>()?;
-                (DesignKind::Ofat { base: b.clone() }, design::ofat(&levels, &b))
-            }
-            "list" => {
-                let runs = d.runs.ok_or_else(|| err("design type \"list\" needs runs = [[…], …]".into()))?;
-                for (i, r) in runs.iter().enumerate() {
-                    if r.len() != factors.len() {
-                        return Err(err(format!(
-                            "design.runs[{i}] has {} values; the study has {} factors ({})",
-                            r.len(),
-                            factors.len(),
-                            factors.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
-                        )));
-                    }
-                    if let Some(v) = r.iter().find(|v| !v.is_finite()) {
-                        return Err(err(format!("design.runs[{i}]: {v} is not a finite number")));
-                    }
-                }
-                if runs.is_empty() {
-                    return Err(err("design.runs is empty".into()));
-                }
-                (DesignKind::List, runs)
-            }
-            "orthogonal" => {
-                need_levels("orthogonal")?;
-                let p = levels[0].len();
-                if let Some(f) = factors.iter().find(|f| f.levels.len() != p) {
-                    return Err(err(format!(
-                        "design orthogonal: every factor needs the same number of levels; {} has {}, {} has {p}",
-                        f.name,
-                        f.levels.len(),
-                        factors[0].name
-                    )));
-                }
-                let arr = design::orthogonal_array(p, factors.len()).map_err(|e| err(format!("design: {e}")))?;
-                let runs = arr.iter().map(|r| r.iter().enumerate().map(|(f, &l)| levels[f][l]).collect()).collect();
-                (DesignKind::Orthogonal, runs)
-            }
-            "lhs" => {
-                let n = d.samples.filter(|&n| n >= 2).ok_or_else(|| {
-                    err("design type \"lhs\" needs samples = N (at least 2)".into())
-                })?;
-                let mut ranges = Vec::new();
-                for f in &factors {
-                    let r = f.range.ok_or_else(|| {
-                        err(format!("design lhs: factor {} needs min and max (instead of levels)", f.name))
-                    })?;
-                    ranges.push(r);
-                }
-                let seed = match seeds {
-                    SeedMode::PerCase(s) | SeedMode::Common(s) => s,
-                    SeedMode::Scenario => 0,
-                };
-                // uniform in the analysis variable: log-spaced for a log10 factor
-                let unit = design::latin_hypercube(n, factors.len(), seed);
-                let runs = unit
-                    .iter()
-                    .map(|u| {
-                        u.iter()
-                            .enumerate()
-                            .map(|(k, &t)| {
-                                let f = &factors[k];
-                                let (a, b) = (f.transform.apply(ranges[k].0), f.transform.apply(ranges[k].1));
-                                let v = f.transform.invert(a + t * (b - a));
-                                if f.integer {
-                                    v.round()
-                                } else {
-                                    v
-                                }
-                            })
-                            .collect()
-                    })
-                    .collect();
-                (DesignKind::Lhs { samples: n }, runs)
-            }
-            o => {
-                return Err(err(format!(
-                    "design.type = \"{o}\": allowed are \"full_factorial\", \"ofat\", \"list\", \"orthogonal\", \"lhs\""
-                )))
-            }
-        };
-
-        let mut outputs: Vec<Output> = Vec::new();
-        for (i, o) in raw.output.into_iter().enumerate() {
-            if !ident(&o.name) {
-                return Err(err(format!(
-                    "output[{i}].name = \"{}\": use a name like F_D (letters, digits, '_')",
-                    o.name
-                )));
-            }
-            if outputs.iter().any(|p| p.name == o.name) || factors.iter().any(|f| f.name == o.name) {
-                return Err(err(format!("output[{i}]: the name {} is already used", o.name)));
-            }
-            if o.path.trim().is_empty() {
-                return Err(err(format!("output[{i}] ({}): path is empty", o.name)));
-            }
-            outputs.push(Output {
-                name: o.name,
-                path: o.path,
-                file: o.file.unwrap_or_else(|| "summary.json".into()),
-                unit: o.unit,
-            });
-        }
-
-        let mut analyses = Vec::new();
-        for (i, table) in raw.analysis.into_iter().enumerate() {
-            let mut table = table;
-            let kind = table.remove("type").and_then(|v| v.as_str().map(str::to_string));
-            let name = table.get("name").and_then(|v| v.as_str()).unwrap_or("?").to_string();
-            let at = format!("analysis[{i}] ({name})");
-            let val = toml::Value::Table(table);
-            let conv = |e: toml::de::Error| err(format!("{at}: {}", e.to_string().trim_end()));
-            let a = match kind.as_deref() {
-                Some("surface") => Analysis::Surface(val.try_into().map_err(conv)?),
-                Some("inverse") => Analysis::Inverse(val.try_into().map_err(conv)?),
-                Some("optimise" | "optimize") => Analysis::Optimise(val.try_into().map_err(conv)?),
-                Some("trend") => Analysis::Trend(val.try_into().map_err(conv)?),
-                o => {
-                    return Err(err(format!(
-                        "{at}: type = {o:?}: allowed are \"surface\", \"inverse\", \"optimise\", \"trend\""
-                    )))
-                }
-            };
-            if !ident(a.name()) || analyses.iter().any(|b: &Analysis| b.name() == a.name()) {
-                return Err(err(format!("{at}: name must be a unique name (letters, digits, '_')")));
-            }
-            analyses.push(a);
-        }
+        let seeds = parse_seeds(s.seeds.as_deref(), s.seed).map_err(err)?;
+        let factors = parse_factors(raw.factor).map_err(err)?;
+        let (design, runs) = parse_design(raw.design, &factors, seeds).map_err(err)?;
+        let outputs = parse_outputs(raw.output, &factors).map_err(err)?;
+        let analyses = parse_analyses(raw.analysis).map_err(err)?;
         let study = Study {
             file: path.to_path_buf(),
             name: s.name,
@@ -584,4 +319,309 @@ impl Study {
             SeedMode::PerCase(s) => Some(design::case_seed(s, index)),
         }
     }
+}
+
+// The parts of `Study::parse`, one a section of the file. Each returns its message without
+// the study file's name, which `parse` puts in front.
+
+/// `study.seeds` and `study.seed`: which of the three seed modes, checked for a seed that is
+/// missing or has no use.
+fn parse_seeds(seeds: Option<&str>, seed: Option<u64>) -> Result<SeedMode, String> {
+    match (seeds, seed) {
+        (None | Some("per_case"), Some(seed)) => Ok(SeedMode::PerCase(seed)),
+        (Some("common"), Some(seed)) => Ok(SeedMode::Common(seed)),
+        (None | Some("scenario"), None) => Ok(SeedMode::Scenario),
+        (Some("per_case" | "common"), None) => {
+            Err("study.seeds = \"per_case\" or \"common\" needs study.seed".into())
+        }
+        (Some("scenario"), Some(_)) => {
+            Err("study.seeds = \"scenario\" keeps the scenario's seed; remove study.seed".into())
+        }
+        (Some(o), _) => {
+            Err(format!("study.seeds = \"{o}\": allowed are \"per_case\", \"common\", \"scenario\""))
+        }
+    }
+}
+
+/// Every `[[factor]]`, in order: at least one, names unique.
+fn parse_factors(raw: Vec<RawFactor>) -> Result<Vec<Factor>, String> {
+    if raw.is_empty() {
+        return Err("a study needs at least one [[factor]]".into());
+    }
+    let mut factors = Vec::new();
+    for (i, f) in raw.into_iter().enumerate() {
+        let factor = parse_factor(i, f, &factors)?;
+        factors.push(factor);
+    }
+    Ok(factors)
+}
+
+/// One `[[factor]]` (index `i`), checked against the factors before it.
+fn parse_factor(i: usize, f: RawFactor, before: &[Factor]) -> Result<Factor, String> {
+    let at = format!("factor[{i}] ({})", f.name);
+    if !ident(&f.name) {
+        return Err(format!(
+            "factor[{i}].name = \"{}\": use a name like K_s or alpha (letters, digits, '_'; it is \
+             used in analysis terms)",
+            f.name
+        ));
+    }
+    if before.iter().any(|g: &Factor| g.name == f.name) {
+        return Err(format!("{at}: the name is used twice"));
+    }
+    if f.set.is_empty() {
+        return Err(format!("{at}: set = [{{ key = \"…\" }}] names at least one scenario key"));
+    }
+    let mut sets = Vec::new();
+    for (k, st) in f.set.iter().enumerate() {
+        let path = KeyPath::parse(&st.key).map_err(|e| format!("{at}, set[{k}]: {e}"))?;
+        let scale = st.scale.unwrap_or(1.0);
+        if !scale.is_finite() || scale == 0.0 {
+            return Err(format!("{at}, set[{k}].scale = {scale}: must be finite and non-zero"));
+        }
+        sets.push(SetKey { path, scale, create: st.create.unwrap_or(false) });
+    }
+    let transform = match f.transform.as_deref() {
+        None | Some("raw") => Transform::Raw,
+        Some("log10") => Transform::Log10,
+        Some("ln") => Transform::Ln,
+        Some(o) => return Err(format!("{at}: transform = \"{o}\": allowed are \"raw\", \"log10\", \"ln\"")),
+    };
+    let levels = f.levels.unwrap_or_default();
+    if let Some(v) = levels.iter().find(|v| !v.is_finite()) {
+        return Err(format!("{at}: level {v} is not a finite number"));
+    }
+    let range = match (f.min, f.max) {
+        (Some(a), Some(b)) if a < b && a.is_finite() && b.is_finite() => Some((a, b)),
+        (None, None) => None,
+        (a, b) => {
+            return Err(format!(
+                "{at}: min = {a:?}, max = {b:?}: give both, finite, with min < max (Latin hypercube)"
+            ))
+        }
+    };
+    let check_positive = |vals: &[f64]| -> Result<(), String> {
+        if transform != Transform::Raw {
+            if let Some(v) = vals.iter().find(|v| **v <= 0.0) {
+                return Err(format!("{at}: transform {transform:?} needs positive values; {v} is not"));
+            }
+        }
+        Ok(())
+    };
+    check_positive(&levels)?;
+    if let Some((a, b)) = range {
+        check_positive(&[a, b])?;
+    }
+    if let Some(u) = &f.unit {
+        if u.trim().is_empty() || u.contains('"') {
+            return Err(format!("{at}: unit = \"{u}\" is not a unit (e.g. \"N/m\", \"deg\")"));
+        }
+    }
+    Ok(Factor {
+        name: f.name,
+        unit: f.unit.map(|u| u.trim().to_string()),
+        sets,
+        levels,
+        range,
+        transform,
+        integer: f.integer.unwrap_or(false),
+    })
+}
+
+/// The factors' names joined for a message.
+fn factor_names(factors: &[Factor]) -> String {
+    factors.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
+}
+
+/// `[design]`: its kind and the runs it makes of the factors' levels (or ranges).
+fn parse_design(
+    d: RawDesign,
+    factors: &[Factor],
+    seeds: SeedMode,
+) -> Result<(DesignKind, Vec<Vec<f64>>), String> {
+    let need_levels = |kind: &str| -> Result<(), String> {
+        for f in factors {
+            if f.levels.is_empty() {
+                return Err(format!("design {kind}: factor {} has no levels = [...]", f.name));
+            }
+        }
+        Ok(())
+    };
+    let unused = |what: &str, present: bool, kind: &str| -> Result<(), String> {
+        if present {
+            Err(format!("design.{what} does not apply to design type \"{kind}\""))
+        } else {
+            Ok(())
+        }
+    };
+    let levels: Vec<Vec<f64>> = factors.iter().map(|f| f.levels.clone()).collect();
+    match d.kind.as_str() {
+        "full_factorial" => {
+            need_levels("full_factorial")?;
+            unused("base", d.base.is_some(), &d.kind)?;
+            unused("runs", d.runs.is_some(), &d.kind)?;
+            unused("samples", d.samples.is_some(), &d.kind)?;
+            Ok((DesignKind::FullFactorial, design::full_factorial(&levels)))
+        }
+        "ofat" => {
+            need_levels("ofat")?;
+            let b = ofat_base(d.base, factors)?;
+            Ok((DesignKind::Ofat { base: b.clone() }, design::ofat(&levels, &b)))
+        }
+        "list" => Ok((DesignKind::List, list_runs(d.runs, factors)?)),
+        "orthogonal" => {
+            need_levels("orthogonal")?;
+            let p = levels[0].len();
+            if let Some(f) = factors.iter().find(|f| f.levels.len() != p) {
+                return Err(format!(
+                    "design orthogonal: every factor needs the same number of levels; {} has {}, {} has {p}",
+                    f.name,
+                    f.levels.len(),
+                    factors[0].name
+                ));
+            }
+            let arr = design::orthogonal_array(p, factors.len()).map_err(|e| format!("design: {e}"))?;
+            let runs = arr.iter().map(|r| r.iter().enumerate().map(|(f, &l)| levels[f][l]).collect()).collect();
+            Ok((DesignKind::Orthogonal, runs))
+        }
+        "lhs" => {
+            let n = d
+                .samples
+                .filter(|&n| n >= 2)
+                .ok_or_else(|| "design type \"lhs\" needs samples = N (at least 2)".to_string())?;
+            Ok((DesignKind::Lhs { samples: n }, lhs_runs(n, factors, seeds)?))
+        }
+        o => Err(format!(
+            "design.type = \"{o}\": allowed are \"full_factorial\", \"ofat\", \"list\", \"orthogonal\", \"lhs\""
+        )),
+    }
+}
+
+/// The OFAT base point: `design.base` has a value for every factor and no other key.
+fn ofat_base(base: Option<BTreeMap<String, f64>>, factors: &[Factor]) -> Result<Vec<f64>, String> {
+    let base = base.ok_or_else(|| {
+        "design type \"ofat\" needs base = { <factor> = <value>, … } for every factor".to_string()
+    })?;
+    for k in base.keys() {
+        if !factors.iter().any(|f| &f.name == k) {
+            return Err(format!("design.base.{k}: no such factor (factors: {})", factor_names(factors)));
+        }
+    }
+    factors
+        .iter()
+        .map(|f| base.get(&f.name).copied().ok_or_else(|| format!("design.base has no value for {}", f.name)))
+        .collect()
+}
+
+/// `design.runs` of a list design: one finite value per factor in each run, and some runs.
+fn list_runs(runs: Option<Vec<Vec<f64>>>, factors: &[Factor]) -> Result<Vec<Vec<f64>>, String> {
+    let runs = runs.ok_or_else(|| "design type \"list\" needs runs = [[…], …]".to_string())?;
+    for (i, r) in runs.iter().enumerate() {
+        if r.len() != factors.len() {
+            return Err(format!(
+                "design.runs[{i}] has {} values; the study has {} factors ({})",
+                r.len(),
+                factors.len(),
+                factor_names(factors)
+            ));
+        }
+        if let Some(v) = r.iter().find(|v| !v.is_finite()) {
+            return Err(format!("design.runs[{i}]: {v} is not a finite number"));
+        }
+    }
+    if runs.is_empty() {
+        return Err("design.runs is empty".into());
+    }
+    Ok(runs)
+}
+
+/// `n` Latin hypercube runs over the factors' ranges, seeded from the study seed.
+fn lhs_runs(n: usize, factors: &[Factor], seeds: SeedMode) -> Result<Vec<Vec<f64>>, String> {
+    let mut ranges = Vec::new();
+    for f in factors {
+        let r = f
+            .range
+            .ok_or_else(|| format!("design lhs: factor {} needs min and max (instead of levels)", f.name))?;
+        ranges.push(r);
+    }
+    let seed = match seeds {
+        SeedMode::PerCase(s) | SeedMode::Common(s) => s,
+        SeedMode::Scenario => 0,
+    };
+    // uniform in the analysis variable: log-spaced for a log10 factor
+    let unit = design::latin_hypercube(n, factors.len(), seed);
+    Ok(unit
+        .iter()
+        .map(|u| {
+            u.iter()
+                .enumerate()
+                .map(|(k, &t)| {
+                    let f = &factors[k];
+                    let (a, b) = (f.transform.apply(ranges[k].0), f.transform.apply(ranges[k].1));
+                    let v = f.transform.invert(a + t * (b - a));
+                    if f.integer {
+                        v.round()
+                    } else {
+                        v
+                    }
+                })
+                .collect()
+        })
+        .collect())
+}
+
+/// Every `[[output]]`: names unique among outputs and factors, paths not empty.
+fn parse_outputs(raw: Vec<RawOutput>, factors: &[Factor]) -> Result<Vec<Output>, String> {
+    let mut outputs: Vec<Output> = Vec::new();
+    for (i, o) in raw.into_iter().enumerate() {
+        if !ident(&o.name) {
+            return Err(format!(
+                "output[{i}].name = \"{}\": use a name like F_D (letters, digits, '_')",
+                o.name
+            ));
+        }
+        if outputs.iter().any(|p| p.name == o.name) || factors.iter().any(|f| f.name == o.name) {
+            return Err(format!("output[{i}]: the name {} is already used", o.name));
+        }
+        if o.path.trim().is_empty() {
+            return Err(format!("output[{i}] ({}): path is empty", o.name));
+        }
+        outputs.push(Output {
+            name: o.name,
+            path: o.path,
+            file: o.file.unwrap_or_else(|| "summary.json".into()),
+            unit: o.unit,
+        });
+    }
+    Ok(outputs)
+}
+
+/// Every `[[analysis]]`, read by its `type`; names unique. Checked against the rest of the
+/// study later, by [`crate::analysis::check`].
+fn parse_analyses(raw: Vec<toml::Table>) -> Result<Vec<Analysis>, String> {
+    let mut analyses = Vec::new();
+    for (i, table) in raw.into_iter().enumerate() {
+        let mut table = table;
+        let kind = table.remove("type").and_then(|v| v.as_str().map(str::to_string));
+        let name = table.get("name").and_then(|v| v.as_str()).unwrap_or("?").to_string();
+        let at = format!("analysis[{i}] ({name})");
+        let val = toml::Value::Table(table);
+        let conv = |e: toml::de::Error| format!("{at}: {}", e.to_string().trim_end());
+        let a = match kind.as_deref() {
+            Some("surface") => Analysis::Surface(val.try_into().map_err(conv)?),
+            Some("inverse") => Analysis::Inverse(val.try_into().map_err(conv)?),
+            Some("optimise" | "optimize") => Analysis::Optimise(val.try_into().map_err(conv)?),
+            Some("trend") => Analysis::Trend(val.try_into().map_err(conv)?),
+            o => {
+                return Err(format!(
+                    "{at}: type = {o:?}: allowed are \"surface\", \"inverse\", \"optimise\", \"trend\""
+                ))
+            }
+        };
+        if !ident(a.name()) || analyses.iter().any(|b: &Analysis| b.name() == a.name()) {
+            return Err(format!("{at}: name must be a unique name (letters, digits, '_')"));
+        }
+        analyses.push(a);
+    }
+    Ok(analyses)
 }
