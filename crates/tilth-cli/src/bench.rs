@@ -44,13 +44,31 @@ pub struct Phases {
 
 pub const WORKLOADS: &[&str] = &["granular", "bonded", "disc"];
 
-const TIMED_STEPS: u64 = 2000;
+/// Timed steps of a workload unless `--steps` says otherwise.
+pub const TIMED_STEPS: u64 = 2000;
 
-pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
+/// Spheres of `bonded` unless `--size` says otherwise.
+const BONDED_SPHERES: usize = 100_000;
+
+/// How a workload is run: `size` (spheres, `bonded` only; None: the workload's own) and
+/// the number of timed steps (even, ≥ 2).
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    pub size: Option<usize>,
+    pub steps: u64,
+}
+
+pub fn run(name: &str, threads: usize, opt: Options) -> Result<BenchResult> {
     let t0 = Instant::now();
+    if opt.size.is_some() && name != "bonded" {
+        bail!("--size applies to the bonded workload only");
+    }
+    if opt.steps < 2 || opt.steps % 2 != 0 {
+        bail!("--steps must be even and at least 2 (contacts are counted half-way)");
+    }
     let mut world = match name {
         "granular" => granular()?,
-        "bonded" => bonded()?,
+        "bonded" => bonded(opt.size.unwrap_or(BONDED_SPHERES))?,
         "disc" => disc()?,
         other => bail!("unknown workload '{other}'; available: {}", WORKLOADS.join(", ")),
     };
@@ -63,7 +81,7 @@ pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
     let mut wall_s = 0.0;
     for _ in 0..2 {
         let t1 = Instant::now();
-        world.run_steps(TIMED_STEPS / 2)?;
+        world.run_steps(opt.steps / 2)?;
         wall_s += t1.elapsed().as_secs_f64();
         counts.push(world.active_contacts());
     }
@@ -76,15 +94,15 @@ pub fn run(name: &str, threads: usize) -> Result<BenchResult> {
     Ok(BenchResult {
         workload: name.to_string(),
         particles: n,
-        steps: TIMED_STEPS,
+        steps: opt.steps,
         threads,
         sphere_pairs_in_contact: pairs,
         wall_contacts: walls,
         contacts_per_particle: (2.0 * pairs + walls) / n as f64,
         listed_pairs_per_particle: world.neighbour_pairs() as f64 / n as f64,
         wall_s,
-        particle_steps_per_s: n as f64 * TIMED_STEPS as f64 / wall_s,
-        ns_per_contact: wall_s * 1e9 / (TIMED_STEPS as f64 * interactions.max(1.0)),
+        particle_steps_per_s: n as f64 * opt.steps as f64 / wall_s,
+        ns_per_contact: wall_s * 1e9 / (opt.steps as f64 * interactions.max(1.0)),
         setup_s,
         neighbour_rebuilds: world.rebuilds() - rebuilds0,
         phase_s: Phases {
@@ -204,9 +222,19 @@ fn bonded_block(n: [usize; 3], seed: u64) -> Result<(World, DVec3, MaterialId)> 
 }
 
 /// 100,000 spheres of 10 mm with the Ch. 5 soil (studies.md Table 5.1), settled, trimmed
-/// flat, bonded, and a flat rigid plate pushed through the block at 1 m/s.
-fn bonded() -> Result<World> {
-    let (mut w, size, steel) = bonded_block([100, 40, 26], 2)?;
+/// flat, bonded, and a flat rigid plate pushed through the block at 1 m/s. Other sphere
+/// counts keep the 26 layers and the 5 : 2 plan of the block (about `spheres` after the
+/// trim).
+fn bonded(spheres: usize) -> Result<World> {
+    let n = if spheres == BONDED_SPHERES {
+        [100, 40, 26]
+    } else {
+        // 25 layers remain after the trim; nx = 2.5 ny
+        let ny = ((spheres as f64 / 25.0 / 2.5).sqrt().round() as usize).max(2);
+        let nx = ((spheres as f64 / 25.0 / ny as f64).round() as usize).max(2);
+        [nx, ny, 26]
+    };
+    let (mut w, size, steel) = bonded_block(n, 2)?;
     // a 0.2 m × 0.2 m blade reaching 0.1 m below the surface, starting at the front face
     let plate = WallShape::Rect {
         center: DVec3::new(1e-4, size.y / 2.0, size.z),

@@ -50,7 +50,7 @@ enum Command {
     },
     /// Run fixed benchmark workloads; prints one JSON object per workload.
     Bench {
-        /// Workload(s) to run (default: all): granular, bonded.
+        /// Workload(s) to run (default: all): granular, bonded, disc.
         #[arg(long = "workload")]
         workloads: Vec<String>,
         /// Worker threads (default: all cores).
@@ -59,6 +59,13 @@ enum Command {
         /// Print compact JSON lines (default: pretty JSON).
         #[arg(long)]
         json: bool,
+        /// Spheres of the bonded workload (default 100,000; e.g. 1000000 for the scale
+        /// check). The block keeps its depth and grows in plan.
+        #[arg(long)]
+        size: Option<usize>,
+        /// Timed steps (default 2,000; even).
+        #[arg(long, default_value_t = bench::TIMED_STEPS)]
+        steps: u64,
     },
     /// Studies: many runs of one scenario over factors and a design, then analysis
     /// (`tilth study run | run-case | emit-slurm | collect | analyse`).
@@ -110,7 +117,7 @@ fn main() -> Result<()> {
             let path = pool.install(|| run::build_bin(&scenario, n, quiet))?;
             println!("{}", path.display());
         }
-        Command::Bench { workloads, threads, json } => {
+        Command::Bench { workloads, threads, json, size, steps } => {
             let pool = thread_pool(threads)?;
             let names: Vec<String> = if workloads.is_empty() {
                 bench::WORKLOADS.iter().map(|s| s.to_string()).collect()
@@ -118,7 +125,8 @@ fn main() -> Result<()> {
                 workloads
             };
             for name in names {
-                let r = pool.install(|| bench::run(&name, pool.current_num_threads()))?;
+                let opt = bench::Options { size, steps };
+                let r = pool.install(|| bench::run(&name, pool.current_num_threads(), opt))?;
                 if json {
                     println!("{}", serde_json::to_string(&r)?);
                 } else {

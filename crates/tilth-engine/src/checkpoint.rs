@@ -357,15 +357,15 @@ impl World {
     }
 
     /// Moves a checked state into the world and rebuilds what is derived from it (scratch
-    /// outputs, adjacency); contacts with kept walls are dropped.
+    /// outputs, pair groups, bond adjacency); contacts with kept walls are dropped.
     fn commit(&mut self, st: State, keep: &[usize]) {
         let n = st.spheres.id.len();
         let mut bonds = st.bonds.into_owned();
         bonds.fresh = vec![None; bonds.end1.len()];
         bonds.adjacency.build(n, &bonds.end1, &bonds.end2);
         let mut p = st.pairs.into_owned();
-        p.out = vec![PairOut::default(); p.end1.len()];
-        self.adjacency.build(n, &p.end1, &p.end2);
+        // saved grouped by end 1: the stable grouping keeps the order, rebuilds the rest
+        p.group(n);
         let mut c = st.wall_contacts.into_owned();
         c.out = vec![PairOut::default(); c.sphere.len()];
         let mut cc = st.capsule_contacts.into_owned();

@@ -65,12 +65,11 @@ pub(crate) fn diagnose(w: &World, slot: usize, non_finite: bool) -> BlowUpReport
     let r = s.radius[slot];
     let mut contacts = Vec::new();
     let mut max_overlap: f64 = 0.0;
-    for &e in w.adjacency.of(slot) {
-        let k = (e >> 1) as usize;
+    for (k, other) in w.pairs.touching(slot) {
         if !w.pairs.history[k].active {
             continue;
         }
-        let other = if e & 1 == 0 { w.pairs.end2[k] } else { w.pairs.end1[k] } as usize;
+        let other = other as usize;
         let d = (s.position[other] - s.position[slot]).length();
         let ov = (r + s.radius[other] - d) / r;
         max_overlap = max_overlap.max(ov);

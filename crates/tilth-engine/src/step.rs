@@ -70,6 +70,7 @@ impl World {
             self.dt,
             &mut self.pairs,
             &mut self.bonds,
+            self.track_equilibrium,
         );
         if broke > 0 {
             self.log_bond_breaks();
@@ -78,8 +79,7 @@ impl World {
         self.evaluate_walls_and_capsules();
         clock.lap(&mut self.timings.walls);
         let loads = SphereLoads {
-            pairs: &self.pairs.out,
-            adjacency: &self.adjacency,
+            pairs: &self.pairs,
             walls: &self.wall_contacts,
             capsules: &self.capsule_contacts.spheres,
         };

@@ -1,7 +1,7 @@
 //! `World`: all simulation state in one place. The step pipeline is in `step.rs`.
 
 use crate::body::{CapsuleInit, Capsules, SphereInit, Spheres, Wall};
-use crate::bonds::{Adjacency, BondBreak, Bonds};
+use crate::bonds::{BondBreak, Bonds};
 use crate::contact::capsule::CapsuleContacts;
 use crate::contact::grid::SizeLevels;
 use crate::contact::{PairList, WallContacts};
@@ -69,7 +69,6 @@ pub struct World {
     pub(crate) spare_pairs: PairList,
     pub(crate) wall_contacts: WallContacts,
     pub(crate) spare_walls: WallContacts,
-    pub(crate) adjacency: Adjacency,
     pub(crate) levels: SizeLevels,
     pub(crate) counts: Vec<u32>,
     pub(crate) starts: Vec<u32>,
@@ -110,7 +109,6 @@ impl World {
             spare_pairs: PairList::default(),
             wall_contacts: WallContacts::default(),
             spare_walls: WallContacts::default(),
-            adjacency: Adjacency::default(),
             levels: SizeLevels::default(),
             counts: Vec::new(),
             starts: Vec::new(),
@@ -489,8 +487,8 @@ impl World {
     /// Σ|F_c| over each sphere's contacts (pairs with their bonds, walls) in the last step.
     pub fn contact_force_magnitudes(&self) -> Vec<f64> {
         let mut m = vec![0.0; self.spheres.len()];
-        for (k, o) in self.pairs.out.iter().enumerate() {
-            let f = o.force2.length();
+        for k in 0..self.pairs.len() {
+            let f = self.pairs.force2(k).length();
             m[self.pairs.end1[k] as usize] += f;
             m[self.pairs.end2[k] as usize] += f;
         }

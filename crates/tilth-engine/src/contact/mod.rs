@@ -10,5 +10,6 @@ pub mod pairs;
 pub mod resolve;
 
 pub use pairs::{
-    PairHistory, PairList, PairOut, WallContacts, WallHistory, WallSlot, MAX_WALL_CONTACTS, NO_BOND,
+    EndSum, PairHistory, PairList, PairLoad, PairOut, WallContacts, WallHistory, WallSlot, MAX_WALL_CONTACTS,
+    NO_BOND,
 };

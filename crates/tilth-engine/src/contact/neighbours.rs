@@ -79,12 +79,10 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, extra: f64) {
     new.model.resize(total, 0);
     new.bond.resize(total, NO_BOND);
     new.history.resize(total, PairHistory::default());
-    new.out.resize(total, PairOut::default());
     {
         let mat = &w.spheres.material;
         let materials = &w.materials;
         let old = &w.pairs;
-        let old_adj = &w.adjacency;
         let bonds = &w.bonds;
         let (e1, e2) = (&new.end1, &new.end2);
         (&mut new.model, &mut new.bond, &mut new.history).into_par_iter().enumerate().for_each(
@@ -98,11 +96,7 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, extra: f64) {
                     Some(p) => (p[a as usize], p[b as usize]),
                     None => (a, b),
                 };
-                *hist = old_adj
-                    .find(oa, ob, &old.end1, &old.end2)
-                    .map(|o| old.history[o])
-                    .filter(|h| h.active)
-                    .unwrap_or_default();
+                *hist = old.find(oa, ob).map(|o| old.history[o]).filter(|h| h.active).unwrap_or_default();
             },
         );
     }
@@ -125,22 +119,17 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, extra: f64) {
                 Some(p) => (p[a as usize], p[c as usize]),
                 None => (a, c),
             };
-            let hist = w
-                .adjacency
-                .find(oa, oc, &w.pairs.end1, &w.pairs.end2)
-                .map(|o| w.pairs.history[o])
-                .filter(|h| h.active)
-                .unwrap_or_default();
+            let hist =
+                w.pairs.find(oa, oc).map(|o| w.pairs.history[o]).filter(|h| h.active).unwrap_or_default();
             new.end1.push(a);
             new.end2.push(c);
             new.model.push(w.bonds.model[b]);
             new.bond.push(b as u32);
             new.history.push(hist);
-            new.out.push(PairOut::default());
         }
     }
+    new.group(n);
     std::mem::swap(&mut w.pairs, &mut w.spare_pairs);
-    w.adjacency.build(n, &w.pairs.end1, &w.pairs.end2);
 
     rebuild_wall_contacts(w, perm, margin);
     super::capsule::rebuild(w, perm, margin);

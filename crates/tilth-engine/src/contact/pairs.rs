@@ -33,7 +33,28 @@ pub struct PairOut {
     pub torque2: DVec3,
 }
 
-/// Sphere–sphere neighbour pairs; end 1 is the sphere with the lower stable id.
+/// What a sphere pair contributes to its end 2 this step (end 1's share is summed by the
+/// pair kernel itself, see `PairList::end1_sum`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairLoad {
+    pub force: DVec3,
+    pub torque: DVec3,
+}
+
+/// The sum of a sphere's contributions as end 1 of its pairs, and Σ|F| over them (the
+/// latter only while equilibrium is tracked).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EndSum {
+    pub force: DVec3,
+    pub torque: DVec3,
+    pub magnitude: f64,
+}
+
+/// Sphere–sphere neighbour pairs; end 1 is the sphere with the lower stable id. The list is
+/// grouped by end 1 (`start1`), so the pair kernel sums end 1's loads in registers while
+/// it walks the group; end 2's loads go to `load2` in end-2 order (`pos2`, `start2`), so a
+/// sphere gathers them from one contiguous run. Both orders are fixed by the list, so the
+/// sums are the same for any thread count.
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct PairList {
     pub end1: Vec<u32>,
@@ -43,8 +64,24 @@ pub struct PairList {
     /// Index into the bond list or `NO_BOND`.
     pub bond: Vec<u32>,
     pub history: Vec<PairHistory>,
+    /// Pairs with end 1 in slot `a`: `start1[a]..start1[a + 1]`.
     #[serde(skip)]
-    pub out: Vec<PairOut>,
+    pub start1: Vec<u32>,
+    /// Where pair `k`'s end-2 load goes in `load2`.
+    #[serde(skip)]
+    pub pos2: Vec<u32>,
+    /// Loads on spheres as end 2 of slot `b`: `load2[start2[b]..start2[b + 1]]`, in pair
+    /// order.
+    #[serde(skip)]
+    pub start2: Vec<u32>,
+    #[serde(skip)]
+    pub load2: Vec<PairLoad>,
+    /// Per sphere slot: the loads of its end-1 pairs, summed.
+    #[serde(skip)]
+    pub end1_sum: Vec<EndSum>,
+    /// Scratch of `group` (kept to spare allocations).
+    #[serde(skip)]
+    order: Vec<u32>,
 }
 
 impl PairList {
@@ -62,7 +99,89 @@ impl PairList {
         self.model.clear();
         self.bond.clear();
         self.history.clear();
-        self.out.clear();
+        self.start1.clear();
+        self.pos2.clear();
+        self.start2.clear();
+        self.load2.clear();
+        self.end1_sum.clear();
+    }
+
+    /// Force on end 2 of pair `k` in the last step.
+    #[inline]
+    pub fn force2(&self, k: usize) -> DVec3 {
+        self.load2[self.pos2[k] as usize].force
+    }
+
+    /// Pairs of slot `a` as end 1 (the list must be grouped).
+    #[inline]
+    pub fn of_end1(&self, a: usize) -> std::ops::Range<usize> {
+        if a + 1 >= self.start1.len() {
+            return 0..0;
+        }
+        self.start1[a] as usize..self.start1[a + 1] as usize
+    }
+
+    /// Index of the pair with ends `a` (end 1) and `b`, if listed.
+    #[inline]
+    pub fn find(&self, a: u32, b: u32) -> Option<usize> {
+        self.of_end1(a as usize).find(|&k| self.end2[k] == b)
+    }
+
+    /// Every pair sphere `slot` takes part in, with the other end (diagnostics).
+    pub fn touching(&self, slot: usize) -> Vec<(usize, u32)> {
+        let mut v: Vec<(usize, u32)> = self.of_end1(slot).map(|k| (k, self.end2[k])).collect();
+        v.extend((0..self.len()).filter(|&k| self.end2[k] as usize == slot).map(|k| (k, self.end1[k])));
+        v
+    }
+
+    /// Sorts the pairs by end 1 (stably, so an already grouped list keeps its order) and
+    /// builds the end-1 groups, the end-2 order and zeroed loads for `bodies` spheres.
+    pub(crate) fn group(&mut self, bodies: usize) {
+        let n = self.len();
+        counting_starts(&self.end1, bodies, &mut self.start1);
+        let order = &mut self.order;
+        order.clear();
+        order.resize(n, 0);
+        let mut fill = self.start1.clone();
+        for k in 0..n {
+            let a = self.end1[k] as usize;
+            order[fill[a] as usize] = k as u32;
+            fill[a] += 1;
+        }
+        if order.iter().enumerate().any(|(i, &k)| i != k as usize) {
+            fn pick<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+                *v = order.iter().map(|&k| v[k as usize]).collect();
+            }
+            pick(&mut self.end1, order);
+            pick(&mut self.end2, order);
+            pick(&mut self.model, order);
+            pick(&mut self.bond, order);
+            pick(&mut self.history, order);
+        }
+        counting_starts(&self.end2, bodies, &mut self.start2);
+        let mut fill = self.start2.clone();
+        self.pos2.clear();
+        self.pos2.extend(self.end2.iter().map(|&b| {
+            let at = fill[b as usize];
+            fill[b as usize] += 1;
+            at
+        }));
+        self.load2.clear();
+        self.load2.resize(n, PairLoad::default());
+        self.end1_sum.clear();
+        self.end1_sum.resize(bodies, EndSum::default());
+    }
+}
+
+/// `starts[b]..starts[b + 1]`: where the entries with key `b` go when sorted by key.
+fn counting_starts(keys: &[u32], bodies: usize, starts: &mut Vec<u32>) {
+    starts.clear();
+    starts.resize(bodies + 1, 0);
+    for &b in keys {
+        starts[b as usize + 1] += 1;
+    }
+    for b in 0..bodies {
+        starts[b + 1] += starts[b];
     }
 }
 

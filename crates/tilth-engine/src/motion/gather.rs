@@ -1,19 +1,17 @@
 //! The one gather: every body sums the outputs of its contacts in a fixed order (its
-//! adjacency, then walls, then capsules), so nothing is summed across threads and results
-//! are bit-identical for any thread count.
+//! end-1 pair sum, its end-2 pair loads, then walls, then capsules), so nothing is summed
+//! across threads and results are bit-identical for any thread count.
 
 use crate::body::{Capsules, Wall};
-use crate::bonds::Adjacency;
 use crate::contact::capsule::CapsuleContacts;
 use crate::contact::capsule::CapsuleSphereList;
-use crate::contact::{PairOut, WallContacts};
+use crate::contact::{PairList, WallContacts};
 use glam::DVec3;
 
 /// The contact outputs a sphere gathers from.
 #[derive(Clone, Copy)]
 pub struct SphereLoads<'a> {
-    pub pairs: &'a [PairOut],
-    pub adjacency: &'a Adjacency,
+    pub pairs: &'a PairList,
     pub walls: &'a WallContacts,
     pub capsules: &'a CapsuleSphereList,
 }
@@ -24,13 +22,18 @@ impl SphereLoads<'_> {
     #[inline]
     pub fn gather(&self, k: usize, track: bool, f: &mut DVec3, t: &mut DVec3) -> f64 {
         let mut fsum = 0.0;
-        for &e in self.adjacency.of(k) {
-            let o = &self.pairs[(e >> 1) as usize];
-            let fc = if e & 1 == 1 { o.force2 } else { -o.force2 };
-            *f += fc;
-            *t += if e & 1 == 1 { o.torque2 } else { o.torque1 };
-            if track {
-                fsum += fc.length();
+        let p = self.pairs;
+        if k < p.end1_sum.len() {
+            let own = &p.end1_sum[k];
+            *f += own.force;
+            *t += own.torque;
+            fsum += own.magnitude;
+            for o in &p.load2[p.start2[k] as usize..p.start2[k + 1] as usize] {
+                *f += o.force;
+                *t += o.torque;
+                if track {
+                    fsum += o.force.length();
+                }
             }
         }
         let wc = self.walls;

@@ -8,7 +8,7 @@ use glam::DVec3;
 pub fn touch(xa: DVec3, ra: f64, xb: DVec3, rb: f64) -> Touch {
     let d = xb - xa;
     let dist = d.length();
-    let normal = if dist > 0.0 { d / dist } else { DVec3::Z };
+    let normal = if dist > 0.0 { d * (1.0 / dist) } else { DVec3::Z };
     let gap = dist - ra - rb;
     Touch { normal, gap, point: xa + normal * (ra + 0.5 * gap) }
 }
