@@ -46,7 +46,7 @@ pub fn split_increment(vrel: DVec3, n: DVec3, dt: f64) -> (f64, DVec3) {
 /// One step of one contact. `normal_prev` gives the previous normal (only asked for when
 /// the contact was active); `u_rel`: velocity of end 2 minus end 1 at the contact point;
 /// `spin_sum`: ω₁ + ω₂; `bonded`: an intact bond shares the contact.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn resolve(
     law: &ContactLaw,

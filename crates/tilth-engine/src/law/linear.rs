@@ -36,7 +36,7 @@ pub struct LinearForce {
 /// Advances the linear model one step. `just_activated`: the contact was inactive in the
 /// previous step. `bonded`: an intact parallel bond shares the contact (dp_mode 1/3's
 /// tension cut-off then does not apply).
-#[inline]
+#[inline(always)]
 pub fn update(
     p: &LinearParams,
     kn: f64,

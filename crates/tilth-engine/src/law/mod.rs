@@ -13,7 +13,8 @@ use glam::DVec3;
 /// Carries a vector stored in the contact plane along with the plane (PHYSICS.md §1.3,
 /// exact variant): rotate `n_old → n_new`, spin about `n_new` by `spin_angle`, drop any
 /// normal residue. Magnitude-preserving; no trigonometry for the small angles of a step.
-#[inline]
+/// Always inlined: it runs once or three times per contact and step.
+#[inline(always)]
 pub fn carry_with_plane(v: DVec3, n_old: DVec3, n_new: DVec3, spin_angle: f64) -> DVec3 {
     if v == DVec3::ZERO {
         return v;
@@ -34,12 +35,16 @@ pub fn carry_with_plane(v: DVec3, n_old: DVec3, n_new: DVec3, spin_angle: f64) -
 }
 
 /// sin and cos, by series for the tiny angles of one step (error below 1e-19 for
-/// |x| < 1e-3), by the library otherwise.
-#[inline]
+/// |x| < 1e-3), by the library otherwise. The series multiplies by the reciprocal
+/// factorials (a division costs as much as ten multiplications here).
+#[inline(always)]
 fn small_sin_cos(x: f64) -> (f64, f64) {
     if x.abs() < 1e-3 {
         let x2 = x * x;
-        (x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0)), 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0))
+        const SIXTH: f64 = 1.0 / 6.0;
+        const TWENTIETH: f64 = 1.0 / 20.0;
+        const TWELFTH: f64 = 1.0 / 12.0;
+        (x * (1.0 - x2 * SIXTH * (1.0 - x2 * TWENTIETH)), 1.0 - x2 * 0.5 * (1.0 - x2 * TWELFTH))
     } else {
         x.sin_cos()
     }

@@ -100,11 +100,13 @@ pub fn spheres(
             }
             let alpha = damping[material[k] as usize];
             let fix = fixity[k];
+            // α = 0 leaves the loads as they are (F − 0·|F|·sign v = F for finite F)
+            let damp = |f: DVec3, v: DVec3| if alpha == 0.0 { f } else { locally_damped(f, v, alpha) };
             if fix & 1 == 0 {
-                *v += locally_damped(f, *v, alpha) * (dt / m);
+                *v += damp(f, *v) * (dt / m);
             }
             if fix & 2 == 0 {
-                *om += locally_damped(t, *om, alpha) * (dt / inertia[k]);
+                *om += damp(t, *om) * (dt / inertia[k]);
             }
             *x += *v * dt;
             let speed_sq = v.length_squared();
