@@ -75,6 +75,8 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, extra: f64) {
         });
     }
 
+    // grouped by end 1 before models and history are looked up in that order
+    new.group_ends(n);
     // models, bonds and history by identity
     new.model.resize(total, 0);
     new.bond.resize(total, NO_BOND);
@@ -128,6 +130,8 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, extra: f64) {
             new.history.push(hist);
         }
     }
+    // the old list's loads are not needed any more: free them before the new ones are made
+    w.pairs.release_loads();
     new.group(n);
     std::mem::swap(&mut w.pairs, &mut w.spare_pairs);
 

@@ -134,24 +134,35 @@ impl PairList {
         v
     }
 
-    /// Sorts the pairs by end 1 (stably, so an already grouped list keeps its order) and
-    /// builds the end-1 groups, the end-2 order and zeroed loads for `bodies` spheres.
-    pub(crate) fn group(&mut self, bodies: usize) {
-        let n = self.len();
+    /// The stable order of the pairs by end 1 into `order`, and `start1`; false when the
+    /// list is already grouped.
+    fn sort_order(&mut self, bodies: usize) -> bool {
         counting_starts(&self.end1, bodies, &mut self.start1);
         let order = &mut self.order;
         order.clear();
-        order.resize(n, 0);
+        order.resize(self.end1.len(), 0);
         let mut fill = self.start1.clone();
-        for k in 0..n {
-            let a = self.end1[k] as usize;
-            order[fill[a] as usize] = k as u32;
-            fill[a] += 1;
+        for (k, &a) in self.end1.iter().enumerate() {
+            order[fill[a as usize] as usize] = k as u32;
+            fill[a as usize] += 1;
         }
-        if order.iter().enumerate().any(|(i, &k)| i != k as usize) {
-            fn pick<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
-                *v = order.iter().map(|&k| v[k as usize]).collect();
-            }
+        order.iter().enumerate().any(|(i, &k)| i != k as usize)
+    }
+
+    /// Groups the ends only (right after the list is filled, before models and history
+    /// are looked up: sorting 8 B per pair instead of 54).
+    pub(crate) fn group_ends(&mut self, bodies: usize) {
+        if self.sort_order(bodies) {
+            pick(&mut self.end1, &self.order);
+            pick(&mut self.end2, &self.order);
+        }
+    }
+
+    /// Sorts the pairs by end 1 (stably, so an already grouped list keeps its order) and
+    /// builds the end-1 groups, the end-2 order and zeroed loads for `bodies` spheres.
+    pub(crate) fn group(&mut self, bodies: usize) {
+        if self.sort_order(bodies) {
+            let order = &self.order;
             pick(&mut self.end1, order);
             pick(&mut self.end2, order);
             pick(&mut self.model, order);
@@ -167,10 +178,22 @@ impl PairList {
             at
         }));
         self.load2.clear();
-        self.load2.resize(n, PairLoad::default());
+        self.load2.resize(self.len(), PairLoad::default());
         self.end1_sum.clear();
         self.end1_sum.resize(bodies, EndSum::default());
     }
+
+    /// Frees what a list need not keep while it waits as the spare (its loads, their
+    /// places): about half the memory of a pair, rebuilt by `group`.
+    pub(crate) fn release_loads(&mut self) {
+        self.load2 = Vec::new();
+        self.pos2 = Vec::new();
+    }
+}
+
+/// `v[i] = old v[order[i]]`.
+fn pick<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+    *v = order.iter().map(|&k| v[k as usize]).collect();
 }
 
 /// `starts[b]..starts[b + 1]`: where the entries with key `b` go when sorted by key.
