@@ -15,21 +15,23 @@ TILTH=${TILTH:-$ROOT/target/release/tilth}
 command -v lmp >/dev/null || { echo "lmp not found: apt-get install -y --no-install-recommends lammps" >&2; exit 1; }
 [ -x "$TILTH" ] || { echo "$TILTH not found: cargo build --release -p tilth-cli" >&2; exit 1; }
 export OMP_NUM_THREADS=1
-python3 "$G/xyz2data.py" "$G/settled.xyz" "$W/settled.data" >/dev/null
+# the summaries need numpy: the first python3 that has it (a pyenv one may not)
+PY=python3; $PY -c 'import numpy' 2>/dev/null || PY=/usr/bin/python3
+$PY "$G/xyz2data.py" "$G/settled.xyz" "$W/settled.data" >/dev/null
 launch() { if [ "$NP" = 1 ]; then "$@"; else mpirun --allow-run-as-root --bind-to none -np "$NP" "$@"; fi; }
-echo "# $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), np/threads $NP"
+echo "# $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc --all) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), np/threads $NP"
 : > "$W/results"
 for rep in $(seq 1 "$REPS"); do
   rm -f "$W"/lmp_timed.*.dump
   launch lmp -in "$G/in.lmp_bench" -var data "$W/settled.data" -var dumps "$W/lmp_timed" -log "$W/lmp.log" >/dev/null
-  python3 "$G/summarize.py" "$W/lmp.log" "$W/lmp_timed" "LAMMPS(np=$NP)" | tee -a "$W/results"
+  $PY "$G/summarize.py" "$W/lmp.log" "$W/lmp_timed" "LAMMPS(np=$NP)" | tee -a "$W/results"
   if command -v liggghts >/dev/null; then
     rm -f "$W"/lig_timed.*.dump
     launch liggghts -in "$G/in.lig_bench" -var data "$W/settled.data" -var dumps "$W/lig_timed" -log "$W/lig.log" >/dev/null
-    python3 "$G/summarize.py" "$W/lig.log" "$W/lig_timed" "LIGGGHTS(np=$NP)" | tee -a "$W/results"
+    $PY "$G/summarize.py" "$W/lig.log" "$W/lig_timed" "LIGGGHTS(np=$NP)" | tee -a "$W/results"
   fi
   "$TILTH" bench --workload granular --threads "$NP" --json > "$W/tilth.json"
-  python3 - "$W/tilth.json" "$NP" <<'PY' | tee -a "$W/results"
+  $PY - "$W/tilth.json" "$NP" <<'PY' | tee -a "$W/results"
 import json, sys
 r = json.load(open(sys.argv[1]))
 r = r[0] if isinstance(r, list) else r
@@ -42,7 +44,7 @@ print("tilth(threads=%s) RESULT spheres %d steps %d wall_s %.3f particle_steps_p
       " / ".join("%s %.0f%%" % (k, 100 * v / tot) for k, v in ph.items())))
 PY
 done
-python3 - "$W/results" <<'PY'
+$PY - "$W/results" <<'PY'
 import re, statistics, sys
 rate = {}
 for line in open(sys.argv[1]):
