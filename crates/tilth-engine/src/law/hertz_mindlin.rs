@@ -51,13 +51,7 @@ pub fn update(
     let dash_n = -c * (sn * inertial_mass).sqrt() * inc.dn / inc.dt;
     let trial = state.shear - inc.ds * st;
     let limit = p.fric * f_el;
-    let t2 = trial.length_squared();
-    let (shear, slip) = if t2 > limit * limit {
-        let t = t2.sqrt();
-        (if t > 0.0 { trial * (limit / t) } else { trial }, true)
-    } else {
-        (trial, false)
-    };
+    let (shear, slip) = super::coulomb_cap(trial, limit);
     state.normal = f_el;
     state.shear = shear;
     state.slip = slip;

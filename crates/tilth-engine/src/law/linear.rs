@@ -61,13 +61,7 @@ pub fn update(
     fnorm = fnorm.max(0.0);
     let trial = state.shear - inc.ds * (corr * ks);
     let limit = p.fric * fnorm;
-    let t2 = trial.length_squared();
-    let (shear, slip) = if t2 > limit * limit {
-        let t = t2.sqrt();
-        (if t > 0.0 { trial * (limit / t) } else { trial }, true)
-    } else {
-        (trial, false)
-    };
+    let (shear, slip) = super::coulomb_cap(trial, limit);
     state.normal = fnorm;
     state.shear = shear;
     state.slip = slip;

@@ -50,6 +50,19 @@ fn small_sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// The Coulomb limit on a trial shear force: scaled back onto |F_s| = `limit` (and
+/// reported as slipping) when it exceeds it, unchanged otherwise. Shared by every law.
+#[inline(always)]
+pub fn coulomb_cap(trial: DVec3, limit: f64) -> (DVec3, bool) {
+    let t2 = trial.length_squared();
+    if t2 > limit * limit {
+        let t = t2.sqrt();
+        (if t > 0.0 { trial * (limit / t) } else { trial }, true)
+    } else {
+        (trial, false)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
