@@ -26,9 +26,14 @@ enum Command {
         /// result is bit-identical to an uninterrupted run.
         #[arg(long, conflicts_with = "scenario")]
         resume: Option<PathBuf>,
-        /// Run directory (default: runs/<scenario name>).
+        /// Run directory (default: runs/<scenario name>). A folder that already holds files
+        /// is refused, so results of two runs never mix (see --overwrite).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace a previous run in the run directory: the folder is cleared first (only a
+        /// run's folder, one with log.txt or resolved_scenario.json, is ever cleared).
+        #[arg(long)]
+        overwrite: bool,
         /// Worker threads (default: all cores). Results are identical for any count.
         #[arg(long)]
         threads: Option<usize>,
@@ -87,19 +92,63 @@ enum BinAction {
     },
 }
 
+/// More worker threads than this many per core only add contention (results are the same
+/// for any count), and tens of thousands of threads exhaust the machine: `--threads` above
+/// it is capped, with a message.
+const MAX_THREADS_PER_CORE: usize = 4;
+
+/// The `--threads` value to use: at least 1, at most [`MAX_THREADS_PER_CORE`] × the cores.
+pub(crate) fn checked_threads(threads: Option<usize>) -> Result<Option<usize>> {
+    let Some(n) = threads else { return Ok(None) };
+    anyhow::ensure!(n > 0, "--threads must be at least 1");
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let cap = MAX_THREADS_PER_CORE * cores;
+    if n > cap {
+        eprintln!(
+            "note: --threads {n} is more than {MAX_THREADS_PER_CORE} per core on this {cores}-core \
+             machine; using {cap} (results are identical for any thread count)"
+        );
+        return Ok(Some(cap));
+    }
+    Ok(Some(n))
+}
+
 fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     let mut b = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        anyhow::ensure!(n > 0, "--threads must be at least 1");
+    if let Some(n) = checked_threads(threads)? {
         b = b.num_threads(n);
     }
     b.build().context("could not start the thread pool")
 }
 
-fn main() -> Result<()> {
-    let cli = Cli::parse();
+/// Ordinary errors are printed as one message chain (no backtrace, whatever
+/// `RUST_BACKTRACE` says) with exit status 1.
+fn main() -> std::process::ExitCode {
+    match run_command(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", message_chain(&e));
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+/// The error and those causes its own message does not already spell out (tilth's typed
+/// errors include their source's text; a context added here does not).
+fn message_chain(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text = format!("{text}: {c}");
+        }
+    }
+    text
+}
+
+fn run_command(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { scenario, resume, out, threads, quiet, stop_at } => {
+        Command::Run { scenario, resume, out, overwrite, threads, quiet, stop_at } => {
             let pool = thread_pool(threads)?;
             let n = pool.current_num_threads();
             let start = match (scenario, resume) {
@@ -107,7 +156,15 @@ fn main() -> Result<()> {
                 (Some(s), None) => tilth_run::Start::Scenario(s),
                 (None, None) => anyhow::bail!("give a scenario file, or --resume CHECKPOINT"),
             };
-            pool.install(|| run::run(start, out, n, quiet, stop_at))?;
+            if let Some(t) = stop_at {
+                anyhow::ensure!(
+                    t.is_finite() && t > 0.0,
+                    "--stop-at {t}: give the simulated time to stop at, in seconds (a number above 0)"
+                );
+            }
+            let existing =
+                if overwrite { tilth_run::Existing::Overwrite } else { tilth_run::Existing::Refuse };
+            pool.install(|| run::run(start, out, existing, n, quiet, stop_at))?;
         }
         Command::Check { scenario } => run::check(&scenario)?,
         Command::Study { action } => study::main(action)?,

@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
-use tilth_run::{Observer, Outcome, RunOptions, Start};
+use tilth_run::{Existing, Observer, Outcome, RunOptions, Start};
 use tilth_scene::StageProgress;
 
 /// The terminal's view of a run: log lines on stderr and a progress bar per stage, unless
@@ -89,11 +89,12 @@ pub fn check(path: &Path) -> Result<()> {
 pub fn run(
     start: Start,
     out: Option<PathBuf>,
+    existing: Existing,
     threads: usize,
     quiet: bool,
     stop_at: Option<f64>,
 ) -> Result<PathBuf> {
-    let opts = RunOptions { out, stop_at, ..RunOptions::new(threads) };
+    let opts = RunOptions { out, stop_at, existing, ..RunOptions::new(threads) };
     let stop = opts.stop.clone();
     let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
     let outcome = tilth_run::run(start, opts, &mut Terminal::new(quiet))?;

@@ -111,8 +111,7 @@ pub fn main(action: StudyAction) -> Result<()> {
                 return run_mpi(&st, &plans, threads);
             }
             anyhow::ensure!(jobs >= 1, "--jobs must be at least 1");
-            let total = threads.unwrap_or_else(cores);
-            anyhow::ensure!(total >= 1, "--threads must be at least 1");
+            let total = crate::checked_threads(threads)?.unwrap_or_else(cores);
             let per = (total / jobs).max(1);
             ctrl_c_ends_the_study();
             log(&format!(
@@ -149,7 +148,7 @@ pub fn main(action: StudyAction) -> Result<()> {
                     plans.len().saturating_sub(1)
                 );
             };
-            let t = threads.unwrap_or_else(cores);
+            let t = crate::checked_threads(threads)?.unwrap_or_else(cores);
             let (s, ran) = cases::run_case(&st, p, t, &Simulator)?;
             match (s.status, ran) {
                 (tilth_study::Status::Done, false) => println!("case {case}: already done"),
@@ -192,7 +191,7 @@ pub fn main(action: StudyAction) -> Result<()> {
         StudyAction::Analyse { study, confirm, threads } => {
             let (st, plans) = load(&study)?;
             let res = results::collect(&st, &plans)?;
-            let t = threads.unwrap_or_else(cores);
+            let t = crate::checked_threads(threads)?.unwrap_or_else(cores);
             if confirm {
                 ctrl_c_ends_the_study();
             }
@@ -249,7 +248,7 @@ fn run_mpi(st: &Study, plans: &[cases::CasePlan], threads: Option<usize>) -> Res
     let world = universe.world();
     let rank = world.rank();
     let size = world.size();
-    let per = threads.unwrap_or_else(|| (cores() / size.max(1) as usize).max(1));
+    let per = crate::checked_threads(threads)?.unwrap_or_else(|| (cores() / size.max(1) as usize).max(1));
     if rank == 0 {
         cases::prepare(st, plans)?;
     }

@@ -124,3 +124,13 @@ fn dry_run_lists_the_cases_and_checks_their_scenarios() {
         "{e}"
     );
 }
+
+#[test]
+fn analyse_before_any_case_has_run_says_so() {
+    let a = tiny("no-results");
+    let o = tilth().args(["study", "analyse", a.to_str().unwrap()]).output().unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("no case has results yet (0 of 6 done)") && e.contains("tilth study run"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+}

@@ -39,6 +39,25 @@ pub enum RunError {
     /// A summary or other JSON file of the run that does not read back.
     #[error("{}: {error}", path.display())]
     Json { path: PathBuf, error: serde_json::Error },
+    /// A fresh run's folder already holds files (see [`crate::Existing`]).
+    #[error(
+        "{}: the run folder already holds {}; results of two runs are never mixed: choose another \
+         --out{}",
+        path.display(),
+        if *previous_run { "a previous run" } else { "other files" },
+        if *previous_run { ", or pass --overwrite to replace that run" } else { " (an empty or new folder)" }
+    )]
+    DirInUse { path: PathBuf, previous_run: bool },
+    /// `--overwrite` of a folder that is not a run's.
+    #[error(
+        "{}: --overwrite clears only a previous run's folder (one with log.txt or \
+         resolved_scenario.json), and this one holds other files: choose an empty or new folder",
+        path.display()
+    )]
+    DirNotARun { path: PathBuf },
+    /// The run in `dir` failed (its `summary.json` says so, with the error).
+    #[error("{}: the run failed: {error}", dir.display())]
+    RunFailed { dir: PathBuf, error: String },
     /// The thread pool of a run could not start.
     #[error("could not start the thread pool: {0}")]
     Threads(String),

@@ -25,5 +25,5 @@ pub use error::RunError;
 pub use estimate::{check, expected_runtime, CheckReport};
 pub use log::{Observer, Silent};
 pub use probe::Probe;
-pub use run::{run, with_threads, Mode, Outcome, Run, RunOptions, Start};
+pub use run::{run, with_threads, Existing, Mode, Outcome, Run, RunOptions, Start};
 pub use summary::Summary;

@@ -35,12 +35,66 @@ pub struct RunOptions {
     pub stop_at: Option<f64>,
     /// Set by the caller (e.g. on Ctrl-C) to stop with a checkpoint at the next report.
     pub stop: Arc<AtomicBool>,
+    /// What to do with a run directory that already holds files.
+    pub existing: Existing,
 }
 
 impl RunOptions {
     pub fn new(threads: usize) -> Self {
-        Self { out: None, threads, stop_at: None, stop: Arc::new(AtomicBool::new(false)) }
+        Self {
+            out: None,
+            threads,
+            stop_at: None,
+            stop: Arc::new(AtomicBool::new(false)),
+            existing: Existing::Refuse,
+        }
     }
+}
+
+/// A fresh run (or a run resumed into a folder other than its checkpoint's) and a run
+/// directory that already holds files: results of two runs must never mix in one folder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Existing {
+    /// Stop with an error before anything is written (the default for a folder given with
+    /// `--out`; tilth's own `runs/<name>` always takes the latest run, as `Overwrite`).
+    Refuse,
+    /// Clear it first (`tilth run --overwrite`) — only if it is a previous run's folder
+    /// (it has a `log.txt` or `resolved_scenario.json`); a folder of other files is never
+    /// cleared.
+    Overwrite,
+    /// The caller owns the folder and its other files (a study's case folder, with the
+    /// case's scenario and status): write into it as it is.
+    Managed,
+}
+
+/// Files every run folder holds from its start: their presence marks a previous run.
+const RUN_MARKERS: [&str; 2] = ["log.txt", "resolved_scenario.json"];
+
+/// Makes `dir` ready to take a new run's outputs (see [`Existing`]); `true` when a previous
+/// run was cleared out of it.
+fn claim_dir(dir: &Path, existing: Existing) -> Result<bool> {
+    let occupied = std::fs::read_dir(dir).is_ok_and(|mut d| d.next().is_some());
+    if occupied {
+        let previous_run = RUN_MARKERS.iter().any(|m| dir.join(m).exists());
+        match existing {
+            Existing::Managed => {}
+            Existing::Refuse => return Err(RunError::DirInUse { path: dir.to_path_buf(), previous_run }),
+            Existing::Overwrite if !previous_run => {
+                return Err(RunError::DirNotARun { path: dir.to_path_buf() })
+            }
+            Existing::Overwrite => std::fs::remove_dir_all(dir).map_err(io(dir))?,
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|error| RunError::Io {
+        path: dir.to_path_buf(),
+        error: std::io::Error::new(error.kind(), format!("cannot create the run directory: {error}")),
+    })?;
+    Ok(occupied && existing == Existing::Overwrite)
+}
+
+/// `a` and `b` name the same existing folder.
+fn same_dir(a: &Path, b: &Path) -> bool {
+    matches!((std::fs::canonicalize(a), std::fs::canonicalize(b)), (Ok(x), Ok(y)) if x == y)
 }
 
 /// How the world of a run came to be.
@@ -81,6 +135,8 @@ pub struct Run {
     first_stage: usize,
     opts: RunOptions,
     started: Instant,
+    /// A previous run's outputs were cleared out of `dir` for this one.
+    replaced_previous: bool,
 }
 
 /// Runs `start` to its end (or until stopped): [`Run::open`] then [`Run::execute`].
@@ -116,14 +172,19 @@ impl Run {
 
     fn fresh(path: &Path, opts: RunOptions, started: Instant) -> Result<Run> {
         let sc = tilth_scene::load(path)?;
-        let dir = opts.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(&sc.simulation.name));
-        std::fs::create_dir_all(&dir).map_err(|error| RunError::Io {
-            path: dir.clone(),
-            error: std::io::Error::new(error.kind(), format!("cannot create the run directory: {error}")),
-        })?;
+        // tilth's own folder runs/<name> takes the scenario's latest run: a rerun replaces the
+        // previous one there (and says so); a folder given with --out is the user's
+        let (dir, existing) = match &opts.out {
+            Some(d) => (d.clone(), opts.existing),
+            None => (PathBuf::from("runs").join(&sc.simulation.name), Existing::Overwrite),
+        };
+        let replaced_previous = claim_dir(&dir, existing)?;
         write_scenario_files(&dir, &sc)?;
-        let mut world = tilth_scene::build_world(&sc)?;
-        world.prepare()?;
+        let world = tilth_scene::build_world(&sc).map_err(RunError::from).and_then(|mut w| {
+            w.prepare()?;
+            Ok(w)
+        });
+        let mut world = world.inspect_err(|e| Summary::write_failed(&dir, &sc.simulation.name, e))?;
         let mut mode = Mode::Fresh { unusable_bin: None };
         let mut first_stage = 0;
         if let Some(bin) = crate::bin::bin_path(&sc).filter(|b| b.exists()) {
@@ -144,16 +205,20 @@ impl Run {
                 }
             }
         }
-        Ok(Run { sc, world, dir, mode, first_stage, opts, started })
+        Ok(Run { sc, world, dir, mode, first_stage, opts, started, replaced_previous })
     }
 
     fn resume(ckpt: PathBuf, opts: RunOptions, started: Instant) -> Result<Run> {
         let (h, state) = checkpoint::read(&ckpt)?;
         let sc = tilth_scene::parse(&h.scenario_text, &h.scenario_path)?;
-        let dir = opts
-            .out
-            .clone()
-            .unwrap_or_else(|| ckpt.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf));
+        let home = ckpt.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+        let dir = opts.out.clone().unwrap_or_else(|| home.clone());
+        let replaced_previous = if same_dir(&dir, &home) {
+            false
+        } else {
+            // continuing elsewhere starts a new folder; it must not be another run's
+            claim_dir(&dir, opts.existing)?
+        };
         let mut world = tilth_scene::build_world(&sc)?;
         world.restore_state(&state).map_err(|error| RunError::State {
             what: format!("cannot resume from {}", ckpt.display()),
@@ -169,7 +234,7 @@ impl Run {
             .then_some(StageResume { start_time: h.stage_start_time, start_steps: h.stage_start_steps });
         let first_stage = h.stage;
         let mode = Mode::Resumed { checkpoint: ckpt, header: Box::new(h), stage };
-        Ok(Run { sc, world, dir, mode, first_stage, opts, started })
+        Ok(Run { sc, world, dir, mode, first_stage, opts, started, replaced_previous })
     }
 
     pub fn scenario(&self) -> &Scenario {
@@ -187,6 +252,9 @@ impl Run {
     /// The first lines of `log.txt`: where the run starts, the world, the estimate.
     fn intro(&self, log: &mut Log, obs: &mut dyn Observer) -> Result<()> {
         let (sc, world) = (&self.sc, &self.world);
+        if self.replaced_previous {
+            log.line(obs, &format!("replacing the previous run in {}", self.dir.display()))?;
+        }
         match &self.mode {
             Mode::Resumed { checkpoint, stage, .. } => {
                 return log.line(
@@ -253,8 +321,17 @@ impl Run {
         Ok(())
     }
 
-    /// Steps every stage with the probes watching, then writes the summary.
+    /// Steps every stage with the probes watching, then writes the summary. A run that
+    /// fails leaves a `summary.json` saying so ([`Summary::write_failed`]).
     pub fn execute(mut self, obs: &mut dyn Observer) -> Result<Outcome> {
+        let outcome = self.step_stages(obs);
+        if let Err(e) = &outcome {
+            Summary::write_failed(&self.dir, &self.sc.simulation.name, e);
+        }
+        outcome
+    }
+
+    fn step_stages(&mut self, obs: &mut dyn Observer) -> Result<Outcome> {
         let mut log = Log::open(&self.dir.join("log.txt"), matches!(self.mode, Mode::Resumed { .. }))?;
         self.intro(&mut log, obs)?;
         let header = match &self.mode {
@@ -277,7 +354,7 @@ impl Run {
             }
         }
         let summary = self.finish(reports, &mut probes, &mut log, obs)?;
-        Ok(Outcome::Finished { dir: self.dir, summary: Box::new(summary) })
+        Ok(Outcome::Finished { dir: self.dir.clone(), summary: Box::new(summary) })
     }
 
     fn checkpoint_path(&self) -> PathBuf {

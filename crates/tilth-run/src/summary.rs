@@ -99,7 +99,27 @@ impl Summary {
     pub fn read(dir: &Path) -> Result<Summary> {
         let path = dir.join(Self::FILE);
         let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+        if let Ok(Failed { status, error }) = serde_json::from_str::<Failed>(&text) {
+            if status == "failed" {
+                return Err(RunError::RunFailed { dir: dir.to_path_buf(), error });
+            }
+        }
         serde_json::from_str(&text).map_err(|error| RunError::Json { path, error })
+    }
+
+    /// Writes the `summary.json` of a run that failed: the scenario name,
+    /// `"status": "failed"` and the error (which says where it happened), so the folder never
+    /// pairs the scenario with results it did not give. Best effort: the error being reported
+    /// matters more than this file.
+    pub fn write_failed(dir: &Path, scenario: &str, error: &RunError) {
+        let v = serde_json::json!({
+            "tilth_version": env!("CARGO_PKG_VERSION"),
+            "scenario": scenario,
+            "status": "failed",
+            "error": error.to_string(),
+        });
+        let text = serde_json::to_string_pretty(&v).expect("a JSON value serialises");
+        let _ = tilth_measure::fsutil::write_atomic(dir.join(Self::FILE), text.as_bytes());
     }
 
     /// Writes it into the run directory `dir`.
@@ -108,6 +128,13 @@ impl Summary {
         let text = serde_json::to_string_pretty(self).expect("a summary always serialises");
         std::fs::write(&path, text).map_err(io(&path))
     }
+}
+
+/// The fields of a failed run's `summary.json` that tell it apart.
+#[derive(Deserialize)]
+struct Failed {
+    status: String,
+    error: String,
 }
 
 /// JSON writes NaN as `null`; this reads it back as NaN (for values that may be undefined).

@@ -70,7 +70,7 @@ pub struct RawTracers {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSimulation {
-    pub name: Option<String>,
+    pub name: Option<Spanned<String>>,
     pub seed: Option<u64>,
     pub timestep: Option<Spanned<RawTimestep>>,
     pub timestep_safety: Option<Spanned<Num<UnitOpenClosed>>>,

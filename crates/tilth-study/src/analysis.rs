@@ -338,6 +338,16 @@ pub fn run(
     let mut out = AnalysisOutput::default();
     let done: Vec<&results::ResultRow> =
         res.rows.iter().filter(|r| r.status == cases::Status::Done).collect();
+    if done.is_empty() && !study.analyses.is_empty() {
+        return Err(invalid(
+            study,
+            format!(
+                "no case has results yet (0 of {} done): run the study first (`tilth study run {}`)",
+                res.rows.len(),
+                study.file.display()
+            ),
+        ));
+    }
     // surfaces first: the others refer to them
     for a in &study.analyses {
         let Analysis::Surface(s) = a else { continue };

@@ -114,8 +114,12 @@ impl CaseRunner for Simulator {
             None => tilth_run::Start::Scenario(job.scenario.clone()),
         };
         let threads = job.threads.max(1);
-        let opts =
-            tilth_run::RunOptions { out: Some(job.dir.clone()), ..tilth_run::RunOptions::new(threads) };
+        // the case folder holds the study's scenario and status: the study owns it
+        let opts = tilth_run::RunOptions {
+            out: Some(job.dir.clone()),
+            existing: tilth_run::Existing::Managed,
+            ..tilth_run::RunOptions::new(threads)
+        };
         tilth_run::with_threads(threads, || tilth_run::run(start, opts, &mut tilth_run::Silent))??;
         Ok(())
     }

@@ -133,6 +133,10 @@ pub fn fit_surface(
     if let Some(i) = y.iter().position(|v| !v.is_finite()) {
         return Err(format!("run {} has a non-finite response {}", i, y[i]));
     }
+    if n < p {
+        // checked here too: with no rows at all the solver cannot see the column count
+        return Err(format!("{p} terms need at least {p} runs with results, but there are {n}"));
+    }
     let rows: Vec<Vec<f64>> = x.iter().map(|xi| terms.iter().map(|t| t.eval(xi)).collect()).collect();
     let qr = QrLs::new(&rows, y).map_err(|e| match e {
         LsError::TooFewRows { n, p } => {

@@ -36,8 +36,20 @@ impl Ctx<'_> {
                 TimestepDef::Fixed { dt }
             }
         };
+        let name = match raw.name {
+            None => stem,
+            Some(n) if is_folder_name(n.get_ref()) => n.into_inner(),
+            Some(n) => {
+                return Err(self.at(
+                    n.span(),
+                    "simulation.name",
+                    "the name is the run folder runs/<name>, so it must be one folder name: not \
+                     empty, not \".\" or \"..\", without '/', '\\' or control characters",
+                ))
+            }
+        };
         Ok(Simulation {
-            name: raw.name.unwrap_or(stem),
+            name,
             seed: raw.seed.unwrap_or(1),
             timestep,
             gravity: raw.gravity.map(|g| g.si).unwrap_or(9.81),
@@ -46,4 +58,9 @@ impl Ctx<'_> {
             reorder_every: raw.reorder_every.unwrap_or(25),
         })
     }
+}
+
+/// A name that is one path component, so `runs/<name>` stays inside `runs/`.
+fn is_folder_name(n: &str) -> bool {
+    !n.is_empty() && n != "." && n != ".." && !n.chars().any(|c| c == '/' || c == '\\' || c.is_control())
 }
