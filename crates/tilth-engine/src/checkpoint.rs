@@ -93,6 +93,31 @@ fn columns(what: &str, n: usize, lens: &[usize]) -> Result<(), EngineError> {
     }
 }
 
+/// `start` is an offset column over `len` entries (`start[k]..start[k+1]`): from 0, never
+/// decreasing, ending at `len` — the step loop slices with it unchecked.
+fn offsets(what: &str, start: &[u32], len: usize) -> Result<(), EngineError> {
+    let ok = start.first() == Some(&0)
+        && start.windows(2).all(|w| w[0] <= w[1])
+        && start.last().map(|&l| l as usize) == Some(len);
+    if ok {
+        Ok(())
+    } else {
+        Err(corrupt(what))
+    }
+}
+
+/// Triangle lists of mesh contacts name triangles of their wall's mesh (none for a plane
+/// or rectangle).
+fn triangles_exist(walls: &[Wall], wall: &[u16], tri_start: &[u32], tris: &[u32]) -> bool {
+    (0..wall.len()).all(|e| {
+        let count = match &walls[wall[e] as usize].shape {
+            WallShape::Mesh(m) => m.data.triangles.len(),
+            _ => 0,
+        };
+        tris[tri_start[e] as usize..tri_start[e + 1] as usize].iter().all(|&t| (t as usize) < count)
+    })
+}
+
 fn pose_of(w: &Wall) -> WallState {
     let pose = match &w.shape {
         WallShape::Plane { point, normal } => Pose::Plane { point: *point, normal: *normal },
@@ -319,11 +344,13 @@ impl World {
         if c.tri_start.is_empty() {
             c.tri_start.push(0);
         }
-        if c.start.len() != n + 1
-            || c.tri_start.len() != c.sphere.len() + 1
-            || c.tri_start.last().copied() != Some(c.tris.len() as u32)
-        {
+        if c.start.len() != n + 1 || c.tri_start.len() != c.sphere.len() + 1 {
             return Err(corrupt("wall contact index"));
+        }
+        offsets("wall contact index", &c.start, c.sphere.len())?;
+        offsets("wall contact triangles", &c.tri_start, c.tris.len())?;
+        if !triangles_exist(&self.walls, &c.wall, &c.tri_start, &c.tris) {
+            return Err(corrupt("wall contact triangle"));
         }
         c.history.iter_mut().for_each(|h| h.count = h.count.min(MAX_WALL_CONTACTS as u8));
         let cc = st.capsule_contacts.to_mut();
@@ -339,6 +366,9 @@ impl World {
         if !(l.start.is_empty() || l.start.len() == n + 1) {
             return Err(corrupt("capsule–sphere index"));
         }
+        if !l.start.is_empty() {
+            offsets("capsule–sphere index", &l.start, l.capsule.len())?;
+        }
         let l = &cc.pairs;
         columns("capsule–capsule contact", l.a.len(), &[l.b.len(), l.model.len(), l.history.len()])?;
         if !(below(&l.a, nc) && below(&l.b, nc) && model(&l.model)) {
@@ -351,6 +381,12 @@ impl World {
         }
         if !(l.tri_start.is_empty() && l.capsule.is_empty() || l.tri_start.len() == l.capsule.len() + 1) {
             return Err(corrupt("capsule–wall index"));
+        }
+        if !l.tri_start.is_empty() {
+            offsets("capsule–wall triangles", &l.tri_start, l.tris.len())?;
+            if !triangles_exist(&self.walls, &l.wall, &l.tri_start, &l.tris) {
+                return Err(corrupt("capsule–wall triangle"));
+            }
         }
         l.history.iter_mut().for_each(|h| h.count = h.count.min(MAX_CAPSULE_WALL_CONTACTS as u8));
         Ok(())

@@ -121,11 +121,17 @@ pub fn parse_quantity<D: Dimension>(text: &str) -> Result<f64, String> {
         return Err(fail());
     }
     let value: f64 = num.parse().map_err(|_| fail())?;
-    if !value.is_finite() {
-        return Err(fail());
-    }
     let factor = D::UNITS.iter().find(|(u, _)| *u == unit).map(|(_, f)| *f).ok_or_else(fail)?;
-    Ok(value * factor)
+    let si = value * factor;
+    if !si.is_finite() {
+        let why = if num.bytes().any(|b| b.is_ascii_digit()) {
+            "is too large (beyond ±1.8e308 in SI units)"
+        } else {
+            "is not a finite number"
+        };
+        return Err(format!("\"{text}\": {num} {why}; expected {}", expectation::<D>()));
+    }
+    Ok(si)
 }
 
 /// Splits `"10mm"` into `("10", "mm")`: the longest prefix that is a number.
