@@ -65,6 +65,9 @@ impl Observer for Terminal {
 /// `tilth check`: parse, validate and build the world without stepping.
 pub fn check(path: &Path) -> Result<()> {
     let r = tilth_run::check(path)?;
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
     // stdout may be a closed pipe (`| head`): that is not an error worth a panic
     let mut out = std::io::stdout().lock();
     let _ = writeln!(

@@ -55,6 +55,9 @@ pub enum RunError {
         path.display()
     )]
     DirNotARun { path: PathBuf },
+    /// The scenario cannot give a meaningful result (see [`crate::sanity`]).
+    #[error("{scenario}: the scenario cannot give a meaningful result:\n  - {}", problems.join("\n  - "))]
+    Insane { scenario: String, problems: Vec<String> },
     /// The run in `dir` failed (its `summary.json` says so, with the error).
     #[error("{}: the run failed: {error}", dir.display())]
     RunFailed { dir: PathBuf, error: String },

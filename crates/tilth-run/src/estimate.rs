@@ -20,6 +20,8 @@ pub struct CheckReport {
     pub planned_s: f64,
     /// The expected-runtime line ([`expected_runtime`]), when there is anything to run.
     pub expected_runtime: Option<String>,
+    /// Doubts of the sanity checks ([`crate::sanity`]); their errors fail the check.
+    pub warnings: Vec<String>,
 }
 
 /// Parses, validates and builds the world of `path` without running it (a few steps only,
@@ -28,6 +30,7 @@ pub fn check(path: &Path) -> Result<CheckReport> {
     let sc = tilth_scene::load(path)?;
     let mut world = tilth_scene::build_world(&sc)?;
     world.prepare()?;
+    let warnings = crate::sanity::refuse_errors(&sc, &world)?;
     let mut report = CheckReport {
         spheres: world.spheres.len(),
         walls: world.walls.len(),
@@ -37,6 +40,7 @@ pub fn check(path: &Path) -> Result<CheckReport> {
         timestep_s: world.dt,
         planned_s: sc.planned_duration(),
         expected_runtime: None,
+        warnings,
     };
     report.expected_runtime = expected_runtime(&sc, &mut world)?;
     Ok(report)
@@ -70,7 +74,12 @@ pub fn expected_runtime(sc: &Scenario, world: &mut World) -> Result<Option<Strin
     }
     let steps = 20;
     let t0 = Instant::now();
-    world.run_steps(steps)?;
+    if let Err(e) = world.run_steps(steps) {
+        // not the check's verdict: the run itself will stop with this diagnosis
+        return Ok(Some(format!(
+            "expected runtime: not measured — the world blew up within its first {steps} steps:\n{e}"
+        )));
+    }
     let rate = n as f64 * steps as f64 / t0.elapsed().as_secs_f64().max(1e-9);
     let total_steps = sc.planned_duration() / dt;
     let secs = total_steps * n as f64 / rate;

@@ -18,6 +18,7 @@ pub mod estimate;
 mod log;
 pub mod probe;
 pub mod run;
+pub mod sanity;
 pub mod summary;
 
 pub use bin::{bin_path, build_bin, save_bin};

@@ -137,6 +137,8 @@ pub struct Run {
     started: Instant,
     /// A previous run's outputs were cleared out of `dir` for this one.
     replaced_previous: bool,
+    /// The sanity checks' warnings (logged at the start, listed in the summary).
+    warnings: Vec<String>,
 }
 
 /// Runs `start` to its end (or until stopped): [`Run::open`] then [`Run::execute`].
@@ -184,7 +186,12 @@ impl Run {
             w.prepare()?;
             Ok(w)
         });
-        let mut world = world.inspect_err(|e| Summary::write_failed(&dir, &sc.simulation.name, e))?;
+        let world = world.and_then(|w| {
+            let warnings = crate::sanity::refuse_errors(&sc, &w)?;
+            Ok((w, warnings))
+        });
+        let (mut world, warnings) =
+            world.inspect_err(|e| Summary::write_failed(&dir, &sc.simulation.name, e))?;
         let mut mode = Mode::Fresh { unusable_bin: None };
         let mut first_stage = 0;
         if let Some(bin) = crate::bin::bin_path(&sc).filter(|b| b.exists()) {
@@ -205,7 +212,7 @@ impl Run {
                 }
             }
         }
-        Ok(Run { sc, world, dir, mode, first_stage, opts, started, replaced_previous })
+        Ok(Run { sc, world, dir, mode, first_stage, opts, started, replaced_previous, warnings })
     }
 
     fn resume(ckpt: PathBuf, opts: RunOptions, started: Instant) -> Result<Run> {
@@ -234,7 +241,7 @@ impl Run {
             .then_some(StageResume { start_time: h.stage_start_time, start_steps: h.stage_start_steps });
         let first_stage = h.stage;
         let mode = Mode::Resumed { checkpoint: ckpt, header: Box::new(h), stage };
-        Ok(Run { sc, world, dir, mode, first_stage, opts, started, replaced_previous })
+        Ok(Run { sc, world, dir, mode, first_stage, opts, started, replaced_previous, warnings: Vec::new() })
     }
 
     pub fn scenario(&self) -> &Scenario {
@@ -254,6 +261,9 @@ impl Run {
         let (sc, world) = (&self.sc, &self.world);
         if self.replaced_previous {
             log.line(obs, &format!("replacing the previous run in {}", self.dir.display()))?;
+        }
+        for w in &self.warnings {
+            log.line(obs, &format!("warning: {w}"))?;
         }
         match &self.mode {
             Mode::Resumed { checkpoint, stage, .. } => {
@@ -539,6 +549,7 @@ impl Run {
             },
             resumed: matches!(self.mode, Mode::Resumed { .. }),
             residue: None,
+            warnings: self.warnings.clone(),
             sections: Default::default(),
             state_hash: format!("{:016x}", world.state_hash()),
         }

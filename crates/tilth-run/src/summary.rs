@@ -83,6 +83,10 @@ pub struct Summary {
     pub resumed: bool,
     /// Residue pieces, top views before and after the pass, R_I, tracer displacements.
     pub residue: Option<ResidueSummary>,
+    /// Doubts about the scenario found before the run (see `tilth check`): the run went
+    /// ahead, but its results may not mean what was intended.
+    #[serde(default)]
+    pub warnings: Vec<String>,
     /// Sections of further probes, under their names (see docs/architecture.md).
     #[serde(flatten)]
     pub sections: BTreeMap<String, serde_json::Value>,
@@ -181,6 +185,7 @@ mod tests {
             reused_bin: None,
             resumed: false,
             residue: None,
+            warnings: vec!["a doubt".into()],
             sections: [("vane".to_string(), serde_json::json!({"torque_nm": 2.0}))].into_iter().collect(),
             state_hash: "00000000000000ff".into(),
         }
