@@ -7,7 +7,7 @@
 //! long run by hand (see docs/testing.md).
 
 use proptest::prelude::*;
-use tilth_geometry::{open_box, parse_points, parse_stl, write_stl_ascii, write_stl_binary, DVec3, TriMesh};
+use tilth_geometry::{open_box, parse_points, write_stl_ascii, write_stl_binary, DVec3, TriMesh};
 
 fn config(default: u32) -> ProptestConfig {
     let cases = std::env::var("TILTH_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default);
@@ -20,8 +20,14 @@ fn scratch(name: &str) -> std::path::PathBuf {
     d.join(name)
 }
 
-/// The bytes of a small valid mesh written as binary STL, ASCII STL and OBJ.
-fn samples() -> [Vec<u8>; 3] {
+/// The bytes of a small valid mesh written as binary STL, ASCII STL and OBJ (once per
+/// process: the properties run in parallel).
+fn samples() -> &'static [Vec<u8>; 3] {
+    static SAMPLES: std::sync::OnceLock<[Vec<u8>; 3]> = std::sync::OnceLock::new();
+    SAMPLES.get_or_init(write_samples)
+}
+
+fn write_samples() -> [Vec<u8>; 3] {
     let mesh = open_box(DVec3::ZERO, DVec3::new(0.1, 0.2, 0.3)).unwrap();
     let (b, a) = (scratch("box.stl"), scratch("box_ascii.stl"));
     write_stl_binary(&b, &mesh).unwrap();
@@ -73,6 +79,13 @@ fn apply(mut bytes: Vec<u8>, damages: &[Damage]) -> Vec<u8> {
     bytes
 }
 
+/// Loads `bytes` the way a scenario's mesh is loaded (through a file named `name`).
+fn load_bytes(bytes: &[u8], name: &str) -> Result<TriMesh, String> {
+    let path = scratch(name);
+    std::fs::write(&path, bytes).unwrap();
+    tilth_geometry::load(&path).map(|(m, _)| m).map_err(|e| e.to_string())
+}
+
 fn sound(mesh: &TriMesh) -> bool {
     let n = mesh.vertices.len() as u32;
     mesh.vertices.iter().all(|v| v.is_finite()) && mesh.triangles.iter().all(|t| t.iter().all(|&i| i < n))
@@ -88,15 +101,15 @@ proptest! {
     ) {
         let base = samples()[usize::from(ascii)].clone();
         let bytes = apply(base, &damages);
-        match parse_stl(&bytes, "fuzz.stl") {
-            Ok((mesh, _)) => prop_assert!(sound(&mesh)),
-            Err(e) => prop_assert!(e.to_string().contains("fuzz.stl"), "{e}"),
+        match load_bytes(&bytes, "fuzz.stl") {
+            Ok(mesh) => prop_assert!(sound(&mesh)),
+            Err(e) => prop_assert!(e.contains("fuzz.stl"), "{e}"),
         }
     }
 
     #[test]
     fn random_bytes_are_no_stl(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
-        if let Ok((mesh, _)) = parse_stl(&bytes, "noise.stl") {
+        if let Ok(mesh) = load_bytes(&bytes, "noise.stl") {
             prop_assert!(sound(&mesh));
         }
     }
