@@ -94,3 +94,29 @@ fn doubtful_values_are_run_but_flagged_everywhere() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(v["warnings"].as_array().unwrap().len(), 1, "{}", v["warnings"]);
 }
+
+#[test]
+fn a_tool_below_the_floor_is_refused_and_one_above_the_soil_is_flagged() {
+    let dir = temp_dir("sanity-tool");
+    let quick = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/quickstart.toml"),
+    )
+    .unwrap();
+    let o = check(&dir, &quick.replace("depth = \"80 mm\"", "depth = \"400 mm\""));
+    assert!(!o.status.success());
+    assert!(
+        err(&o).contains("tool 'disc' reaches 242.4 mm below the floor 'bin.zmin' at the start"),
+        "{}",
+        err(&o)
+    );
+    let air = quick
+        .replace("soil_surface = \"160 mm\"", "soil_surface = \"300 mm\"")
+        .replace("depth = \"80 mm\"", "depth = \"0 mm\"");
+    let o = check(&dir, &air);
+    assert!(o.status.success(), "{}", err(&o));
+    assert!(
+        err(&o).contains("warning: tool 'disc' starts 137.6 mm above the trimmed soil surface"),
+        "{}",
+        err(&o)
+    );
+}

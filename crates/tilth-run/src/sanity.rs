@@ -4,7 +4,7 @@
 //! in `summary.json` (`warnings`).
 
 use crate::error::{Result, RunError};
-use tilth_engine::{MaterialId, World};
+use tilth_engine::{MaterialId, WallShape, World};
 use tilth_scene::{Scenario, StageEnd, TimestepDef};
 
 /// One finding: what is wrong, named by the scenario key it concerns.
@@ -22,8 +22,9 @@ const SIZE_DOUBT: f64 = 20.0;
 
 /// Every finding for the world built from `sc` (before any step), errors first.
 pub fn findings(sc: &Scenario, world: &World) -> Vec<Finding> {
-    let mut out = Vec::new();
-    let mut error = |m: String| out.push(Finding { error: true, message: m });
+    let (mut errors, mut warnings) = (Vec::new(), Vec::new());
+    let mut error = |m: String| errors.push(m);
+    let mut warn = |m: String| warnings.push(m);
     if world.spheres.is_empty() && world.capsules.is_empty() {
         error(
             "the scenario makes no spheres and no residue: there is nothing to simulate ([[spheres]])".into(),
@@ -42,8 +43,6 @@ pub fn findings(sc: &Scenario, world: &World) -> Vec<Finding> {
         }
     }
     missing_models(world, &layer_materials(sc), &mut error);
-    let mut out = out;
-    let mut warn = |m: String| out.push(Finding { error: false, message: m });
     if let TimestepDef::Fixed { dt } = sc.simulation.timestep {
         let stable = tilth_engine::motion::timestep::packed_timestep(&world.spheres, &world.materials, 1.0);
         if dt > stable {
@@ -63,9 +62,9 @@ pub fn findings(sc: &Scenario, world: &World) -> Vec<Finding> {
             ));
         }
     }
-    tool_doubts(sc, world, &mut warn);
-    out.sort_by_key(|f| !f.error);
-    out
+    tool_doubts(sc, world, &mut error, &mut warn);
+    let finding = |error| move |message| Finding { error, message };
+    errors.into_iter().map(finding(true)).chain(warnings.into_iter().map(finding(false))).collect()
 }
 
 /// Materials that stages assign to spheres later (depth layers).
@@ -115,8 +114,21 @@ fn missing_models(world: &World, later: &[MaterialId], error: &mut impl FnMut(St
     }
 }
 
-/// Tools far larger or smaller than the bin (a units slip) and tools at the same place.
-fn tool_doubts(sc: &Scenario, world: &World, warn: &mut impl FnMut(String)) {
+/// The highest upward-facing plane (the bin floor): its name and height.
+fn floor_of(world: &World) -> Option<(String, f64)> {
+    world
+        .walls
+        .iter()
+        .filter_map(|w| match w.shape {
+            WallShape::Plane { point, normal } if normal.z > 0.99 => Some((w.name.clone(), point.z)),
+            _ => None,
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// Tools below the floor (errors); far larger or smaller than the bin (a units slip),
+/// above the trimmed soil, or at the same place as another (warnings).
+fn tool_doubts(sc: &Scenario, world: &World, error: &mut impl FnMut(String), warn: &mut impl FnMut(String)) {
     let (lo, hi) = world.spheres.position.iter().fold(
         (tilth_engine::DVec3::splat(f64::INFINITY), tilth_engine::DVec3::splat(f64::NEG_INFINITY)),
         |(lo, hi), &p| (lo.min(p), hi.max(p)),
@@ -133,6 +145,28 @@ fn tool_doubts(sc: &Scenario, world: &World, warn: &mut impl FnMut(String)) {
                      (e.g. unit = \"mm\")",
                     t.name
                 ));
+            }
+        }
+        if let Some((v, _)) = world.wall_triangles(t.wall_index) {
+            let lowest = v.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+            if let Some((floor, z)) = floor_of(world) {
+                if lowest < z - 1e-9 {
+                    error(format!(
+                        "tool '{}' reaches {:.1} mm below the floor '{floor}' at the start: place it above the floor",
+                        t.name,
+                        (z - lowest) * 1e3
+                    ));
+                }
+            }
+            if let Some(top) = sc.stages.iter().filter_map(|s| s.delete_above).reduce(f64::min) {
+                if lowest > top {
+                    warn(format!(
+                        "tool '{}' starts {:.1} mm above the trimmed soil surface (z = {top:.4} m): it cuts \
+                         air unless a stage moves it down",
+                        t.name,
+                        (lowest - top) * 1e3
+                    ));
+                }
             }
         }
         for u in &sc.tools[..i] {
