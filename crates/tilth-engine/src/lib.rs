@@ -26,6 +26,7 @@ pub mod law;
 pub mod material;
 pub mod motion;
 mod par;
+pub mod select;
 pub mod step;
 pub mod world;
 

@@ -15,6 +15,7 @@ pub mod resolve;
 pub mod scenario;
 pub mod schema;
 pub mod stage;
+pub mod stalk;
 pub mod tool;
 pub mod units;
 

@@ -28,6 +28,9 @@ pub struct Scenario {
     /// the first `bulk_density`, else the only box wall, else the spheres' extent.
     pub bin: BinAreaDef,
     pub output: Output,
+    /// Rows of breakable bonded-sphere stalks (`[[stalk]]`), laid out at their stage.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stalks: Vec<crate::stalk::StalkDef>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -216,6 +219,14 @@ impl WallDef {
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum ToolShapeDef {
     ConcaveDisc(DiscGeometryDef),
+    /// The Chapter 4 calibration blade (tool/blade.rs) [m].
+    NotchedBlade {
+        width: f64,
+        height: f64,
+        thickness: f64,
+        notch_width: f64,
+        notch_depth: f64,
+    },
     NotchedDisc {
         #[serde(flatten)]
         disc: DiscGeometryDef,

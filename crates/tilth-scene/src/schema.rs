@@ -28,6 +28,44 @@ pub struct RawScenario {
     pub residue: Vec<RawResidue>,
     pub tracers: Option<Spanned<RawTracers>>,
     pub output: Option<RawOutput>,
+    #[serde(default)]
+    pub stalk: Vec<RawStalk>,
+}
+
+/// A row of breakable stalks of bonded spheres (`[[stalk]]`, studies.md §3.5).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStalk {
+    pub name: Spanned<String>,
+    /// The stalk spheres' material: its own, used by no other body.
+    pub material: Spanned<String>,
+    pub diameter: Spanned<PositiveLength>,
+    pub length: Spanned<PositiveLength>,
+    pub sphere_diameter: Spanned<PositiveLength>,
+    /// Spheres per stalk.
+    pub spheres: Spanned<u64>,
+    /// Stalks in the row (default 1).
+    pub count: Option<Spanned<u64>>,
+    /// Distance between neighbouring stalks' centres along +x (default 50 mm).
+    pub spacing: Option<Spanned<PositiveLength>>,
+    /// Plan position [x, y] of the first stalk's centre.
+    pub start: Spanned<Vec2Q<Length>>,
+    /// "lateral" (along y, default), "travel" (along x) or a heading angle from +x.
+    pub axis: Option<Spanned<String>>,
+    /// Height of the surface the stalks rest on; default the top of the spheres below.
+    pub rest_on: Option<Spanned<LengthQ>>,
+    pub drop_gap: Option<Spanned<NonNegativeLength>>,
+    /// Largest contact gap bonded (default 5 % of the sphere diameter).
+    pub bond_gap: Option<Spanned<NonNegativeLength>>,
+    /// Bound on the largest initial overlap, as a share of the sphere diameter.
+    pub max_overlap: Option<Spanned<Fraction>>,
+    /// Outcomes: share of the particles each of two pieces must hold for "fully cut".
+    pub cut_share: Option<Spanned<Fraction>>,
+    /// Outcomes: share of one cross-section's bonds broken for "partially cut".
+    pub partial_share: Option<Spanned<Fraction>>,
+    /// Outcomes: the stalk-particle speed indicator of a cut (default 2 m/s).
+    pub cut_speed: Option<Spanned<PositiveSpeed>>,
+    pub stage: Spanned<String>,
 }
 
 /// A layer of rigid residue pieces spread over an area (`[[residue]]`).
@@ -218,6 +256,8 @@ pub enum RawToolType {
     Mesh,
     #[serde(rename = "plate")]
     Plate,
+    #[serde(rename = "notched_blade")]
+    NotchedBlade,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]

@@ -321,6 +321,7 @@ fn stage_actions(
         None => 0,
     };
     crate::residue::lay_out(world, s, index)?;
+    crate::stalk::lay_out(world, s, index)?;
     if !st.layers.is_empty() {
         for k in 0..world.spheres.len() {
             let z = world.spheres.position[k].z;

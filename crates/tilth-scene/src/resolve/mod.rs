@@ -162,6 +162,12 @@ impl Ctx<'_> {
         let residue =
             self.residue(&raw.residue, &materials, &contacts, &raw.spheres, &walls, &tools, &stages)?;
         let tracers = self.tracers(raw.tracers.as_ref(), &residue, &tools)?;
+        let mut stalk_partners: Vec<String> =
+            raw.spheres.iter().map(|g| g.material.get_ref().clone()).collect();
+        stalk_partners.extend(walls.iter().map(|w| w.material.clone()));
+        stalk_partners.extend(tools.iter().map(|t| t.material.clone()));
+        let stalks =
+            self.stalks(&raw.stalk, &materials, &contacts, &raw.spheres, &stalk_partners, &stages, &bin)?;
         let topview = self.topview(raw.output.as_ref().and_then(|o| o.topview.as_ref()), &residue)?;
         let output = match raw.output {
             None => Output {
@@ -213,6 +219,7 @@ impl Ctx<'_> {
             tracers,
             bin,
             output,
+            stalks,
         };
         if s.output.interval.is_none() && !(s.planned_duration() > 0.0) {
             let line = s.stages.first().map(|st| st.line).unwrap_or(1);

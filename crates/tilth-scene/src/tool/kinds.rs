@@ -121,6 +121,17 @@ tool_keys! {
 }
 
 tool_keys! {
+    /// The notched blade of the Chapter 4 calibration (tool/blade.rs).
+    BladeKeys {
+        width: PositiveLength,
+        height: PositiveLength,
+        thickness: PositiveLength,
+        notch_width: PositiveLength,
+        notch_depth: PositiveLength,
+    }
+}
+
+tool_keys! {
     /// Where a rigid (non-disc) tool goes and what it may spin about.
     PoseKeys {
         position: Vec3Q<Length>,
@@ -136,6 +147,7 @@ pub enum RawToolKind {
     NotchedDisc(DiscKeys, NotchKeys),
     Mesh(MeshKeys, PoseKeys),
     Plate(PlateKeys, PoseKeys),
+    NotchedBlade(BladeKeys, PoseKeys),
 }
 
 /// Why the kind-specific keys of a tool could not be read.
@@ -153,12 +165,18 @@ pub fn type_name(kind: RawToolType) -> &'static str {
         RawToolType::NotchedDisc => "notched_disc",
         RawToolType::Mesh => "mesh",
         RawToolType::Plate => "plate",
+        RawToolType::NotchedBlade => "notched_blade",
     }
 }
 
 /// All tool types (for telling a misplaced key from an unknown one).
-pub const ALL_TYPES: [RawToolType; 4] =
-    [RawToolType::ConcaveDisc, RawToolType::NotchedDisc, RawToolType::Mesh, RawToolType::Plate];
+pub const ALL_TYPES: [RawToolType; 5] = [
+    RawToolType::ConcaveDisc,
+    RawToolType::NotchedDisc,
+    RawToolType::Mesh,
+    RawToolType::Plate,
+    RawToolType::NotchedBlade,
+];
 
 /// The kind-specific keys of `kind`, in the order messages list them.
 pub fn keys_of(kind: RawToolType) -> Vec<&'static str> {
@@ -167,6 +185,7 @@ pub fn keys_of(kind: RawToolType) -> Vec<&'static str> {
         RawToolType::NotchedDisc => &[DiscKeys::KEYS, NotchKeys::KEYS],
         RawToolType::Mesh => &[MeshKeys::KEYS, PoseKeys::KEYS],
         RawToolType::Plate => &[PlateKeys::KEYS, PoseKeys::KEYS],
+        RawToolType::NotchedBlade => &[BladeKeys::KEYS, PoseKeys::KEYS],
     };
     groups.iter().flat_map(|g| g.iter().copied()).collect()
 }
@@ -180,6 +199,7 @@ impl RawToolKind {
             RawToolType::NotchedDisc => RawToolKind::NotchedDisc(DiscKeys::default(), NotchKeys::default()),
             RawToolType::Mesh => RawToolKind::Mesh(MeshKeys::default(), PoseKeys::default()),
             RawToolType::Plate => RawToolKind::Plate(PlateKeys::default(), PoseKeys::default()),
+            RawToolType::NotchedBlade => RawToolKind::NotchedBlade(BladeKeys::default(), PoseKeys::default()),
         };
         let mut sorted: Vec<&Entry> = entries.iter().collect();
         sorted.sort_by_key(|(_, v)| v.span().start);
@@ -189,6 +209,7 @@ impl RawToolKind {
                 RawToolKind::NotchedDisc(d, n) => d.set(key, value).or_else(|| n.set(key, value)),
                 RawToolKind::Mesh(m, p) => m.set(key, value).or_else(|| p.set(key, value)),
                 RawToolKind::Plate(pl, p) => pl.set(key, value).or_else(|| p.set(key, value)),
+                RawToolKind::NotchedBlade(b, p) => b.set(key, value).or_else(|| p.set(key, value)),
             };
             match taken {
                 Some(Ok(())) => {}

@@ -3,6 +3,7 @@
 //! and motion. Discs are placed by tilt α, disc angle β and working depth as in studies.md
 //! §1.5 and roll freely by PHYSICS.md §7.3.
 
+mod blade;
 mod disc;
 pub mod kinds;
 
@@ -89,9 +90,11 @@ impl Ctx<'_> {
                 RawToolKind::NotchedDisc(d, n) => self.disc(t, d, Some(n), i)?,
                 RawToolKind::Mesh(m, p) => self.mesh_file(t, m, p, i)?,
                 RawToolKind::Plate(pl, p) => self.plate(t, pl, p, i)?,
+                RawToolKind::NotchedBlade(b, p) => self.notched_blade(t, b, p, i)?,
             };
             let speed = t.speed.as_ref().map(|s| s.get_ref().si).unwrap_or(0.0);
-            let travel = DVec3::X;
+            // the calibration blade is pressed down onto the stalk; everything else travels along +x
+            let travel = if matches!(kind, RawToolKind::NotchedBlade(..)) { -DVec3::Z } else { DVec3::X };
             let (rolling, spin) = self.spin(t, i, &placed, speed)?;
             let mesh_cell = match &t.mesh_cell {
                 Some(c) => c.get_ref().si,
