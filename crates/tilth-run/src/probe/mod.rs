@@ -15,6 +15,7 @@ pub mod checkpoint;
 pub mod frames;
 pub mod history;
 pub mod residue;
+pub mod stalks;
 pub mod tool_forces;
 
 use crate::checkpoint::Header;
@@ -103,6 +104,9 @@ pub fn standard(s: &Setup) -> Result<Vec<Box<dyn Probe>>> {
     }
     probes.push(Box::new(frames::Frames::new(s)?));
     if let Some(p) = residue::ResidueProbe::new(s)? {
+        probes.push(Box::new(p));
+    }
+    if let Some(p) = stalks::Stalks::new(s)? {
         probes.push(Box::new(p));
     }
     probes.push(Box::new(bond_breaks::BondBreaks::new(s)));
