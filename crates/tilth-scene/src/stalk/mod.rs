@@ -423,11 +423,12 @@ fn refuse_tool_inside(
         if slo.cmpgt(hi).any() || shi.cmplt(lo).any() {
             continue;
         }
-        let hit = centres.iter().find(|c| {
-            tris.iter().any(|tri| {
+        let hit = centres.iter().find(|c| match &world.walls[t.wall_index].shape {
+            tilth_engine::WallShape::Mesh(m) => m.closest_point(**c).1 < r,
+            _ => tris.iter().any(|tri| {
                 let [a, b, cc] = tri.map(|v| verts[v as usize]);
                 closest_segment_triangle(**c, **c + DVec3::splat(1e-12), a, b, cc).distance < r
-            })
+            }),
         });
         if let Some(c) = hit {
             return Err(s.error_at(
