@@ -150,42 +150,7 @@ impl Ctx<'_> {
                 ));
             }
             let mat = r.material.get_ref().as_str();
-            let Some(m) = materials.iter().find(|m| m.name == mat) else {
-                return Err(self.unknown_material(&r.material, key("material"), &names));
-            };
-            if m.density.is_none() {
-                return Err(self.at(
-                    r.material.span(),
-                    key("material"),
-                    format!("material '{mat}' needs a density (Table 4.1: density = \"450 kg/m3\")"),
-                ));
-            }
-            let shared =
-                spheres.iter().any(|g| g.material.get_ref() == mat) || out.iter().any(|o| o.material == mat);
-            if shared {
-                return Err(self.at(
-                    r.material.span(),
-                    key("material"),
-                    format!("material '{mat}' is used by other spheres; each [[stalk]] row needs a material of its own (outputs find a stalk's spheres by it)"),
-                ));
-            }
-            let own = contacts.iter().find(|c| c.materials[0] == mat && c.materials[1] == mat);
-            if !own.is_some_and(|c| c.bond.is_some()) {
-                return Err(self.at(
-                    r.material.span(),
-                    key("material"),
-                    format!("stalk spheres are bonded with their own pair's parallel bond: add [[contact]] with materials = [\"{mat}\", \"{mat}\"] and model = \"linearpbond\""),
-                ));
-            }
-            for other in partners.iter().map(String::as_str).chain(out.iter().map(|o| o.material.as_str())) {
-                if !crate::resolve::pair_has_model(contacts, mat, other) {
-                    return Err(self.at(
-                        r.material.span(),
-                        key("material"),
-                        format!("stalk spheres of '{mat}' can touch '{other}' but no [[contact]] gives their model; add [[contact]] with materials = [\"{mat}\", \"{other}\"] (§3.6: linear, stalk–soil kn = ks = 5e4 N/m, stalk–wall 1e8 N/m, friction 0.5)"),
-                    ));
-                }
-            }
+            self.stalk_material(r, i, materials, contacts, spheres, partners, &out)?;
             let radius = 0.5 * r.diameter.get_ref().si;
             let length = r.length.get_ref().si;
             let sphere_radius = 0.5 * r.sphere_diameter.get_ref().si;
@@ -291,6 +256,61 @@ impl Ctx<'_> {
             out.push(def);
         }
         Ok(out)
+    }
+
+    /// The row's material: known, with a density, its own, bonded with itself, and with a
+    /// model for every body its spheres can touch.
+    #[allow(clippy::too_many_arguments)]
+    fn stalk_material(
+        &self,
+        r: &RawStalk,
+        i: usize,
+        materials: &[MaterialDef],
+        contacts: &[ContactDef],
+        spheres: &[RawSpheres],
+        partners: &[String],
+        out: &[StalkDef],
+    ) -> R<()> {
+        let key = |k: &str| format!("stalk[{i}].{k}");
+        let names: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+        let mat = r.material.get_ref().as_str();
+        let Some(m) = materials.iter().find(|m| m.name == mat) else {
+            return Err(self.unknown_material(&r.material, key("material"), &names));
+        };
+        if m.density.is_none() {
+            return Err(self.at(
+                r.material.span(),
+                key("material"),
+                format!("material '{mat}' needs a density (Table 4.1: density = \"450 kg/m3\")"),
+            ));
+        }
+        let shared =
+            spheres.iter().any(|g| g.material.get_ref() == mat) || out.iter().any(|o| o.material == mat);
+        if shared {
+            return Err(self.at(
+                r.material.span(),
+                key("material"),
+                format!("material '{mat}' is used by other spheres; each [[stalk]] row needs a material of its own (outputs find a stalk's spheres by it)"),
+            ));
+        }
+        let own = contacts.iter().find(|c| c.materials[0] == mat && c.materials[1] == mat);
+        if !own.is_some_and(|c| c.bond.is_some()) {
+            return Err(self.at(
+                r.material.span(),
+                key("material"),
+                format!("stalk spheres are bonded with their own pair's parallel bond: add [[contact]] with materials = [\"{mat}\", \"{mat}\"] and model = \"linearpbond\""),
+            ));
+        }
+        for other in partners.iter().map(String::as_str).chain(out.iter().map(|o| o.material.as_str())) {
+            if !crate::resolve::pair_has_model(contacts, mat, other) {
+                return Err(self.at(
+                    r.material.span(),
+                    key("material"),
+                    format!("stalk spheres of '{mat}' can touch '{other}' but no [[contact]] gives their model; add [[contact]] with materials = [\"{mat}\", \"{other}\"] (§3.6: linear, stalk–soil kn = ks = 5e4 N/m, stalk–wall 1e8 N/m, friction 0.5)"),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The whole row must lie inside the bin's plan area (a box wall).
