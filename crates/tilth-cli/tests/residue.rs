@@ -160,4 +160,17 @@ fn residue_outputs_and_restart() {
         csv,
         "the resumed tracer log equals the uninterrupted one"
     );
+    // forces.csv rows are interval averages: the checkpoint carries where the open
+    // interval began, so the resumed history is the uninterrupted one, row for row
+    assert_eq!(
+        std::fs::read_to_string(part.join("forces.csv")).unwrap(),
+        std::fs::read_to_string(whole.join("forces.csv")).unwrap(),
+        "the resumed force history equals the uninterrupted one"
+    );
+    // the summary of the resumed run reads the rows before the checkpoint back from the
+    // CSV (10 digits), so its steady values agree to that precision
+    for q in ["draft_n", "lateral_n", "vertical_n", "torque_nm", "power_w"] {
+        let (a, b) = (p["tools"][0][q]["mean"].as_f64().unwrap(), s["tools"][0][q]["mean"].as_f64().unwrap());
+        assert!((a - b).abs() < 1e-8 * b.abs(), "{q}: resumed {a} vs uninterrupted {b}");
+    }
 }

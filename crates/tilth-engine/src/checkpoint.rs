@@ -24,8 +24,8 @@ use crate::world::World;
 use glam::{DQuat, DVec3};
 
 /// Version of the state encoding; bump on any change (4: hand-written little-endian bytes;
-/// 5: postcard + zstd).
-pub const STATE_VERSION: u32 = 5;
+/// 5: postcard + zstd; 6: wall impulse, angular impulse and work integrals).
+pub const STATE_VERSION: u32 = 6;
 
 /// zstd level: 3 (zstd's default) packs a soil bin about as well as 9 at a fraction of the time.
 const ZSTD_LEVEL: i32 = 3;
@@ -48,6 +48,9 @@ struct WallState {
     center_of_rotation: DVec3,
     force: DVec3,
     moment: DVec3,
+    impulse: DVec3,
+    angular_impulse: DVec3,
+    work: f64,
 }
 
 /// Everything saved. Borrowed from the world when saving, owned when restoring.
@@ -112,6 +115,9 @@ fn pose_of(w: &Wall) -> WallState {
         center_of_rotation: w.center_of_rotation,
         force: w.force,
         moment: w.moment,
+        impulse: w.impulse,
+        angular_impulse: w.angular_impulse,
+        work: w.work,
     }
 }
 
@@ -141,6 +147,9 @@ fn apply_pose(w: &mut Wall, saved: &WallState) -> Result<(), EngineError> {
     w.set_center_of_rotation(saved.center_of_rotation);
     w.force = saved.force;
     w.moment = saved.moment;
+    w.impulse = saved.impulse;
+    w.angular_impulse = saved.angular_impulse;
+    w.work = saved.work;
     Ok(())
 }
 

@@ -3,7 +3,7 @@
 //! 2. contacts at x(n) with the increments v(n−½)Δt: bonds, sphere pairs, walls,
 //!    capsules (residue) with spheres, capsules and walls;
 //! 3. per body: gather, local damping, v(n+½), x(n+1); capsules also rotate (§6.5);
-//! 4. walls move; blow-up guard (typed reports for spheres and capsules).
+//! 4. walls add the step's load to their impulse integrals, then move; blow-up guard (typed reports for spheres and capsules).
 
 use crate::bonds::{BondBreak, BondStatus};
 use crate::contact::{eval, neighbours};
@@ -94,6 +94,7 @@ impl World {
         clock.lap(&mut self.timings.motion);
         let mut travel: f64 = 0.0;
         for w in &mut self.walls {
+            w.accumulate_load(self.dt);
             travel = travel.max(w.advance(self.dt));
         }
         self.wall_travel += travel;

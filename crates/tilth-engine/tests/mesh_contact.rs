@@ -109,7 +109,8 @@ fn concave_valley_gives_two_contacts() {
     }
 }
 
-/// A translating and spinning mesh: the wall moves rigidly and totals its moment.
+/// A translating mesh pushes a free sphere: the load it reports is the contact force
+/// every step, its impulse over the bounce is −m·Δv, and it moves rigidly.
 #[test]
 fn moving_mesh_pushes_a_sphere_and_reports_its_load() {
     let mut p = LinearParams::stiff(1e5, 1e5);
@@ -126,8 +127,29 @@ fn moving_mesh_pushes_a_sphere_and_reports_its_load() {
     plate.velocity = DVec3::new(0.1, 0.0, 0.0);
     w.add_wall(plate).unwrap();
     w.add_sphere(SphereInit::at(DVec3::new(R + 1e-3, 0.0, 0.0), R, b)).unwrap();
-    w.run_steps(5000).unwrap();
-    // the sphere is pushed ahead: faster than the plate right after the bounce or in contact
+    let m = mass();
+    let mut touched = 0;
+    for _ in 0..5000 {
+        w.step().unwrap();
+        // the load the plate reports is the contact force, equal and opposite to the
+        // sphere's (no gravity: its unbalanced force is the contact force)
+        let (load, on_sphere) = (w.walls[0].force, w.spheres.force[0]);
+        assert!((load + on_sphere).length() < 1e-12 * (1.0 + load.length()), "{load:?} vs {on_sphere:?}");
+        if load.x < 0.0 {
+            touched += 1;
+            assert!(load.truncate().y.abs() < 1e-12 && load.z.abs() < 1e-12, "a head-on push: {load:?}");
+        }
+    }
+    // an elastic bounce off a wall of infinite mass: the sphere leaves at twice its speed,
+    // and the plate's impulse is −m·Δv = −m·0.2 m/s; it lasts π√(m/k_n) = 0.37 ms
+    let v = w.spheres.velocity[0];
+    assert!((v.x - 0.2).abs() < 1e-4 && v.y.abs() < 1e-12, "rebound velocity {v:?}");
+    let impulse = w.walls[0].impulse;
+    assert!((impulse.x + m * 0.2).abs() < 1e-3 * m * 0.2, "plate impulse {impulse:?} vs {}", -m * 0.2);
+    let duration = touched as f64 * 1e-5;
+    let expected = std::f64::consts::PI * (m / 1e5).sqrt();
+    assert!((duration - expected).abs() < 2e-5, "contact lasted {duration} s vs {expected}");
+    // the sphere is pushed ahead: faster than the plate after the bounce
     assert!(w.spheres.position[0].x > 0.1 * w.time, "{:?}", w.spheres.position[0]);
     let WallShape::Mesh(m) = &w.walls[0].shape else { unreachable!() };
     assert!((m.translation.x - 0.1 * w.time).abs() < 1e-12);

@@ -31,6 +31,7 @@ pub fn save_bin(w: &World, sc: &Scenario, path: &Path, threads: usize) -> Result
         stage_start_steps: w.steps,
         next_history_sample: 0.0,
         threads_note: format!("soil bin {} built with {threads} threads", sc.bin_hash().unwrap_or_default()),
+        tool_marks: Vec::new(),
     };
     checkpoint::write(path, &header, &w.save_state())
 }

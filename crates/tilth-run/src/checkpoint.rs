@@ -30,6 +30,10 @@ pub struct Header {
     /// Simulated time of the next history sample.
     pub next_history_sample: f64,
     pub threads_note: String,
+    /// Per tool, its load integrals at the last `forces.csv` row (where the next interval
+    /// average starts).
+    #[serde(default)]
+    pub tool_marks: Vec<Option<tilth_measure::tool_forces::LoadMark>>,
 }
 
 /// Writes the checkpoint atomically: a crash leaves the previous checkpoint intact.
@@ -99,6 +103,7 @@ mod tests {
             stage_start_steps: 10,
             next_history_sample: 0.51,
             threads_note: String::new(),
+            tool_marks: Vec::new(),
         }
     }
 

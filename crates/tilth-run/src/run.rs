@@ -497,6 +497,7 @@ impl Checkpointer<'_> {
                 "written with {} threads; any thread count continues identically",
                 self.threads
             ),
+            tool_marks: Vec::new(),
         };
         for p in probes.iter() {
             p.save(&mut header);

@@ -112,6 +112,14 @@ pub struct Wall {
     pub force: DVec3,
     /// Total moment about `center_of_rotation` in the last step [N·m].
     pub moment: DVec3,
+    /// `∫F dt` since the world began [N·s], summed every step: a force history averaged
+    /// over an interval is `ΔI/Δt` (studies.md §1.6), whatever steps the samples fall on.
+    pub impulse: DVec3,
+    /// `∫M dt` about the centre of rotation since the world began [N·m·s].
+    pub angular_impulse: DVec3,
+    /// `∫(F·v_w + M·ω_w) dt` [J]: the work the contacts do on the wall (the tool's power
+    /// drawn over an interval is `−ΔW/Δt`, exact also while `v_w`, `ω_w` change).
+    pub work: f64,
     /// Largest distance of the surface from the centre of rotation (rigid, so constant).
     reach: f64,
 }
@@ -133,6 +141,9 @@ impl Wall {
             center_of_rotation: c,
             force: DVec3::ZERO,
             moment: DVec3::ZERO,
+            impulse: DVec3::ZERO,
+            angular_impulse: DVec3::ZERO,
+            work: 0.0,
             reach,
         }
     }
@@ -147,6 +158,15 @@ impl Wall {
     #[inline]
     pub fn velocity_at(&self, x: DVec3) -> DVec3 {
         self.velocity + self.spin.cross(x - self.center_of_rotation)
+    }
+
+    /// Adds this step's load, held over `dt`, to the running integrals (before `advance`,
+    /// so `v_w`, `ω_w` are the ones the step's contacts saw).
+    #[inline]
+    pub(crate) fn accumulate_load(&mut self, dt: f64) {
+        self.impulse += self.force * dt;
+        self.angular_impulse += self.moment * dt;
+        self.work += (self.force.dot(self.velocity) + self.moment.dot(self.spin)) * dt;
     }
 
     /// Rigid update over one step, exact for constant `v_w`, `ω_w`. Returns an upper bound

@@ -1,7 +1,9 @@
-//! `forces.csv` (every `[output] force_interval`), `plots/forces_*.png` and the steady-state
+//! `forces.csv` (every `[output] force_interval`, each row the average over the interval
+//! since the previous one), `plots/forces_*.png` and the steady-state
 //! tool forces of `summary.json` (`tools`), for scenarios with tools.
 
 use super::{At, Finished, Probe, Section, Setup};
+use crate::checkpoint::Header;
 use crate::error::{io, Result};
 use std::path::PathBuf;
 use tilth_engine::{DVec3, World};
@@ -33,10 +35,15 @@ impl ToolForces {
         }
         let path = s.dir.join("forces.csv");
         let interval = s.sc.output.force_interval;
-        let recorder = if s.resumed.is_some() && path.exists() {
-            ToolForceRecorder::resume(path, specs, interval)?
-        } else {
-            ToolForceRecorder::create(path, specs, interval)?
+        let recorder = match s.resumed {
+            Some(h) if path.exists() => {
+                ToolForceRecorder::resume(path, specs, interval, s.world.time, &h.tool_marks)?
+            }
+            _ => {
+                let mut r = ToolForceRecorder::create(path, specs, interval)?;
+                r.mark(s.world);
+                r
+            }
         };
         Ok(Some(Self { recorder, dir: s.dir.to_path_buf(), steady_window: s.sc.output.steady_window }))
     }
@@ -54,6 +61,10 @@ impl Probe for ToolForces {
 
     fn flush(&mut self) -> Result<()> {
         Ok(self.recorder.flush()?)
+    }
+
+    fn save(&self, header: &mut Header) {
+        header.tool_marks = self.recorder.marks().to_vec();
     }
 
     fn finish(&mut self, _: &World) -> Result<Finished> {
