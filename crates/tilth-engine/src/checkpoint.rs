@@ -24,7 +24,7 @@ use crate::world::World;
 use glam::{DQuat, DVec3};
 
 /// Version of the state encoding; bump on any change (4: hand-written little-endian bytes;
-/// 5: postcard + zstd; 6: wall impulse, angular impulse and work integrals).
+/// 5: postcard + zstd; 6: then the walls' load integrals — version 5 still reads).
 pub const STATE_VERSION: u32 = 6;
 
 /// zstd level: 3 (zstd's default) packs a soil bin about as well as 9 at a fraction of the time.
@@ -48,9 +48,22 @@ struct WallState {
     center_of_rotation: DVec3,
     force: DVec3,
     moment: DVec3,
+}
+
+/// A wall's load integrals (`Wall::impulse`, `angular_impulse`, `work`), since version 6.
+#[derive(Clone, Copy, Serialize, Deserialize)]
+struct WallLoad {
     impulse: DVec3,
     angular_impulse: DVec3,
     work: f64,
+}
+
+/// Version 6: the version-5 state followed by the walls' load integrals, so a version-5
+/// checkpoint or saved bin still reads (its integrals start at zero).
+#[derive(Serialize, Deserialize)]
+struct Saved<'a> {
+    state: State<'a>,
+    wall_loads: Vec<WallLoad>,
 }
 
 /// Everything saved. Borrowed from the world when saving, owned when restoring.
@@ -115,9 +128,6 @@ fn pose_of(w: &Wall) -> WallState {
         center_of_rotation: w.center_of_rotation,
         force: w.force,
         moment: w.moment,
-        impulse: w.impulse,
-        angular_impulse: w.angular_impulse,
-        work: w.work,
     }
 }
 
@@ -147,9 +157,6 @@ fn apply_pose(w: &mut Wall, saved: &WallState) -> Result<(), EngineError> {
     w.set_center_of_rotation(saved.center_of_rotation);
     w.force = saved.force;
     w.moment = saved.moment;
-    w.impulse = saved.impulse;
-    w.angular_impulse = saved.angular_impulse;
-    w.work = saved.work;
     Ok(())
 }
 
@@ -163,12 +170,12 @@ fn same_kind(shape: &WallShape, pose: &Pose) -> bool {
 }
 
 /// Checks the header and checksum, decompresses and decodes.
-fn decode(bytes: &[u8]) -> Result<State<'static>, EngineError> {
+fn decode(bytes: &[u8]) -> Result<Saved<'static>, EngineError> {
     let word = |at: usize, n: usize| bytes.get(at..at + n).ok_or_else(|| corrupt("truncated"));
     let version = u32::from_le_bytes(word(0, 4)?.try_into().unwrap());
-    if version != STATE_VERSION {
+    if version != STATE_VERSION && version != 5 {
         return Err(EngineError::Invalid(format!(
-            "checkpoint state version {version} is not supported (this build reads version {STATE_VERSION})"
+            "checkpoint state version {version} is not supported (this build reads versions 5 and {STATE_VERSION})"
         )));
     }
     let checksum = u64::from_le_bytes(word(4, 8)?.try_into().unwrap());
@@ -186,7 +193,11 @@ fn decode(bytes: &[u8]) -> Result<State<'static>, EngineError> {
     if raw.len() as u64 != length {
         return Err(corrupt("body length"));
     }
-    postcard::from_bytes(&raw).map_err(|e| corrupt(&format!("body: {e}")))
+    let body = |e: postcard::Error| corrupt(&format!("body: {e}"));
+    if version == 5 {
+        return Ok(Saved { state: postcard::from_bytes(&raw).map_err(body)?, wall_loads: Vec::new() });
+    }
+    postcard::from_bytes(&raw).map_err(body)
 }
 
 impl World {
@@ -219,7 +230,13 @@ impl World {
             capsules: Cow::Borrowed(&self.capsules),
             capsule_contacts: Cow::Borrowed(&self.capsule_contacts),
         };
-        let raw = postcard::to_allocvec(&state).expect("the state has only serialisable types");
+        let wall_loads = self
+            .walls
+            .iter()
+            .map(|w| WallLoad { impulse: w.impulse, angular_impulse: w.angular_impulse, work: w.work })
+            .collect();
+        let saved = Saved { state, wall_loads };
+        let raw = postcard::to_allocvec(&saved).expect("the state has only serialisable types");
         let body = zstd::bulk::compress(&raw, ZSTD_LEVEL).expect("compression into memory");
         let mut out = Vec::with_capacity(HEADER + body.len());
         out.extend_from_slice(&STATE_VERSION.to_le_bytes());
@@ -240,12 +257,15 @@ impl World {
     /// pose and motion: a saved soil bin reused under other tools. Those walls must be
     /// of the same kind; a kept mesh may have another triangle count.
     pub fn restore_state_keeping_walls(&mut self, bytes: &[u8], keep: &[usize]) -> Result<(), EngineError> {
-        let mut st = decode(bytes)?;
+        let Saved { state: mut st, wall_loads } = decode(bytes)?;
         if st.materials.len() != self.materials.len() {
             return Err(mismatch("the material counts"));
         }
         if st.walls.len() != self.walls.len() {
             return Err(mismatch("the wall counts"));
+        }
+        if !wall_loads.is_empty() && wall_loads.len() != st.walls.len() {
+            return Err(corrupt("wall load integrals"));
         }
         let mut walls = self.walls.clone();
         for (wi, (w, saved)) in walls.iter_mut().zip(&st.walls).enumerate() {
@@ -255,6 +275,9 @@ impl World {
                 }
             } else {
                 apply_pose(w, saved)?;
+                if let Some(l) = wall_loads.get(wi) {
+                    (w.impulse, w.angular_impulse, w.work) = (l.impulse, l.angular_impulse, l.work);
+                }
             }
         }
         self.check_bodies(&st)?;
@@ -413,5 +436,51 @@ impl World {
         self.speed_limit = st.speed_limit;
         self.next_id = st.next_id;
         self.prepared = st.prepared && keep.is_empty();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::SphereInit;
+    use crate::material::{ContactModel, LinearParams, Material, MaterialTable};
+    use crate::world::{Settings, Timestep};
+
+    /// A sphere pressed on a plate for 100 steps: the plate has load integrals.
+    fn world() -> World {
+        let mut t = MaterialTable::new();
+        let b = t.add_material(Material { name: "b".into(), density: 2650.0, local_damping: 0.0 }).unwrap();
+        let m = ContactModel { linear: LinearParams::stiff(1e5, 1e5), bond: None };
+        t.set_model(b, b, m);
+        let settings = Settings { timestep: Timestep::Fixed(1e-5), ..Settings::default() };
+        let mut w = World::new(t, settings);
+        w.add_wall(Wall::new("floor", WallShape::Plane { point: DVec3::ZERO, normal: DVec3::Z }, b)).unwrap();
+        w.add_sphere(SphereInit::at(DVec3::new(0.0, 0.0, 0.0049), 0.005, b)).unwrap();
+        w
+    }
+
+    /// Version 6 carries the load integrals; a version-5 state (the same bytes without
+    /// them) still restores, with the integrals at zero.
+    #[test]
+    fn load_integrals_round_trip_and_version_5_still_reads() {
+        let mut a = world();
+        a.run_steps(100).unwrap();
+        let impulse = a.walls[0].impulse;
+        assert!(impulse.z < 0.0 && a.walls[0].work == 0.0);
+        let bytes = a.save_state();
+        let mut b = world();
+        b.restore_state(&bytes).unwrap();
+        assert_eq!(b.walls[0].impulse, impulse);
+        // the version-5 layout: the state alone
+        let Saved { state, .. } = decode(&bytes).unwrap();
+        let raw = postcard::to_allocvec(&state).unwrap();
+        let body = zstd::bulk::compress(&raw, ZSTD_LEVEL).unwrap();
+        let mut v5 = 5u32.to_le_bytes().to_vec();
+        v5.extend_from_slice(&fnv1a64(&body).to_le_bytes());
+        v5.extend_from_slice(&(raw.len() as u64).to_le_bytes());
+        v5.extend_from_slice(&body);
+        let mut c = world();
+        c.restore_state(&v5).unwrap();
+        assert_eq!((c.walls[0].impulse, c.time), (DVec3::ZERO, a.time));
     }
 }
