@@ -7,6 +7,13 @@
 //! caps its step at `RAYLEIGH_FRACTION` of the Rayleigh time (0.2 T_R with the default
 //! safety factor 0.8, EDEM's usual choice), so a contact forming between two renewals
 //! cannot outrun the step.
+//!
+//! A contact that is listed (within the skin) but not touching yet may touch before the
+//! next renewal, so it bounds the step of its bodies as if it were their only contact
+//! (`listed_limit`): a sphere nearing a stiff tool (1e8 N/m) gets the tool's step at the
+//! list build that finds the tool, before the first contact, not up to 50 steps later.
+//! Lists are rebuilt before anything can move the skin's half, so no contact forms
+//! without having been listed at a renewal (PHYSICS.md §4.1 step 7, §4.3).
 
 use crate::body::{Capsules, Spheres, Wall};
 use crate::bonds::{BondStatus, Bonds};
@@ -107,10 +114,38 @@ fn any_hertz(mats: &MaterialTable) -> bool {
     mats.models().iter().any(|m| matches!(m.law, ContactLaw::HertzMindlin(_)))
 }
 
+/// Critical step of a sphere of mass `m`, inertia `inertia`, radius `r` with one contact
+/// of stiffness `(k_lin, k_shear)` (∞ without stiffness).
+#[inline]
+fn single_contact_step(m: f64, inertia: f64, r: f64, (k_lin, k_shear): (f64, f64)) -> f64 {
+    let t = if k_lin > 0.0 { (m / k_lin).sqrt() } else { f64::INFINITY };
+    let rot = k_shear * r * r;
+    t.min(if rot > 0.0 { (inertia / rot).sqrt() } else { f64::INFINITY })
+}
+
+/// The smallest step a listed, not yet touching contact allows one of its spheres, as
+/// if it were that sphere's only contact (see the module docs), and that sphere's slot.
+#[derive(Clone, Copy)]
+struct ListedLimit {
+    dt: f64,
+    slot: usize,
+}
+
+impl ListedLimit {
+    #[inline]
+    fn add(&mut self, s: &Spheres, i: usize, k: (f64, f64)) {
+        let dt = single_contact_step(s.mass[i], s.inertia[i], s.radius[i], k);
+        if dt < self.dt {
+            *self = ListedLimit { dt, slot: i };
+        }
+    }
+}
+
 /// PFC-style estimate: per body √(m/k_t) and √(I/k_r) with the stiffnesses of the
 /// contacts touching now (gap ≤ rgap, or bonded) summed: `k_t = Σ(k_n + k_s)`,
 /// `k_r = Σ k_s R² (+ bond k̄_s J̄ + k̄_n Ī)`, since only shear springs and bond moments
-/// resist a sphere's spin. Right before the first force evaluation too.
+/// resist a sphere's spin; sphere contacts listed but not touching bound it as a single
+/// contact each (`ListedLimit`). Right before the first force evaluation too.
 pub fn critical(b: Bodies<'_>, c: Contacts<'_>, scratch: &mut Scratch) -> CriticalStep {
     let (kt, kr, capsule_k) = scratch;
     let s = b.spheres;
@@ -120,6 +155,7 @@ pub fn critical(b: Bodies<'_>, c: Contacts<'_>, scratch: &mut Scratch) -> Critic
     kt.resize(n, 0.0);
     kr.clear();
     kr.resize(n, 0.0);
+    let mut listed = ListedLimit { dt: f64::INFINITY, slot: usize::MAX };
     let p = c.pairs;
     for k in 0..p.len() {
         let (i, j) = (p.end1[k] as usize, p.end2[k] as usize);
@@ -127,6 +163,9 @@ pub fn critical(b: Bodies<'_>, c: Contacts<'_>, scratch: &mut Scratch) -> Critic
         let bonded = p.bond[k] != NO_BOND && c.bonds.status[p.bond[k] as usize] == BondStatus::Bonded;
         let law = &mats.model(p.model[k]).law;
         if gap > law.rgap() && !bonded {
+            let stiffness = contact_stiffness(law, s.radius[i], s.radius[j], 0.0);
+            listed.add(s, i, stiffness);
+            listed.add(s, j, stiffness);
             continue;
         }
         let (k_lin, k_shear) = contact_stiffness(law, s.radius[i], s.radius[j], gap);
@@ -141,16 +180,22 @@ pub fn critical(b: Bodies<'_>, c: Contacts<'_>, scratch: &mut Scratch) -> Critic
     for e in 0..wc.len() {
         let i = wc.sphere[e] as usize;
         let touching = sphere_walls::gaps_now(s, b.walls, mats, wc, e, &mut gaps);
+        let law = &mats.model(wc.model[e]).law;
         if touching > 0 {
             let r = s.radius[i];
-            let (k_lin, k_shear) = wall_stiffness(&mats.model(wc.model[e]).law, r, &gaps[..touching]);
+            let (k_lin, k_shear) = wall_stiffness(law, r, &gaps[..touching]);
             kt[i] += k_lin;
             kr[i] += k_shear * r * r;
+        } else {
+            listed.add(s, i, wall_stiffness(law, s.radius[i], &[0.0]));
         }
     }
     let capsule_dt = capsules(b, c.capsules, kt, kr, capsule_k);
     let hertz = any_hertz(mats);
     let mut best = CriticalStep { dt: capsule_dt, slot: usize::MAX };
+    if listed.dt < best.dt {
+        best = CriticalStep { dt: listed.dt, slot: listed.slot };
+    }
     for i in 0..n {
         let (mut t, mut r) = (kt[i], kr[i]);
         let ri = s.radius[i];

@@ -1,0 +1,61 @@
+//! Renewal of the automatic timestep (PHYSICS.md §4.1 step 7, §4.3): a stiff contact
+//! bounds the step from the list build that finds it, before it forms.
+
+mod common;
+use common::*;
+use tilth_engine::*;
+
+/// A 5 mm sphere (m = 1.38754e-3 kg, I = 0.4 m R²) flies at 0.5 m/s, without gravity,
+/// at a floor 20 mm away; sphere–sphere k_n = k_s = 1e4 N/m (the step while it is free),
+/// sphere–floor k_n = k_s = 1e8 N/m, undamped, safety 0.8.
+/// Free: Δt = 0.8·min(√(m/2e4), √(0.4 m/1e4)) = 0.8·2.3559e-4 = 1.8847e-4 s, 94 µm a step.
+/// Once the floor is listed (within the 2 mm skin, at a rebuild) and still ≥ 0 away:
+/// Δt = 0.8·√(0.4 m/1e8) = 1.8847e-6 s. The bounce then takes π√(m/k_n) = 11.7 µs and
+/// returns the sphere at 0.5 m/s with a peak overlap v√(m/k_n) = 1.862 µm. With the old
+/// renewal (every 50 steps, on active contacts only) the first contact saw up to 94 µm of
+/// overlap at the free step: ~10⁴ N, a blow-up.
+#[test]
+fn a_sphere_meeting_a_stiff_wall_mid_run_gets_the_walls_step_before_the_contact() {
+    let soft = LinearParams::stiff(1e4, 1e4);
+    let stiff = LinearParams::stiff(1e8, 1e8);
+    let (t, b, wm) = table(0.0, linear(soft), linear(stiff));
+    let settings =
+        Settings { gravity: DVec3::ZERO, timestep: Timestep::Auto { safety: 0.8 }, ..Settings::default() };
+    let mut w = World::new(t, settings);
+    let mut s = SphereInit::at(DVec3::new(0.0, 0.0, R + 0.02), R, b);
+    s.velocity = DVec3::new(0.0, 0.0, -0.5);
+    w.add_sphere(s).unwrap();
+    w.add_wall(Wall::new("floor", floor(), wm)).unwrap();
+    w.prepare().unwrap();
+    let m = mass();
+    let free = 0.8 * (0.4 * m / 1e4).sqrt();
+    let wall = 0.8 * (0.4 * m / 1e8).sqrt();
+    assert!((w.dt - free).abs() < 1e-12 * free, "free step {} vs {free}", w.dt);
+    let gap = |w: &World| w.spheres.position[0].z - R;
+    let mut dropped_at_gap = None;
+    let mut first_contact_dt = None;
+    let mut max_overlap: f64 = 0.0;
+    let mut big_steps = 0;
+    while w.time < 0.06 {
+        let g = gap(&w);
+        w.step().unwrap();
+        if w.dt > 0.5 * free {
+            big_steps += 1;
+        } else if dropped_at_gap.is_none() {
+            dropped_at_gap = Some(g);
+        }
+        if w.walls[0].force.z != 0.0 && first_contact_dt.is_none() {
+            first_contact_dt = Some(w.dt);
+        }
+        max_overlap = max_overlap.max(-gap(&w));
+    }
+    let g = dropped_at_gap.expect("the step drops");
+    assert!(g > 0.0 && g < 2e-3, "the step drops with the floor {g} m away: before contact, within the skin");
+    let dt = first_contact_dt.expect("the sphere reaches the floor");
+    assert!((dt - wall).abs() < 1e-12 * wall, "step at the first contact {dt} vs {wall}");
+    assert!(big_steps > 100, "the free flight runs at the soft step ({big_steps} steps)");
+    let v = w.spheres.velocity[0];
+    assert!((v.z - 0.5).abs() < 0.01 * 0.5, "rebound {v:?}: an elastic bounce returns 0.5 m/s");
+    let peak = 0.5 * (m / 1e8).sqrt();
+    assert!((max_overlap - peak).abs() < 0.1 * peak, "peak overlap {max_overlap} vs {peak}");
+}
