@@ -38,6 +38,10 @@ impl PhaseClock {
 }
 
 /// Steps between renewals of the automatic timestep (it is also renewed at each rebuild).
+/// Renewing at the top of a step is §4.1 step 7 of the cycle before (same positions and
+/// contacts); a contact cannot form between renewals without having been listed at one,
+/// and listed contacts bound Δt (motion/timestep.rs), so a stiff tool never meets a step
+/// sized for softer contacts.
 const TIMESTEP_EVERY: u64 = 50;
 
 impl World {
