@@ -183,7 +183,22 @@ fn settled_column_reaches_equilibrium() {
         }
     }
     let (chunk, r) = reached.expect("column never reached ratio-average < 1e-5");
-    assert!(r.average < 1e-5 && r.maximum >= r.average && r.local >= r.maximum * 0.0);
+    assert!(r.average < 1e-5);
+    // the ratios from their definitions (§4.4), recomputed here from each sphere's
+    // unbalanced force and Σ|F_c| + |m g|
+    let applied: Vec<f64> =
+        w.contact_force_magnitudes().iter().zip(&w.spheres.mass).map(|(c, m)| c + m * 9.81).collect();
+    let unbalanced: Vec<f64> = w.spheres.force.iter().map(|f| f.length()).collect();
+    let n = unbalanced.len() as f64;
+    let mean_a = applied.iter().sum::<f64>() / n;
+    let average = unbalanced.iter().sum::<f64>() / n / mean_a;
+    let maximum = unbalanced.iter().cloned().fold(0.0, f64::max) / mean_a;
+    let local = unbalanced.iter().zip(&applied).map(|(u, a)| u / a).fold(0.0, f64::max);
+    for (got, want) in [(r.average, average), (r.maximum, maximum), (r.local, local)] {
+        assert!((got - want).abs() <= 1e-9 * want, "ratios {r:?} vs ({average}, {maximum}, {local})");
+    }
+    // an A-weighted mean of F_u/A never exceeds its largest term, and |ΣF| ≤ Σ|F|
+    assert!(r.average <= r.maximum && r.average <= r.local && r.local <= 1.0, "{r:?}");
     assert!(chunk > 0, "must not be in equilibrium from the start");
     // the column rests on the floor: the floor carries the whole weight
     let weight = 1000.0 * mass() * 9.81;

@@ -165,3 +165,58 @@ fn stretched_bond_stays_listed_beyond_the_skin() {
     assert!((f + kbar * du).abs() < 1e-9 * kbar * du, "F̄n = {f}, expected {}", -kbar * du);
     assert!((w.spheres.force[1].x + kbar * du).abs() < 1e-9 * kbar * du);
 }
+
+/// A bond compressed to σ_n = −5e4 Pa (Δu = σ/k̄_n = 5e-6 m at 1e-3 m/s), then loaded
+/// at 1e-3 m/s or rad/s. Returns the world, ready for the second load.
+fn compressed_pair(bond: BondParams) -> World {
+    let mut w = bonded_pair(bond);
+    w.spheres.velocity[1] = DVec3::new(-1e-3, 0.0, 0.0);
+    w.run_steps(5000).unwrap();
+    w.spheres.velocity[1] = DVec3::ZERO;
+    w.step().unwrap();
+    let area = std::f64::consts::PI * R * R;
+    let sigma = -w.bonds.load[0].normal / area;
+    assert!((sigma + 5e4).abs() < 5e4 * 1e-9, "σ_n = {sigma}");
+    assert_eq!(w.bonds.status[0], BondStatus::Bonded);
+    w
+}
+
+/// §3.5 under compression with φ̄ = 30°: the shear strength rises to τ̄_c = c̄ − σ_n tan φ̄
+/// = 1.288675e5 Pa (§3.9 test 5), so pure shear breaks at τ̄_c Ā = 10.1212 N (7.854 N
+/// uncompressed), and twist at M̄_t = τ̄_c J̄/(β̄R̄) = 2.53024e-2 N·m for β̄ = 1, twice that
+/// for β̄ = 0.5. Bending breaks in tension when −F̄_n/Ā + β̄|M̄_b|R̄/Ī reaches σ̄_c, i.e. at
+/// M̄_b = (σ̄_c − σ_n)Ī/(β̄R̄) = 1.47262e-2 N·m (9.81748e-3 uncompressed).
+#[test]
+fn compressed_bond_fails_by_mohr_coulomb_and_peripheral_stress() {
+    let fa = 30f64.to_radians();
+    let with_fa = |kratio: f64, ten: f64, coh: f64, mcf: f64| BondParams {
+        pb_fa: fa,
+        ..bond_params(kratio, ten, coh, mcf)
+    };
+    let tau_c = 1e5 + 5e4 * fa.tan();
+    assert!((tau_c - 1.288675e5).abs() < 0.1);
+
+    let mut w = compressed_pair(with_fa(1.0, 1e9, 1e5, 1.0));
+    w.spheres.velocity[1] = DVec3::new(0.0, 0.0, 1e-3);
+    let (peak, _) = load_to_failure(&mut w, |w| w.bonds.load[0].shear.length());
+    eprintln!("compressed shear: {peak:.5} N");
+    assert!((peak - 10.1212).abs() < 10.1212 * 1e-3, "peak shear {peak}");
+    assert_eq!(w.bonds.status[0], BondStatus::BrokenShear);
+
+    for (mcf, m_break) in [(1.0, 2.53024e-2), (0.5, 2.0 * 2.53024e-2)] {
+        let mut w = compressed_pair(with_fa(2.0, 1e9, 1e5, mcf));
+        w.spheres.spin[1] = DVec3::new(1.0, 0.0, 0.0);
+        let (peak, _) = load_to_failure(&mut w, |w| w.bonds.load[0].twist.abs());
+        eprintln!("compressed twist, β̄ {mcf}: {peak:.5e} N·m");
+        assert!((peak - m_break).abs() < m_break * 1e-3, "β̄ = {mcf}: twist {peak}");
+        assert_eq!(w.bonds.status[0], BondStatus::BrokenShear);
+    }
+
+    let mut w = compressed_pair(with_fa(1.0, 1e5, 1e9, 1.0));
+    w.spheres.spin[0] = DVec3::new(0.0, -0.5, 0.0);
+    w.spheres.spin[1] = DVec3::new(0.0, 0.5, 0.0);
+    let (peak, _) = load_to_failure(&mut w, |w| w.bonds.load[0].bend.length());
+    eprintln!("compressed bending: {peak:.5e} N·m");
+    assert!((peak - 1.47262e-2).abs() < 1.47262e-2 * 1e-3, "bending moment {peak}");
+    assert_eq!(w.bonds.status[0], BondStatus::BrokenTension);
+}
