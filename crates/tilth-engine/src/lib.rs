@@ -35,6 +35,7 @@ pub use equilibrium::Ratios;
 pub use error::EngineError;
 pub use glam::DVec3;
 pub use law::parallel_bond::Failure;
+pub use material::SurfaceProperties;
 pub use material::{
     BondParams, BondStiffness, ContactLaw, ContactModel, HertzMindlinParams, LinMode, LinearParams,
     LinearStiffness, Material, MaterialId, MaterialTable, PairModel,

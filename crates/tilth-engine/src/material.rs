@@ -1,8 +1,10 @@
 //! Materials and the contact model of every pair of materials.
 //!
-//! Contact properties are given per *pair* of materials (soil–soil, soil–wall, …) and are
-//! never combined from per-body values: a pair without a model is an error when the world
-//! is prepared, not a silent default.
+//! Contact properties are given per *pair* of materials (soil–soil, soil–wall, …): a pair
+//! without a model is an error when the world is prepared, not a silent default. Per-body
+//! values are combined only when asked for: PFC's property inheritance (PHYSICS.md §1.6),
+//! for porting PFC ball and wall surface properties, is an option of the table, off by
+//! default.
 
 use crate::error::EngineError;
 
@@ -282,13 +284,59 @@ impl HertzMindlinParams {
     }
 }
 
+/// PFC surface properties of a ball or wall material (`ball property kn ks fric`), used
+/// only under property inheritance (PHYSICS.md §1.6). `None`: the material lacks it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SurfaceProperties {
+    /// Normal stiffness [N/m].
+    pub kn: Option<f64>,
+    /// Shear stiffness [N/m].
+    pub ks: Option<f64>,
+    /// Friction coefficient (negative values count as 0).
+    pub fric: Option<f64>,
+}
+
+/// Springs in series, `k₁k₂/(k₁ + k₂)` when both are non-zero, else the non-zero one
+/// (PFC's `updateKn`/`updateKs`); `None` unless both pieces carry the property.
+fn series(k1: Option<f64>, k2: Option<f64>) -> Option<f64> {
+    let (k1, k2) = (k1?, k2?);
+    Some(if k1 != 0.0 && k2 != 0.0 { k1 * k2 / (k1 + k2) } else { k1 + k2 })
+}
+
+/// The model a contact between pieces with surface properties `a`, `b` gets under PFC's
+/// inheritance (PHYSICS.md §1.6): `kn`, `ks` in series, `fric` the smaller (negatives as
+/// 0); a property one piece lacks keeps the pair's value. The deformability method
+/// switches stiffness inheritance off (friction is still inherited). Only the linear law
+/// inherits; Hertz–Mindlin pairs and bonds keep their values.
+pub fn inherited(model: PairModel, a: &SurfaceProperties, b: &SurfaceProperties) -> PairModel {
+    let ContactLaw::Linear(mut lp) = model.law else {
+        return model;
+    };
+    if let LinearStiffness::Fixed { kn, ks } = lp.stiffness {
+        lp.stiffness = LinearStiffness::Fixed {
+            kn: series(a.kn, b.kn).unwrap_or(kn),
+            ks: series(a.ks, b.ks).unwrap_or(ks),
+        };
+    }
+    if let (Some(f1), Some(f2)) = (a.fric, b.fric) {
+        lp.fric = f1.max(0.0).min(f2.max(0.0));
+    }
+    PairModel { law: ContactLaw::Linear(lp), bond: model.bond }
+}
+
 /// All materials and the model of each pair of them.
 #[derive(Clone, Debug, Default)]
 pub struct MaterialTable {
     materials: Vec<Material>,
+    /// The models contacts use: `given`, with inheritance applied when it is on.
     models: Vec<PairModel>,
+    /// The models as set, and the pair each was set for.
+    given: Vec<(PairModel, MaterialId, MaterialId)>,
     /// `pair[a * n + b]` = index into `models`, symmetric.
     pair: Vec<Option<u16>>,
+    /// Surface properties per material (inheritance only).
+    surface: Vec<SurfaceProperties>,
+    inheritance: bool,
 }
 
 /// Index of a material in its table.
@@ -312,6 +360,7 @@ impl MaterialTable {
         }
         let n_old = self.materials.len();
         self.materials.push(material);
+        self.surface.push(SurfaceProperties::default());
         let n = self.materials.len();
         let mut pair = vec![None; n * n];
         for a in 0..n_old {
@@ -328,9 +377,63 @@ impl MaterialTable {
     pub fn set_model(&mut self, a: MaterialId, b: MaterialId, model: impl Into<PairModel>) {
         let n = self.materials.len();
         let idx = self.models.len() as u16;
-        self.models.push(model.into());
+        let model = model.into();
+        self.given.push((model, a, b));
+        self.models.push(self.effective(model, a, b));
         self.pair[a as usize * n + b as usize] = Some(idx);
         self.pair[b as usize * n + a as usize] = Some(idx);
+    }
+
+    /// Switches PFC's property inheritance (PHYSICS.md §1.6) on or off (off by default:
+    /// pair values are the rule). Applies to models set before and after.
+    pub fn set_inheritance(&mut self, on: bool) {
+        self.inheritance = on;
+        self.refresh();
+    }
+
+    pub fn inheritance(&self) -> bool {
+        self.inheritance
+    }
+
+    /// Gives a material PFC surface properties (used only under inheritance). Stiffnesses
+    /// must be non-negative and finite, friction finite.
+    pub fn set_surface(&mut self, id: MaterialId, props: SurfaceProperties) -> Result<(), EngineError> {
+        let name = &self.materials[id as usize].name;
+        for (key, v) in [("kn", props.kn), ("ks", props.ks)] {
+            if let Some(k) = v.filter(|k| !(*k >= 0.0 && k.is_finite())) {
+                return Err(EngineError::Invalid(format!(
+                    "material '{name}': surface {key} {k} N/m must be non-negative and finite"
+                )));
+            }
+        }
+        if let Some(f) = props.fric.filter(|f| !f.is_finite()) {
+            return Err(EngineError::Invalid(format!("material '{name}': surface fric {f} must be finite")));
+        }
+        self.surface[id as usize] = props;
+        self.refresh();
+        Ok(())
+    }
+
+    pub fn surface(&self, id: MaterialId) -> &SurfaceProperties {
+        &self.surface[id as usize]
+    }
+
+    /// The model pair `(a, b)` uses when `model` is set for it.
+    fn effective(&self, model: PairModel, a: MaterialId, b: MaterialId) -> PairModel {
+        if self.inheritance {
+            inherited(model, &self.surface[a as usize], &self.surface[b as usize])
+        } else {
+            model
+        }
+    }
+
+    /// Re-derives every model from the given ones (after a change of inheritance or of
+    /// surface properties).
+    fn refresh(&mut self) {
+        for k in 0..self.given.len() {
+            let (m, a, b) = self.given[k];
+            self.models[k] = self.effective(m, a, b);
+        }
     }
 
     pub fn id(&self, name: &str) -> Option<MaterialId> {
@@ -395,5 +498,79 @@ impl MaterialTable {
         self.model_index(a, b).ok_or_else(|| {
             EngineError::MissingContactModel(self.get(a).name.clone(), self.get(b).name.clone())
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn surface(kn: f64, fric: f64) -> SurfaceProperties {
+        SurfaceProperties { kn: Some(kn), ks: Some(kn), fric: Some(fric) }
+    }
+
+    fn lin(m: &PairModel) -> LinearParams {
+        *m.linear().unwrap()
+    }
+
+    /// PHYSICS.md §1.8 test 6 and the §1.6 examples: ball kn 1e6 against facet kn 1e8 →
+    /// 9.90099e5 N/m, fric 0.3 vs 0.5 → 0.3; Table 5.1's k_wall 1e8 and k_soil 8.73e3 give
+    /// 8729.2 N/m ball–wall and 4365 N/m ball–ball.
+    #[test]
+    fn inheritance_puts_springs_in_series_and_takes_the_smaller_friction() {
+        let mut p = LinearParams::stiff(5e4, 5e4);
+        p.fric = 0.9;
+        let pair = PairModel::from(ContactModel { linear: p, bond: None });
+        let m = inherited(pair, &surface(1e6, 0.3), &surface(1e8, 0.5));
+        let LinearStiffness::Fixed { kn, ks } = lin(&m).stiffness else { panic!() };
+        assert!((kn - 9.90099e5).abs() < 0.01 && (ks - 9.90099e5).abs() < 0.01, "{kn} {ks}");
+        assert_eq!(lin(&m).fric, 0.3);
+        let LinearStiffness::Fixed { kn, .. } =
+            lin(&inherited(pair, &surface(8.73e3, 0.5), &surface(1e8, 0.5))).stiffness
+        else {
+            panic!()
+        };
+        assert!((kn - 8729.2).abs() < 0.05, "{kn}");
+        let LinearStiffness::Fixed { kn, .. } =
+            lin(&inherited(pair, &surface(8.73e3, 0.5), &surface(8.73e3, 0.5))).stiffness
+        else {
+            panic!()
+        };
+        assert!((kn - 4365.0).abs() < 1e-9, "{kn}");
+        // one stiffness zero: the other; negative friction counts as 0
+        let m = inherited(pair, &surface(0.0, -0.2), &surface(1e8, 0.5));
+        assert_eq!(lin(&m).stiffness, LinearStiffness::Fixed { kn: 1e8, ks: 1e8 });
+        assert_eq!(lin(&m).fric, 0.0);
+        // a piece lacking a property: the pair keeps its value for it
+        let bare = SurfaceProperties { kn: Some(1e6), ..Default::default() };
+        let m = inherited(pair, &bare, &surface(1e8, 0.5));
+        assert_eq!(lin(&m).stiffness, LinearStiffness::Fixed { kn: 9.900990099009901e5, ks: 5e4 });
+        assert_eq!(lin(&m).fric, 0.9);
+        // deformability switches stiffness inheritance off, friction still inherits
+        let d = LinearParams { stiffness: LinearStiffness::Deformability { emod: 1e8, kratio: 1.0 }, ..p };
+        let m =
+            inherited(ContactModel { linear: d, bond: None }.into(), &surface(1e6, 0.3), &surface(1e8, 0.5));
+        assert_eq!(lin(&m).stiffness, d.stiffness);
+        assert_eq!(lin(&m).fric, 0.3);
+    }
+
+    #[test]
+    fn the_table_inherits_only_when_asked_and_in_any_order() {
+        let mut t = MaterialTable::new();
+        let mat = |n: &str| Material { name: n.into(), density: 1.0, local_damping: 0.0 };
+        let (b, w) = (t.add_material(mat("ball")).unwrap(), t.add_material(mat("wall")).unwrap());
+        t.set_surface(b, surface(1e6, 0.3)).unwrap();
+        let mut p = LinearParams::stiff(5e4, 5e4);
+        p.fric = 0.9;
+        t.set_model(b, w, ContactModel { linear: p, bond: None });
+        let idx = t.model_index(b, w).unwrap();
+        assert_eq!(lin(t.model(idx)), p, "off by default: pair values");
+        t.set_surface(w, surface(1e8, 0.5)).unwrap();
+        assert_eq!(lin(t.model(idx)), p);
+        t.set_inheritance(true);
+        assert_eq!(lin(t.model(idx)).fric, 0.3);
+        t.set_inheritance(false);
+        assert_eq!(lin(t.model(idx)), p);
+        assert!(t.set_surface(w, SurfaceProperties { kn: Some(-1.0), ..Default::default() }).is_err());
     }
 }

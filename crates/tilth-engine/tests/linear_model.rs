@@ -408,3 +408,46 @@ fn shear_force_turns_with_a_rigidly_rotating_pair() {
     let angle = (fs.normalize().dot(want.normalize())).clamp(-1.0, 1.0).acos();
     assert!(angle < 2.0 * omega * dt, "shear direction off by {angle} rad");
 }
+
+/// §1.8 test 6 through the engine: ball kn = ks = 1e6, fric 0.3, wall kn = ks = 1e8,
+/// fric 0.5, pair values kn = ks = 1e5, fric 0.9. Inheritance off: the pair values (rests
+/// at δ = m g/1e5; μ = 0.9 sticks on the 30° slope). On: k_n = 9.90099e5 N/m (δ = m g/k_n
+/// = 1.37477e-8 m) and μ = 0.3 (slides at 2.3563 m/s²).
+#[test]
+fn inherited_surface_properties_set_the_contact() {
+    let run = |inherit: bool, theta: f64| {
+        let mut p = LinearParams::stiff(1e5, 1e5);
+        p.fric = 0.9;
+        p.dp_nratio = 0.5;
+        let (mut t, b, wm) = table(0.0, linear(p), linear(p));
+        let props = |k: f64, f: f64| SurfaceProperties { kn: Some(k), ks: Some(k), fric: Some(f) };
+        t.set_surface(b, props(1e6, 0.3)).unwrap();
+        t.set_surface(wm, props(1e8, 0.5)).unwrap();
+        t.set_inheritance(inherit);
+        let m = mass();
+        let dt = 0.02 * (m / 1e6).sqrt();
+        let g = 9.81;
+        let grav = DVec3::new(g * theta.sin(), 0.0, -g * theta.cos());
+        let mut w = World::new(t, settings(grav, dt));
+        w.add_sphere(SphereInit::at(DVec3::new(0.0, 0.0, R), R, b)).unwrap();
+        w.spheres.set_fixity(0, Fixity { translation: false, rotation: true });
+        w.add_wall(Wall::new("floor", floor(), wm)).unwrap();
+        w.run_steps((0.01 / dt) as u64).unwrap();
+        let (v1, t1) = (w.spheres.velocity[0].x, w.time);
+        w.run_steps((0.02 / dt) as u64).unwrap();
+        let a = (w.spheres.velocity[0].x - v1) / (w.time - t1);
+        (R - w.spheres.position[0].z, a)
+    };
+    let mg = mass() * 9.81;
+    let (overlap, _) = run(false, 0.0);
+    assert!((overlap - mg / 1e5).abs() < 1e-3 * mg / 1e5, "pair values: overlap {overlap}");
+    let (overlap, _) = run(true, 0.0);
+    let kn: f64 = 1e6 * 1e8 / (1e6 + 1e8);
+    assert!((kn - 9.90099e5).abs() < 0.01);
+    assert!((overlap - mg / kn).abs() < 1e-3 * mg / kn, "inherited: overlap {overlap}, want {}", mg / kn);
+    let theta = 30f64.to_radians();
+    let (_, a) = run(false, theta);
+    assert!(a.abs() < 0.05, "μ = 0.9 sticks: a = {a}");
+    let (_, a) = run(true, theta);
+    assert!((a - 2.3563).abs() < 2.3563 * 2e-3, "inherited μ = 0.3 slides: a = {a}");
+}

@@ -9,7 +9,8 @@ use std::collections::HashMap;
 use tilth_engine::body::MeshShape;
 use tilth_engine::{
     box_planes, BondParams, ContactModel, DVec3, HertzMindlinParams, LinMode, LinearParams, Material,
-    MaterialTable, PairModel, Settings, SphereInit, Timestep, Wall, WallShape, World,
+    MaterialId, MaterialTable, PairModel, Settings, SphereInit, SurfaceProperties, Timestep, Wall, WallShape,
+    World,
 };
 
 /// Consecutive failed random attempts after which a sphere is declared unplaceable.
@@ -89,6 +90,15 @@ pub fn build_world(s: &Scenario) -> Result<World, SceneError> {
             })
             .map_err(engine_err(format!("{}:{}: material '{}'", s.source_path, m.line, m.name)))?;
     }
+    for (id, m) in s.materials.iter().enumerate() {
+        if m.kn.is_some() || m.ks.is_some() || m.fric.is_some() {
+            let props = SurfaceProperties { kn: m.kn, ks: m.ks, fric: m.fric };
+            table
+                .set_surface(id as MaterialId, props)
+                .map_err(engine_err(format!("{}:{}: material '{}'", s.source_path, m.line, m.name)))?;
+        }
+    }
+    table.set_inheritance(s.simulation.property_inheritance);
     for c in &s.contacts {
         table.set_model(c.material_ids[0], c.material_ids[1], contact_model(c));
     }

@@ -42,6 +42,10 @@ pub struct Simulation {
     /// Blow-up guard speed [m/s]; `None`: the engine's default.
     pub max_speed: Option<f64>,
     pub reorder_every: u32,
+    /// PFC property inheritance (PHYSICS.md §1.6): contacts combine the materials' surface
+    /// properties (series stiffness, smaller friction). Off by default.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub property_inheritance: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -60,6 +64,13 @@ pub struct MaterialDef {
     pub density: Option<f64>,
     /// Local damping α.
     pub damp: f64,
+    /// PFC surface properties for property inheritance: kn, ks [N/m], fric.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kn: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ks: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fric: Option<f64>,
     #[serde(skip)]
     pub line: usize,
 }

@@ -78,6 +78,8 @@ pub struct RawSimulation {
     pub skin: Option<PositiveLength>,
     pub max_speed: Option<PositiveSpeed>,
     pub reorder_every: Option<u32>,
+    /// PFC property inheritance from `[[material]]` surface properties (PHYSICS.md §1.6).
+    pub property_inheritance: Option<Spanned<bool>>,
 }
 
 /// `"auto"` or a positive time.
@@ -138,6 +140,11 @@ pub struct RawMaterial {
     pub name: Spanned<String>,
     pub density: Option<PositiveDensity>,
     pub damp: Option<Fraction>,
+    /// PFC surface properties (ball/wall `kn`, `ks`, `fric`), only with
+    /// `[simulation] property_inheritance = true`.
+    pub kn: Option<Spanned<NonNegativeStiffness>>,
+    pub ks: Option<Spanned<NonNegativeStiffness>>,
+    pub fric: Option<Spanned<NonNegativeNum>>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]

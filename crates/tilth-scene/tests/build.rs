@@ -272,3 +272,30 @@ fn resolved_scenario_serializes_in_si() {
     assert_eq!(j["walls"][0]["shape"]["type"], "box");
     assert_eq!(j["stages"][0]["end"]["duration"], 0.01);
 }
+
+/// PFC property inheritance (PHYSICS.md §1.6, §1.8 test 6): material surface properties
+/// combine in series with the smaller friction; a property one material lacks keeps the
+/// pair's value; off (the default) the pair values stand.
+#[test]
+fn property_inheritance_combines_material_surface_properties() {
+    let text = edit("seed = 7\n", "seed = 7\nproperty_inheritance = true\n")
+        .replace("damp = 0.7\n", "damp = 0.7\nkn = \"1e6 N/m\"\nfric = 0.3\n")
+        .replace("name = \"steel\"\n", "name = \"steel\"\nkn = \"1e8 N/m\"\nks = \"1e8 N/m\"\nfric = 0.5\n");
+    let w = world_of(&text);
+    let t = &w.materials;
+    let (soil, steel) = (t.id("soil").unwrap(), t.id("steel").unwrap());
+    let wall = t.model(t.model_index(soil, steel).unwrap()).linear().unwrap();
+    let LinearStiffness::Fixed { kn, ks } = wall.stiffness else { panic!() };
+    assert!((kn - 9.90099e5).abs() < 0.01, "soil–steel kn {kn}");
+    assert_eq!(ks, 5e4, "soil has no ks: the pair's value");
+    assert_eq!(wall.fric, 0.3);
+    let soil_soil = t.model(t.model_index(soil, soil).unwrap()).linear().unwrap();
+    assert_eq!(soil_soil.stiffness, LinearStiffness::Fixed { kn: 5e5, ks: 1e4 });
+    assert_eq!(soil_soil.fric, 0.3);
+    // off by default
+    let w = world_of(BASE);
+    let t = &w.materials;
+    assert!(!t.inheritance());
+    let wall = t.model(t.model_index(soil, steel).unwrap()).linear().unwrap();
+    assert_eq!((wall.stiffness, wall.fric), (LinearStiffness::Fixed { kn: 1e5, ks: 5e4 }, 0.3));
+}

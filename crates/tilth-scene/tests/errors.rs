@@ -11,7 +11,10 @@ fn the_base_scenario_is_valid() {
 #[test]
 fn unknown_key_names_line_key_and_allowed_keys() {
     let e = error_of(&edit("damp = 0.7\n", "damp = 0.7\ndensty = \"1 kg/m3\"\n"));
-    assert_eq!(e, "test.toml:9: material[0]: unknown key 'densty'; allowed keys: name, density, damp");
+    assert_eq!(
+        e,
+        "test.toml:9: material[0]: unknown key 'densty'; allowed keys: name, density, damp, kn, ks, fric"
+    );
     let e = error_of(&edit("[[stage]]", "[[stages]]"));
     assert!(
         e.starts_with("test.toml:43: unknown key 'stages'; allowed keys: simulation, material, contact"),
@@ -250,4 +253,23 @@ fn steady_window_must_be_ordered_fractions() {
     let text = "[[material]]\nname = \"m\"\ndensity = \"1000 kg/m3\"\n[[contact]]\nmaterials = [\"m\", \"m\"]\nmodel = \"linear\"\nkn = \"1 N/m\"\nks = \"1 N/m\"\n[[stage]]\nname = \"s\"\nduration = \"1 s\"\n[output]\nsteady_window = [0.8, 0.2]\n";
     let e = tilth_scene::parse(text, "w.toml").unwrap_err().to_string();
     assert!(e.contains("w.toml:13") && e.contains("steady_window") && e.contains("0 ≤ from < to ≤ 1"), "{e}");
+}
+
+#[test]
+fn surface_properties_need_property_inheritance_and_back() {
+    let e = error_of(&edit("damp = 0.7\n", "damp = 0.7\nkn = \"1e6 N/m\"\n"));
+    assert_eq!(
+        e,
+        "test.toml:9: material[0].kn = \"1e6 N/m\": kn on a material is a PFC surface property, used only \
+         under property inheritance: set property_inheritance = true in [simulation], or give kn in the \
+         pair's [[contact]]"
+    );
+    let e = error_of(&edit("seed = 7\n", "seed = 7\nproperty_inheritance = true\n"));
+    assert_eq!(
+        e,
+        "test.toml:3: simulation.property_inheritance = true: property inheritance needs surface \
+         properties: give kn, ks or fric to the [[material]] entries (or remove property_inheritance)"
+    );
+    let e = error_of(&edit("damp = 0.7\n", "damp = 0.7\nfric = -0.1\n"));
+    assert!(e.starts_with("test.toml:9: material[0].fric = -0.1: must not be negative"), "{e}");
 }

@@ -4,6 +4,7 @@ use crate::error::SceneError;
 use crate::resolve::{Ctx, R};
 use crate::scenario::*;
 use crate::schema::*;
+use std::ops::Range;
 use tilth_engine::MaterialId;
 use toml::Spanned;
 
@@ -14,7 +15,14 @@ pub(crate) fn material_id(names: &[&str], name: &str) -> MaterialId {
 }
 
 impl Ctx<'_> {
-    pub(super) fn materials(&self, raw: &[RawMaterial]) -> R<Vec<MaterialDef>> {
+    /// `inheritance`: `[simulation] property_inheritance` (at `inheritance_span`), which
+    /// the surface keys `kn`, `ks`, `fric` need, and which needs at least one of them.
+    pub(super) fn materials(
+        &self,
+        raw: &[RawMaterial],
+        inheritance: bool,
+        inheritance_span: Option<Range<usize>>,
+    ) -> R<Vec<MaterialDef>> {
         let mut out: Vec<MaterialDef> = Vec::new();
         for (i, m) in raw.iter().enumerate() {
             let name = m.name.get_ref().trim().to_string();
@@ -31,12 +39,43 @@ impl Ctx<'_> {
                     ),
                 ));
             }
+            let surface = [
+                ("kn", m.kn.as_ref().map(|k| (k.span(), k.get_ref().si))),
+                ("ks", m.ks.as_ref().map(|k| (k.span(), k.get_ref().si))),
+                ("fric", m.fric.as_ref().map(|f| (f.span(), f.get_ref().value))),
+            ];
+            if let (false, Some((k, Some((span, _))))) =
+                (inheritance, surface.iter().find(|(_, v)| v.is_some()))
+            {
+                return Err(self.at(
+                    span.clone(),
+                    format!("material[{i}].{k}"),
+                    format!(
+                        "{k} on a material is a PFC surface property, used only under property inheritance: \
+                         set property_inheritance = true in [simulation], or give {k} in the pair's [[contact]]"
+                    ),
+                ));
+            }
+            let [kn, ks, fric] = surface.map(|(_, v)| v.map(|(_, x)| x));
             out.push(MaterialDef {
                 name,
                 density: m.density.map(|d| d.si),
                 damp: m.damp.map(|d| d.value).unwrap_or(0.0),
+                kn,
+                ks,
+                fric,
                 line: self.line(&m.name.span()),
             });
+        }
+        if let (true, Some(span)) = (inheritance, inheritance_span) {
+            if !out.iter().any(|m| m.kn.is_some() || m.ks.is_some() || m.fric.is_some()) {
+                return Err(self.at(
+                    span,
+                    "simulation.property_inheritance",
+                    "property inheritance needs surface properties: give kn, ks or fric to the \
+                     [[material]] entries (or remove property_inheritance)",
+                ));
+            }
         }
         Ok(out)
     }

@@ -143,8 +143,10 @@ impl Ctx<'_> {
     }
 
     fn resolve(&self, raw: RawScenario) -> R<Scenario> {
+        let inheritance_span =
+            raw.simulation.as_ref().and_then(|s| s.property_inheritance.as_ref()).map(|p| p.span());
         let simulation = self.simulation(raw.simulation)?;
-        let materials = self.materials(&raw.material)?;
+        let materials = self.materials(&raw.material, simulation.property_inheritance, inheritance_span)?;
         let names: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
         let contacts = self.contacts(&raw.contact, &names)?;
         let walls = self.walls(&raw.wall, &names)?;

@@ -19,6 +19,7 @@ impl Ctx<'_> {
                 skin: None,
                 max_speed: None,
                 reorder_every: 25,
+                property_inheritance: false,
             });
         };
         let timestep = match raw.timestep.as_ref().map(|t| *t.get_ref()) {
@@ -44,6 +45,7 @@ impl Ctx<'_> {
             skin: raw.skin.map(|q| q.si),
             max_speed: raw.max_speed.map(|q| q.si),
             reorder_every: raw.reorder_every.unwrap_or(25),
+            property_inheritance: raw.property_inheritance.map_or(false, |p| *p.get_ref()),
         })
     }
 }
