@@ -24,8 +24,8 @@ use crate::world::World;
 use glam::{DQuat, DVec3};
 
 /// Version of the state encoding; bump on any change (4: hand-written little-endian bytes;
-/// 5: postcard + zstd).
-pub const STATE_VERSION: u32 = 5;
+/// 5: postcard + zstd; 6: the sphere–wall shell-crossing count).
+pub const STATE_VERSION: u32 = 6;
 
 /// zstd level: 3 (zstd's default) packs a soil bin about as well as 9 at a fraction of the time.
 const ZSTD_LEVEL: i32 = 3;

@@ -119,7 +119,8 @@ impl World {
     /// Sphere–wall and capsule contacts, then the capsules' and walls' gathers.
     fn evaluate_walls_and_capsules(&mut self) {
         let (s, mats, walls, dt) = (&self.spheres, &self.materials, &self.walls, self.dt);
-        eval::sphere_walls::evaluate(s, mats, walls, dt, &mut self.wall_contacts);
+        self.wall_contacts.crossings +=
+            eval::sphere_walls::evaluate(s, mats, walls, dt, &mut self.wall_contacts);
         if !self.capsules.is_empty() {
             let (caps, cc) = (&self.capsules, &mut self.capsule_contacts);
             eval::capsules::spheres(caps, s, mats, dt, &mut cc.spheres);

@@ -218,6 +218,13 @@ impl World {
         self.capsule_contacts.piercings
     }
 
+    /// Sphere–wall contacts whose sphere centre crossed a thin two-sided shell (a mesh or
+    /// rectangle wall), one per contact and step (should stay 0; see
+    /// `contact::eval::sphere_walls::evaluate`).
+    pub fn shell_crossings(&self) -> u64 {
+        self.wall_contacts.crossings
+    }
+
     pub fn add_wall(&mut self, wall: Wall) -> Result<usize, EngineError> {
         if wall.material as usize >= self.materials.len() {
             return Err(EngineError::Invalid(format!(

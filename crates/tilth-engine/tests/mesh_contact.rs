@@ -132,3 +132,109 @@ fn moving_mesh_pushes_a_sphere_and_reports_its_load() {
     let WallShape::Mesh(m) = &w.walls[0].shape else { unreachable!() };
     assert!((m.translation.x - 0.1 * w.time).abs() < 1e-12);
 }
+
+/// A closed 0.1 m cube with outward normals ((b − a) × (c − a) points out).
+fn cube(wm: MaterialId, one_sided: bool) -> Wall {
+    let v = [
+        [0., 0., 0.],
+        [1., 0., 0.],
+        [1., 1., 0.],
+        [0., 1., 0.],
+        [0., 0., 1.],
+        [1., 0., 1.],
+        [1., 1., 1.],
+        [0., 1., 1.],
+    ]
+    .map(|p| DVec3::from(p) * 0.1);
+    let t = vec![
+        [0, 2, 1],
+        [0, 3, 2],
+        [4, 5, 6],
+        [4, 6, 7],
+        [0, 1, 5],
+        [0, 5, 4],
+        [3, 7, 6],
+        [3, 6, 2],
+        [0, 4, 7],
+        [0, 7, 3],
+        [1, 2, 6],
+        [1, 6, 5],
+    ];
+    let mut m = MeshShape::new(v.to_vec(), t, 0.05).unwrap();
+    m.one_sided = one_sided;
+    Wall::new("cube", WallShape::Mesh(m), wm)
+}
+
+/// PHYSICS.md §6.3, one-sided CAD tools: a sphere overlapping the top face by 1e-4 m from
+/// outside gets F_n = k_n δ = 10 N either way; the same overlap from inside (its centre
+/// behind the face) is a contact of a two-sided mesh (pushing the sphere further in, out
+/// of the far side of the face) and no contact of a one-sided one.
+#[test]
+fn one_sided_mesh_rejects_contacts_from_behind() {
+    let p = LinearParams::stiff(1e5, 1e5);
+    let outside = DVec3::new(0.05, 0.05, 0.1 + R - 1e-4);
+    let inside = DVec3::new(0.05, 0.05, 0.1 - R + 1e-4);
+    for one_sided in [false, true] {
+        let mut w = kinematic(p, |wm| cube(wm, one_sided), R, outside, DVec3::ZERO);
+        w.step().unwrap();
+        assert_eq!(w.active_contacts().1, 1);
+        assert!((w.walls[0].force - DVec3::new(0.0, 0.0, -10.0)).length() < 1e-9, "{:?}", w.walls[0].force);
+        let mut w = kinematic(p, |wm| cube(wm, one_sided), R, inside, DVec3::ZERO);
+        w.step().unwrap();
+        if one_sided {
+            assert_eq!(w.active_contacts().1, 0, "one-sided: no contact from behind");
+            assert_eq!(w.walls[0].force, DVec3::ZERO);
+        } else {
+            assert_eq!(w.active_contacts().1, 1);
+            assert!(
+                (w.walls[0].force - DVec3::new(0.0, 0.0, 10.0)).length() < 1e-9,
+                "{:?}",
+                w.walls[0].force
+            );
+        }
+    }
+}
+
+/// The thin-shell guard: a sphere driven down through a two-sided square (mesh) or
+/// rectangle at 1 m/s crosses the mid-plane once: one crossing is counted, in the step the
+/// normal flips. A one-sided mesh has no contact from behind and counts none; nor does a
+/// sphere that only dips into the surface and leaves on its own side.
+#[test]
+fn spheres_crossing_a_thin_shell_are_counted() {
+    let p = LinearParams::stiff(1e3, 1e3);
+    let rect = |wm| {
+        Wall::new(
+            "rect",
+            WallShape::Rect {
+                center: DVec3::new(0.5, 0.5, 0.0),
+                u: DVec3::X,
+                v: DVec3::Y,
+                half_u: 0.5,
+                half_v: 0.5,
+            },
+            wm,
+        )
+    };
+    let one_sided_square = |wm| {
+        let Wall { shape: WallShape::Mesh(mut m), .. } = square(wm) else { unreachable!() };
+        m.one_sided = true;
+        Wall::new("square", WallShape::Mesh(m), wm)
+    };
+    let through = |wall: &dyn Fn(MaterialId) -> Wall| {
+        let mut w = kinematic(p, wall, R, DVec3::new(0.3, 0.6, R + 1e-3), DVec3::new(0.0, 0.0, -1.0));
+        w.run_steps(200).unwrap(); // 2e-2 m: through the plane and clear of it
+        assert!(w.spheres.position[0].z < -R - 1e-3);
+        w.shell_crossings()
+    };
+    assert_eq!(through(&square), 1, "two-sided mesh");
+    assert_eq!(through(&rect), 1, "rectangle");
+    assert_eq!(through(&one_sided_square), 0, "one-sided mesh");
+    // a dip to half the radius and back: no crossing
+    let mut w = kinematic(p, square, R, DVec3::new(0.3, 0.6, R + 1e-3), DVec3::new(0.0, 0.0, -1.0));
+    w.run_steps(40).unwrap();
+    assert!(w.active_contacts().1 == 1 && w.spheres.position[0].z > 0.0);
+    w.spheres.velocity[0] = DVec3::new(0.0, 0.0, 1.0);
+    w.run_steps(60).unwrap();
+    assert_eq!(w.active_contacts().1, 0);
+    assert_eq!(w.shell_crossings(), 0);
+}

@@ -399,6 +399,9 @@ impl Run {
                 }
             }
         }
+        if summary.shell_crossings > 0 {
+            log.line(obs, &shell_warning(summary.shell_crossings))?;
+        }
         let wall_time = self.started.elapsed().as_secs_f64();
         let total_steps: u64 = summary.stages.iter().map(|r| r.steps).sum();
         summary.wall_time_s = wall_time;
@@ -462,10 +465,20 @@ impl Run {
             },
             resumed: matches!(self.mode, Mode::Resumed { .. }),
             residue: None,
+            shell_crossings: world.shell_crossings(),
             sections: Default::default(),
             state_hash: format!("{:016x}", world.state_hash()),
         }
     }
+}
+
+/// The log's warning when sphere centres crossed a thin two-sided shell.
+fn shell_warning(crossings: u64) -> String {
+    format!(
+        "warning: a sphere centre crossed a thin two-sided tool or wall surface {crossings} time(s) and was \
+         pushed out of the far side: lower the timestep or raise the tool stiffness, or make a closed CAD \
+         tool one-sided (one_sided = true)"
+    )
 }
 
 /// Writes the run's checkpoint: the scenario, the place in it, and what the probes carry.

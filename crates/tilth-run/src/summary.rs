@@ -83,6 +83,11 @@ pub struct Summary {
     pub resumed: bool,
     /// Residue pieces, top views before and after the pass, R_I, tracer displacements.
     pub residue: Option<ResidueSummary>,
+    /// Sphere–wall contact-steps in which a sphere centre crossed a thin two-sided shell
+    /// (mesh or rectangle) and was pushed out of the far side (should be 0; a one-sided
+    /// mesh rejects such contacts instead).
+    #[serde(default)]
+    pub shell_crossings: u64,
     /// Sections of further probes, under their names (see docs/architecture.md).
     #[serde(flatten)]
     pub sections: BTreeMap<String, serde_json::Value>,
@@ -154,6 +159,7 @@ mod tests {
             reused_bin: None,
             resumed: false,
             residue: None,
+            shell_crossings: 0,
             sections: [("vane".to_string(), serde_json::json!({"torque_nm": 2.0}))].into_iter().collect(),
             state_hash: "00000000000000ff".into(),
         }

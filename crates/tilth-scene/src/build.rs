@@ -177,6 +177,7 @@ pub fn tool_wall(s: &Scenario, t: &ToolDef) -> Result<Wall, SceneError> {
         .map_err(|e| s.error_at(t.line, "tool", format!("tool '{}': {e}", t.name)))?;
     shape.rotation = t.rotation_quat();
     shape.translation = v3(t.translation);
+    shape.one_sided = t.one_sided();
     let mut wall = Wall::new(t.name.clone(), WallShape::Mesh(shape), t.material_id);
     wall.set_center_of_rotation(v3(t.center));
     Ok(wall)

@@ -251,6 +251,10 @@ pub enum ToolShapeDef {
         path: String,
         /// File units → m.
         scale: f64,
+        /// A closed solid with outward normals whose triangles act only on their outer
+        /// side (`one_sided = true`; PHYSICS.md §6.3).
+        #[serde(skip_serializing_if = "std::ops::Not::not")]
+        one_sided: bool,
     },
     Plate {
         /// Full sides along u and v [m] (u horizontal in the plate, v = n × u).
@@ -381,6 +385,11 @@ pub struct ToolDef {
 }
 
 impl ToolDef {
+    /// The tool's triangles act only on their outer side (a one-sided CAD solid).
+    pub fn one_sided(&self) -> bool {
+        matches!(self.shape, ToolShapeDef::Mesh { one_sided: true, .. })
+    }
+
     /// The axle direction as a vector (see [`ToolDef::axis`]).
     pub fn axis_vec(&self) -> Option<glam::DVec3> {
         self.axis.map(glam::DVec3::from_array)

@@ -344,7 +344,7 @@ fn tool_errors_name_the_key_and_the_allowed_values() {
     assert!(
         e.starts_with(
             "test.toml:40: tool[0].diameter = \"508 mm\": 'diameter' does not apply to a tool of type \"mesh\", \
-             which takes: file, scale, position, rotation, axis"
+             which takes: file, scale, one_sided, position, rotation, axis"
         ),
         "{e}"
     );
@@ -505,7 +505,7 @@ fn keys_on_the_wrong_kind_of_tool_are_refused() {
     let mesh = "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"mesh\"\nfile = \"b.stl\"\n\
                 position = [\"0 m\", \"0 m\", \"0 m\"]\n";
     let e = error_of(&with_tool(&format!("{mesh}size = [\"8 mm\", \"10 mm\"]\n")));
-    assert!(e.starts_with("test.toml:41: tool[0].size = [\"8 mm\", \"10 mm\"]: 'size' does not apply to a tool of type \"mesh\", which takes: file, scale, position, rotation, axis"), "{e}");
+    assert!(e.starts_with("test.toml:41: tool[0].size = [\"8 mm\", \"10 mm\"]: 'size' does not apply to a tool of type \"mesh\", which takes: file, scale, one_sided, position, rotation, axis"), "{e}");
     let e = error_of(&with_tool(&format!("{mesh}notch_phase = \"10 deg\"\n")));
     assert!(e.contains("'notch_phase' does not apply to a tool of type \"mesh\""), "{e}");
     // a disc key is fine on a notched disc, a notch key too
@@ -535,4 +535,42 @@ fn unknown_tool_keys_and_bad_values_name_the_key() {
                 position = [\"0 m\", \"0 m\", \"0 m\"]\nrotation = { axis = [0, 0, 1], angel = \"30 deg\" }\n";
     let e = error_of(&with_tool(mesh));
     assert_eq!(e, "test.toml:41: tool[0].rotation: unknown key 'angel'; allowed keys: axis, angle");
+}
+
+/// `one_sided = true` on a mesh tool: a closed solid with outward normals reaches the
+/// engine as a one-sided mesh; an inside-out one is refused at the key.
+#[test]
+fn one_sided_mesh_tools() {
+    let dir = temp_dir("one-sided");
+    let blade: TriMesh = tilth_geometry::plate(DVec3::ZERO, DVec3::Y, DVec3::Z, 200.0, 100.0, 10.0).unwrap();
+    tilth_geometry::write_stl_binary(dir.join("tools/blade.stl"), &blade).unwrap();
+    let mut flipped = blade.clone();
+    for t in flipped.triangles.iter_mut() {
+        t.swap(1, 2);
+    }
+    tilth_geometry::write_stl_binary(dir.join("tools/flipped.stl"), &flipped).unwrap();
+    let text = with_tool(
+        "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"mesh\"\nfile = \"tools/blade.stl\"\n\
+         scale = 0.001\none_sided = true\nposition = [\"-0.2 m\", \"0.05 m\", \"0.1 m\"]\nspeed = \"1 m/s\"\n\
+         stage = \"settle\"\n",
+    );
+    let path = dir.join("scenario.toml");
+    std::fs::write(&path, &text).unwrap();
+    let s = tilth_scene::load(&path).unwrap();
+    assert!(s.tools[0].one_sided());
+    let world = build_world(&s).unwrap();
+    assert!(mesh_of(&world, &s.tools[0]).one_sided);
+    // two-sided by default
+    std::fs::write(&path, text.replace("one_sided = true\n", "")).unwrap();
+    let s = tilth_scene::load(&path).unwrap();
+    assert!(!s.tools[0].one_sided() && !mesh_of(&build_world(&s).unwrap(), &s.tools[0]).one_sided);
+    std::fs::write(&path, text.replace("tools/blade.stl", "tools/flipped.stl")).unwrap();
+    let e = tilth_scene::load(&path).unwrap_err().to_string();
+    assert!(
+        e.contains(
+            ":41: tool[0].one_sided = true: a one-sided tool must be a closed solid with outward normals"
+        ),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -269,6 +269,10 @@ pub struct MeshShape {
     pub data: Arc<MeshData>,
     pub rotation: DQuat,
     pub translation: DVec3,
+    /// One-sided (a closed CAD solid with outward normals, PHYSICS.md §6.3): a triangle
+    /// acts only on bodies in front of it, `(b − a) × (c − a)` pointing to them; contacts
+    /// from behind are rejected. Two-sided (the default, PFC's walls) acts on both sides.
+    pub one_sided: bool,
 }
 
 impl MeshShape {
@@ -279,7 +283,19 @@ impl MeshShape {
             data: Arc::new(MeshData::new(vertices, triangles, cell)?),
             rotation: DQuat::IDENTITY,
             translation: DVec3::ZERO,
+            one_sided: false,
         })
+    }
+
+    /// True when the tool-frame point `p` is behind triangle `t` of a one-sided mesh
+    /// (always false for a two-sided one): a contact from there is rejected.
+    #[inline]
+    pub fn behind(&self, t: u32, p: DVec3) -> bool {
+        if !self.one_sided {
+            return false;
+        }
+        let [a, b, c] = self.data.triangle(t);
+        (b - a).cross(c - a).dot(p - a) < 0.0
     }
 
     pub fn to_local(&self, x: DVec3) -> DVec3 {

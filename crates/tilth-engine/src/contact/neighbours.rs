@@ -196,6 +196,7 @@ fn rebuild_wall_contacts(w: &mut World, perm: Option<&[u32]>, margin: f64) {
         }
         new.start.push(new.sphere.len() as u32);
     }
+    new.crossings = old.crossings;
     w.wall_contacts = std::mem::replace(&mut w.spare_walls, old);
 }
 

@@ -241,6 +241,9 @@ pub struct WallContacts {
     pub start: Vec<u32>,
     pub tri_start: Vec<u32>,
     pub tris: Vec<u32>,
+    /// Contact-steps in which a sphere centre crossed a two-sided wall surface (a thin
+    /// shell: the sphere is pushed out of the far side). Should stay 0.
+    pub crossings: u64,
 }
 
 impl WallContacts {

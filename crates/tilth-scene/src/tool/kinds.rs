@@ -108,6 +108,8 @@ tool_keys! {
     MeshKeys {
         file: String,
         scale: PositiveNum,
+        /// A closed solid with outward normals: contacts from behind a face are rejected.
+        one_sided: bool,
     }
 }
 

@@ -353,7 +353,30 @@ impl Ctx<'_> {
         let scale = m.scale.as_ref().map(|s| s.get_ref().value).unwrap_or(1.0);
         let (mesh, report) = tilth_geometry::load_scaled(&path, scale)
             .map_err(|e| self.at(file.span(), key("file"), format!("cannot use the mesh: {e}")))?;
-        let shape = ToolShapeDef::Mesh { file: written.to_string(), path: path.display().to_string(), scale };
+        let one_sided = m.one_sided.as_ref().map_or(false, |o| *o.get_ref());
+        if one_sided {
+            let r = tilth_geometry::validate(&mesh)
+                .map_err(|e| self.at(file.span(), key("file"), format!("cannot use the mesh: {e}")))?;
+            if !r.is_clean_solid() {
+                let span = m.one_sided.as_ref().expect("set").span();
+                return Err(self.at(
+                    span,
+                    key("one_sided"),
+                    format!(
+                        "a one-sided tool must be a closed solid with outward normals, but '{written}' is not \
+                         (closed: {}, inconsistently oriented edges: {}, inside-out pieces: {}, volume {:.3e} m³); \
+                         fix the mesh or remove one_sided",
+                        r.closed, r.inconsistent_edges, r.inside_out_pieces, r.volume
+                    ),
+                ));
+            }
+        }
+        let shape = ToolShapeDef::Mesh {
+            file: written.to_string(),
+            path: path.display().to_string(),
+            scale,
+            one_sided,
+        };
         Ok(Placed::rigid(shape, mesh, report.warnings, self.rigid_pose(t, p, i)?))
     }
 

@@ -35,48 +35,68 @@ pub fn gaps_now(
 }
 
 /// Evaluates every sphere–wall entry; its output holds the force on the wall, the torque
-/// on the sphere and the moment on the wall about its centre of rotation.
-pub fn evaluate(s: &Spheres, materials: &MaterialTable, walls: &[Wall], dt: f64, c: &mut WallContacts) {
+/// on the sphere and the moment on the wall about its centre of rotation. Returns how
+/// many contacts saw their sphere's centre cross the surface this step.
+///
+/// A crossing: a contact that carries on from the last step (same slot, active) with its
+/// normal turned by more than 90° in one step. Sliding round an edge turns the normal a
+/// little each step; a centre passing through the mid-plane of a thin two-sided shell (a
+/// disc, a rectangle) flips it at once, and the shell then pushes the sphere out of the far
+/// side. A one-sided mesh rejects contacts from behind, so it never counts one.
+pub fn evaluate(
+    s: &Spheres,
+    materials: &MaterialTable,
+    walls: &[Wall],
+    dt: f64,
+    c: &mut WallContacts,
+) -> u64 {
     let (sphere, wall, model, tri_start, tris) = (&c.sphere, &c.wall, &c.model, &c.tri_start, &c.tris);
-    (&mut c.history, &mut c.out).into_par_iter().enumerate().for_each(|(k, (hist, out))| {
-        let i = sphere[k] as usize;
-        let wl = &walls[wall[k] as usize];
-        let (x, r) = (s.position[i], s.radius[i]);
-        let law = &materials.model(model[k]).law;
-        let mut hits = [sphere_wall::WallHit::default(); MAX_WALL_CONTACTS];
-        let list = &tris[tri_start[k] as usize..tri_start[k + 1] as usize];
-        let n = sphere_wall::hits(wl, x, r, law.rgap(), list, &mut hits);
-        if n == 0 {
-            if hist.count > 0 {
-                *hist = WallHistory::default();
-                *out = PairOut::default();
+    (&mut c.history, &mut c.out)
+        .into_par_iter()
+        .enumerate()
+        .map(|(k, (hist, out))| {
+            let i = sphere[k] as usize;
+            let wl = &walls[wall[k] as usize];
+            let (x, r) = (s.position[i], s.radius[i]);
+            let law = &materials.model(model[k]).law;
+            let mut hits = [sphere_wall::WallHit::default(); MAX_WALL_CONTACTS];
+            let list = &tris[tri_start[k] as usize..tri_start[k + 1] as usize];
+            let n = sphere_wall::hits(wl, x, r, law.rgap(), list, &mut hits);
+            if n == 0 {
+                if hist.count > 0 {
+                    *hist = WallHistory::default();
+                    *out = PairOut::default();
+                }
+                return 0;
             }
-            return;
-        }
-        let old = *hist;
-        let mut new = WallHistory { count: n as u8, ..Default::default() };
-        let (mut force, mut torque, mut moment) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
-        let wi = s.spin[i];
-        let old_n = old.count as usize;
-        for (h, hit) in hits[..n].iter().enumerate() {
-            let mut slot = match inherited(&old.keys[..old_n], &ONE_PART[..old_n], &ONE_PART[..n], hit.key, 0)
-            {
-                Some(o) => old.slots[o],
-                None => WallSlot::default(),
-            };
-            let gap = hit.distance - r;
-            let t = Touch { normal: hit.normal, gap, point: x + hit.normal * (r + 0.5 * gap) };
-            let u1 = s.velocity[i] + wi.cross(t.point - x);
-            let u2 = wl.velocity_at(t.point);
-            let pieces = Pieces { r1: r, r2: f64::INFINITY, inertial_mass: s.mass[i] };
-            let f2 = resolve_slot(law, pieces, &t, u2 - u1, wi + wl.spin, dt, &mut slot);
-            force += f2;
-            torque += (t.point - x).cross(-f2);
-            moment += (t.point - wl.center_of_rotation).cross(f2);
-            new.keys[h] = hit.key;
-            new.slots[h] = slot;
-        }
-        *hist = new;
-        *out = PairOut { force2: force, torque1: torque, torque2: moment };
-    });
+            let old = *hist;
+            let mut new = WallHistory { count: n as u8, ..Default::default() };
+            let (mut force, mut torque, mut moment) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+            let wi = s.spin[i];
+            let old_n = old.count as usize;
+            let mut crossed = 0;
+            for (h, hit) in hits[..n].iter().enumerate() {
+                let mut slot =
+                    match inherited(&old.keys[..old_n], &ONE_PART[..old_n], &ONE_PART[..n], hit.key, 0) {
+                        Some(o) => old.slots[o],
+                        None => WallSlot::default(),
+                    };
+                crossed += (slot.history.active && slot.normal_prev.dot(hit.normal) < 0.0) as u64;
+                let gap = hit.distance - r;
+                let t = Touch { normal: hit.normal, gap, point: x + hit.normal * (r + 0.5 * gap) };
+                let u1 = s.velocity[i] + wi.cross(t.point - x);
+                let u2 = wl.velocity_at(t.point);
+                let pieces = Pieces { r1: r, r2: f64::INFINITY, inertial_mass: s.mass[i] };
+                let f2 = resolve_slot(law, pieces, &t, u2 - u1, wi + wl.spin, dt, &mut slot);
+                force += f2;
+                torque += (t.point - x).cross(-f2);
+                moment += (t.point - wl.center_of_rotation).cross(f2);
+                new.keys[h] = hit.key;
+                new.slots[h] = slot;
+            }
+            *hist = new;
+            *out = PairOut { force2: force, torque1: torque, torque2: moment };
+            crossed
+        })
+        .sum()
 }

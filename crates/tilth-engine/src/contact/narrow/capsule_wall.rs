@@ -70,8 +70,9 @@ pub fn hits(
         if st.pierces {
             // deep penetration: push the capsule back to the side of its centre
             let nt = (b - a).cross(c - a).normalize();
-            // (a centre exactly on the plane counts as in front of it)
-            let front = if nt.dot(m.to_local(centre) - a) < 0.0 { -1.0 } else { 1.0 };
+            // (a centre exactly on the plane counts as in front of it; a one-sided mesh
+            // has only its outward side)
+            let front = if !m.one_sided && nt.dot(m.to_local(centre) - a) < 0.0 { -1.0 } else { 1.0 };
             let back = if nt.dot(pl - a) * front < 0.0 { pl } else { ql };
             let depth = (nt.dot(back - a)).abs();
             let normal = -(m.rotation * (nt * front));
@@ -86,6 +87,9 @@ pub fn hits(
             return (n, true);
         }
         if st.feature == Feature::Face || st.t <= 1e-9 || st.t >= 1.0 - 1e-9 || st.distance - r > rgap {
+            continue;
+        }
+        if m.behind(t, st.on_segment) {
             continue;
         }
         if best.as_ref().map_or(true, |(_, b)| st.distance < b.distance) {

@@ -36,6 +36,9 @@ pub fn hits(
                 [MeshHit { key: FeatureKey(0), triangle: 0, point: DVec3::ZERO, distance: 0.0 }; MAX_HITS];
             let mut n = 0;
             for &t in tris {
+                if m.behind(t, p) {
+                    continue;
+                }
                 let [a, b, c] = m.data.triangle(t);
                 let (q, f) = closest_point_triangle(p, a, b, c);
                 let d = (q - p).length();
@@ -66,7 +69,8 @@ pub fn hits(
                 let normal = if h.distance > 1e-12 * r {
                     (q - x) / h.distance
                 } else {
-                    // centre on the surface: push out along the face normal
+                    // centre on the surface: push out along the face normal (outward when
+                    // one-sided)
                     let [a, b, c] = m.data.triangle(h.triangle);
                     -(m.rotation * (b - a).cross(c - a)).normalize()
                 };
