@@ -372,3 +372,78 @@ fn a_capsule_axis_through_a_mesh_is_pushed_back_and_counted() {
     assert!(rel(slots[0].1, 1e5 * (RC + 0.02)) < 1e-9, "k_n (r + depth): {}", slots[0].1);
     assert!(w.capsules.force[0].z > 0.0, "pushed up, toward its centre's side");
 }
+
+/// §6.3 interior rule on a rectangle's edges: a piece lying across the edge of a finite
+/// rectangle (x ≤ 0.02 m) with its centre 1 cm inside rests on its inner end and on the
+/// edge, not tipping through it. Moments about the centre: F_P (h/2) = F_E · 0.01 with
+/// h/2 = 0.125/2 − r = 0.05365 m, so F_E = m g · 0.05365/0.06365 = 0.84289 m g and
+/// F_P = 0.15711 m g.
+#[test]
+fn capsule_across_a_rectangle_edge_rests_on_the_edge() {
+    let mut k = LinearParams::stiff(1e5, 5e4);
+    k.fric = 0.5;
+    k.dp_nratio = 0.5;
+    let (t, [_, wm, r]) = residue_table(0.5, k, k, k);
+    let (m, _, _) = capsule_mass_properties(MassModel::Cylinder, RHO_R, RC, 0.125);
+    let mut w = World::new(t, settings(DVec3::new(0.0, 0.0, -9.81), 0.05 * (m / 1e5).sqrt()));
+    let rect = WallShape::Rect {
+        center: DVec3::new(-0.24, 0.0, 0.0),
+        u: DVec3::X,
+        v: DVec3::Y,
+        half_u: 0.26,
+        half_v: 0.5,
+    };
+    w.add_wall(Wall::new("rect", rect, wm)).unwrap();
+    w.add_capsule(CapsuleInit::at(DVec3::new(0.01, 0.0, RC + 1e-4), DVec3::X, RC, 0.125, r)).unwrap();
+    w.run_steps(20_000).unwrap();
+    let mut slots = w.capsule_wall_normal_forces(0);
+    slots.sort_by_key(|s| s.0);
+    assert_eq!(slots.iter().map(|s| s.0).collect::<Vec<_>>(), vec![0, 2], "end P and the edge: {slots:?}");
+    let mg = m * 9.81;
+    eprintln!("F_P = {:.5} m g, F_E = {:.5} m g", slots[0].1 / mg, slots[1].1 / mg);
+    assert!(rel(slots[0].1, 0.15711 * mg) < 1e-3, "end P carries {}", slots[0].1 / mg);
+    assert!(rel(slots[1].1, 0.84289 * mg) < 1e-3, "the edge carries {}", slots[1].1 / mg);
+    assert!(w.capsules.axis(0).z.abs() < 1e-3, "axis {}", w.capsules.axis(0));
+    assert!((w.capsules.position[0].x - 0.01).abs() < 1e-4, "{}", w.capsules.position[0]);
+    // a piece lying along the edge keeps its two end contacts only
+    let (t, [_, wm, r]) = residue_table(0.5, k, k, k);
+    let mut w = World::new(t, settings(DVec3::ZERO, 1e-6));
+    let rect = WallShape::Rect { center: DVec3::ZERO, u: DVec3::X, v: DVec3::Y, half_u: 0.02, half_v: 0.5 };
+    w.add_wall(Wall::new("rect", rect, wm)).unwrap();
+    w.add_capsule(CapsuleInit::at(DVec3::new(0.02, 0.0, RC - 1e-4), DVec3::Y, RC, 0.125, r)).unwrap();
+    w.step().unwrap();
+    let mut parts: Vec<u8> = w.capsule_wall_normal_forces(0).iter().map(|s| s.0).collect();
+    parts.sort();
+    assert_eq!(parts, vec![0, 1]);
+}
+
+/// §6.3 step 1: a pierced axis acts at the crossing point X, the closest point of the
+/// triangle, which lies on the axis: a piece spinning about its own axis has no velocity
+/// there, so the contact takes no shear (mid-overlap would sit (r − depth)/2 off the axis
+/// and pick up ω × offset).
+#[test]
+fn a_pierced_axis_acts_at_the_crossing_point() {
+    let mut k = LinearParams::stiff(1e5, 5e4);
+    k.fric = 0.5;
+    let (t, [_, wm, r]) = residue_table(0.0, k, k, k);
+    let mut w = World::new(t, settings(DVec3::ZERO, 1e-7));
+    w.add_wall(flat_mesh(wm, glam::DQuat::IDENTITY)).unwrap();
+    let (a, hl) = (30f64.to_radians(), 0.05);
+    let axis = DVec3::new(a.cos(), 0.0, a.sin());
+    let centre = DVec3::new(0.0, 0.0, hl * a.sin() - 0.02);
+    let mut c = CapsuleInit::at(centre, axis, RC, 2.0 * (hl + RC), r);
+    c.spin = axis * 50.0;
+    w.add_capsule(c).unwrap();
+    w.step().unwrap();
+    assert_eq!(w.capsule_piercings(), 1);
+    let f = w.capsules.force[0];
+    assert!(f.z > 0.0 && f.truncate().length() < 1e-12 * f.z, "no shear at the axis point: {f}");
+    // the normal force acts through X on the axis: torque t â × F about the centre, t the
+    // axis parameter of X (read at the pose after the step: 1e-4)
+    let x = w.capsules.position[0];
+    let e = w.capsules.axis(0);
+    let tx = -x.z / e.z;
+    let want = (e * tx).cross(f);
+    let got = w.capsules.torque[0];
+    assert!((got - want).length() < 1e-4 * want.length(), "{got} vs {want}");
+}

@@ -260,7 +260,24 @@ fn wall_list(
                     });
                     cw.tris.len() > before
                 }
-                shape => shape.normal_and_distance(p).1.min(shape.normal_and_distance(q).1) - r < margin,
+                shape => {
+                    let ends = shape.normal_and_distance(p).1.min(shape.normal_and_distance(q).1);
+                    // a rectangle's edges may come within reach of the segment's interior
+                    let edges = match *shape {
+                        WallShape::Rect { center, u, v, half_u, half_v } => {
+                            let (a, b) = (u * half_u, v * half_v);
+                            let c = [center - a - b, center + a - b, center + a + b, center - a + b];
+                            (0..4)
+                                .map(|k| {
+                                    let (_, _, x, y) = closest_segments(p, q, c[k], c[(k + 1) % 4]);
+                                    (y - x).length()
+                                })
+                                .fold(f64::INFINITY, f64::min)
+                        }
+                        _ => f64::INFINITY,
+                    };
+                    ends.min(edges) - r < margin
+                }
             };
             if !near {
                 continue;

@@ -118,25 +118,51 @@ pub fn separate_slot(slot: &mut WallSlot, out: &mut PairOut) {
     }
 }
 
-/// Which old slot a new wall hit continues: the one on the same feature with the same
-/// body part (a capsule end or its interior; always 0 for a sphere); else, when that part
-/// had exactly one contact and still has exactly one, that contact — a contact sliding
-/// onto a neighbouring feature (face → edge → face) keeps its history.
-#[inline]
-pub fn inherited(
-    old_keys: &[FeatureKey],
-    old_parts: &[u8],
-    new_parts: &[u8],
-    key: FeatureKey,
-    part: u8,
-) -> Option<usize> {
-    if let Some(o) = (0..old_keys.len()).find(|&o| old_keys[o] == key && old_parts[o] == part) {
-        return Some(o);
+/// Most contacts of one body with one wall the hand-over handles (a capsule's 4).
+pub const MAX_HAND_OVER: usize = 4;
+
+/// One side of a hand-over: per contact its mesh feature, its body part (a capsule end or
+/// its interior; always 0 for a sphere) and its normal.
+#[derive(Clone, Copy)]
+pub struct Features<'a> {
+    pub keys: &'a [FeatureKey],
+    pub parts: &'a [u8],
+    pub normals: &'a [DVec3],
+}
+
+/// Which old contact each new wall hit continues (PHYSICS.md §6.4): first the one on the
+/// same feature with the same body part; the others then take the remaining old contacts
+/// of their part by nearest normal (largest n̂_old·n̂_new first, ties to the lower index),
+/// so a contact sliding onto a neighbouring feature (face → edge → face) keeps its
+/// history, also while the body has several contacts. Each old contact goes to at most one
+/// new one; `None`: a fresh contact.
+pub fn hand_over(old: Features<'_>, new: Features<'_>) -> [Option<usize>; MAX_HAND_OVER] {
+    let (no, nn) = (old.keys.len().min(MAX_HAND_OVER), new.keys.len().min(MAX_HAND_OVER));
+    let mut from = [None; MAX_HAND_OVER];
+    let mut taken = [false; MAX_HAND_OVER];
+    for h in 0..nn {
+        if let Some(o) =
+            (0..no).find(|&o| !taken[o] && old.keys[o] == new.keys[h] && old.parts[o] == new.parts[h])
+        {
+            from[h] = Some(o);
+            taken[o] = true;
+        }
     }
-    let mut of_part = (0..old_parts.len()).filter(|&o| old_parts[o] == part);
-    let first = of_part.next()?;
-    let single_now = new_parts.iter().filter(|&&p| p == part).count() == 1;
-    (of_part.next().is_none() && single_now).then_some(first)
+    loop {
+        let mut best: Option<(f64, usize, usize)> = None;
+        for h in (0..nn).filter(|&h| from[h].is_none()) {
+            for o in (0..no).filter(|&o| !taken[o] && old.parts[o] == new.parts[h]) {
+                let d = old.normals[o].dot(new.normals[h]);
+                if best.map_or(true, |(bd, _, _)| d > bd) {
+                    best = Some((d, h, o));
+                }
+            }
+        }
+        let Some((_, h, o)) = best else { break };
+        from[h] = Some(o);
+        taken[o] = true;
+    }
+    from
 }
 
 #[cfg(test)]
@@ -144,13 +170,45 @@ mod tests {
     use super::*;
     use crate::material::LinearParams;
 
+    fn f<'a>(keys: &'a [FeatureKey], parts: &'a [u8], normals: &'a [DVec3]) -> Features<'a> {
+        Features { keys, parts, normals }
+    }
+
     #[test]
     fn a_single_contact_moving_to_a_new_feature_keeps_its_slot() {
-        let (a, b) = (FeatureKey(1), FeatureKey(2));
-        assert_eq!(inherited(&[a], &[0], &[0], b, 0), Some(0));
-        assert_eq!(inherited(&[a, b], &[0, 0], &[0], FeatureKey(3), 0), None);
-        assert_eq!(inherited(&[a, b], &[0, 1], &[0, 1], b, 1), Some(1));
-        assert_eq!(inherited(&[a], &[0], &[0, 0], b, 0), None);
+        let (a, b, c) = (FeatureKey(1), FeatureKey(2), FeatureKey(3));
+        let z = [DVec3::Z; 2];
+        assert_eq!(hand_over(f(&[a], &[0], &z[..1]), f(&[b], &[0], &z[..1]))[0], Some(0));
+        // the same feature and part first, whatever the normals
+        let n = [DVec3::Z, DVec3::X];
+        assert_eq!(
+            hand_over(f(&[a, b], &[0, 1], &n), f(&[a, b], &[0, 1], &[DVec3::X, DVec3::Z]))[..2],
+            [Some(0), Some(1)]
+        );
+        // a part never takes another part's history
+        assert_eq!(hand_over(f(&[a], &[0], &z[..1]), f(&[b], &[1], &z[..1]))[0], None);
+        let _ = c;
+    }
+
+    /// PHYSICS.md §6.4: with several contacts whose features all change, each new contact
+    /// takes the old one with the nearest normal, and no old contact is handed out twice.
+    #[test]
+    fn several_contacts_are_matched_by_nearest_normal() {
+        let old_keys = [FeatureKey(1), FeatureKey(2)];
+        let new_keys = [FeatureKey(3), FeatureKey(4), FeatureKey(5)];
+        let tilt = |x: f64| DVec3::new(x, 0.0, 1.0).normalize();
+        let old_n = [tilt(-1.0), tilt(1.0)];
+        // the new contacts, in list order: near the second old one, near the first, and a
+        // third that gets none (both old ones are taken)
+        let new_n = [tilt(0.9), tilt(-0.8), tilt(0.0)];
+        let from = hand_over(f(&old_keys, &[0, 0], &old_n), f(&new_keys, &[0, 0, 0], &new_n));
+        assert_eq!(from[..3], [Some(1), Some(0), None]);
+        // one old contact, two new: it goes to the nearer, the other starts fresh
+        let from = hand_over(f(&old_keys[..1], &[0], &old_n[..1]), f(&new_keys[..2], &[0, 0], &new_n[..2]));
+        assert_eq!(from[..2], [None, Some(0)]);
+        // two old, one new: the nearer old one hands over
+        let from = hand_over(f(&old_keys, &[0, 0], &old_n), f(&new_keys[..1], &[0], &new_n[..1]));
+        assert_eq!(from[0], Some(1));
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! Capsule–sphere forces reach the spheres through the sphere gather (the list is sorted
 //! by sphere), so results stay bit-identical for any thread count.
 
+use crate::body::mesh::FeatureKey;
 use crate::body::{Capsules, Spheres, Wall};
 use crate::contact::capsule::{
     CapsulePairList, CapsuleSphereList, CapsuleWallHistory, CapsuleWallList, MAX_CAPSULE_WALL_CONTACTS,
@@ -9,7 +10,7 @@ use crate::contact::capsule::{
 use crate::contact::narrow::capsule_capsule::{self, Capsule};
 use crate::contact::narrow::capsule_wall::{self, CapsuleWallHit};
 use crate::contact::narrow::{capsule_sphere, Touch};
-use crate::contact::resolve::{inherited, resolve_slot, separate_slot, Pieces};
+use crate::contact::resolve::{hand_over, resolve_slot, separate_slot, Features, Pieces};
 use crate::contact::{PairOut, WallSlot};
 use crate::material::MaterialTable;
 use glam::DVec3;
@@ -127,21 +128,32 @@ pub fn walls(
             let old = *hist;
             let old_n = old.count as usize;
             let mut parts_now = [0u8; MAX_CAPSULE_WALL_CONTACTS];
+            let mut keys_now = [FeatureKey::default(); MAX_CAPSULE_WALL_CONTACTS];
+            let (mut normals_now, mut old_normals) =
+                ([DVec3::ZERO; MAX_CAPSULE_WALL_CONTACTS], [DVec3::ZERO; MAX_CAPSULE_WALL_CONTACTS]);
             for (h, hit) in hits[..n].iter().enumerate() {
-                parts_now[h] = hit.part;
+                (parts_now[h], keys_now[h], normals_now[h]) = (hit.part, hit.key, hit.normal);
             }
+            for o in 0..old_n {
+                old_normals[o] = old.slots[o].normal_prev;
+            }
+            let from_old = hand_over(
+                Features {
+                    keys: &old.keys[..old_n],
+                    parts: &old.parts[..old_n],
+                    normals: &old_normals[..old_n],
+                },
+                Features { keys: &keys_now[..n], parts: &parts_now[..n], normals: &normals_now[..n] },
+            );
             let mut new = CapsuleWallHistory { count: n as u8, ..Default::default() };
             let (mut force, mut torque, mut moment) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
             for (h, hit) in hits[..n].iter().enumerate() {
-                let from =
-                    inherited(&old.keys[..old_n], &old.parts[..old_n], &parts_now[..n], hit.key, hit.part);
-                let mut slot = match from {
+                let mut slot = match from_old[h] {
                     Some(o) => old.slots[o],
                     None => WallSlot::default(),
                 };
                 let gap = hit.distance - r;
-                let t =
-                    Touch { normal: hit.normal, gap, point: hit.axis_point + hit.normal * (r + 0.5 * gap) };
+                let t = Touch { normal: hit.normal, gap, point: hit.contact_point(r) };
                 let u1 = caps.velocity_at(c, t.point);
                 let u2 = wl.velocity_at(t.point);
                 let pieces = Pieces { r1: r, r2: f64::INFINITY, inertial_mass: caps.mass[c] };

@@ -2,9 +2,10 @@
 //! it stays on the same mesh feature, or hands it on when a sphere's single contact
 //! moves to a neighbouring feature (`resolve::inherited`).
 
+use crate::body::mesh::FeatureKey;
 use crate::body::{Spheres, Wall};
 use crate::contact::narrow::{sphere_wall, Touch};
-use crate::contact::resolve::{inherited, resolve_slot, Pieces};
+use crate::contact::resolve::{hand_over, resolve_slot, Features, Pieces};
 use crate::contact::{PairOut, WallContacts, WallHistory, WallSlot, MAX_WALL_CONTACTS};
 use crate::material::MaterialTable;
 use glam::DVec3;
@@ -75,12 +76,28 @@ pub fn evaluate(
             let wi = s.spin[i];
             let old_n = old.count as usize;
             let mut crossed = 0;
+            let mut keys = [FeatureKey::default(); MAX_WALL_CONTACTS];
+            let (mut normals, mut old_normals) =
+                ([DVec3::ZERO; MAX_WALL_CONTACTS], [DVec3::ZERO; MAX_WALL_CONTACTS]);
+            for h in 0..n {
+                (keys[h], normals[h]) = (hits[h].key, hits[h].normal);
+            }
+            for o in 0..old_n {
+                old_normals[o] = old.slots[o].normal_prev;
+            }
+            let from = hand_over(
+                Features {
+                    keys: &old.keys[..old_n],
+                    parts: &ONE_PART[..old_n],
+                    normals: &old_normals[..old_n],
+                },
+                Features { keys: &keys[..n], parts: &ONE_PART[..n], normals: &normals[..n] },
+            );
             for (h, hit) in hits[..n].iter().enumerate() {
-                let mut slot =
-                    match inherited(&old.keys[..old_n], &ONE_PART[..old_n], &ONE_PART[..n], hit.key, 0) {
-                        Some(o) => old.slots[o],
-                        None => WallSlot::default(),
-                    };
+                let mut slot = match from[h] {
+                    Some(o) => old.slots[o],
+                    None => WallSlot::default(),
+                };
                 crossed += (slot.history.active && slot.normal_prev.dot(hit.normal) < 0.0) as u64;
                 let gap = hit.distance - r;
                 let t = Touch { normal: hit.normal, gap, point: x + hit.normal * (r + 0.5 * gap) };

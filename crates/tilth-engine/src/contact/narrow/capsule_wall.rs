@@ -1,17 +1,18 @@
 //! Capsule–wall geometry (PHYSICS.md §6.3): each end sphere as a sphere against the wall,
-//! plus on meshes one interior contact of the open axis segment with an edge or vertex,
-//! and the deep-penetration case where the axis pierces a triangle.
+//! plus on meshes and rectangles one interior contact of the open axis segment with an
+//! edge or vertex, and the deep-penetration case where the axis pierces a triangle.
 
 use super::sphere_wall::{self, WallHit};
 use crate::body::mesh::{Feature, FeatureKey};
-use crate::body::segment::closest_segment_triangle;
+use crate::body::segment::{closest_segment_triangle, closest_segments};
 use crate::body::{Wall, WallShape};
 use crate::contact::capsule::{END_P, END_Q, INTERIOR, MAX_CAPSULE_WALL_CONTACTS};
 use crate::contact::MAX_WALL_CONTACTS;
 use glam::DVec3;
 
 /// One contact of a capsule with a wall: the capsule part, the wall feature, the normal
-/// (capsule → wall), the distance from the axis point to the surface, the axis point.
+/// (capsule → wall), the distance from the axis point to the surface (negative when the
+/// axis pierces a triangle), the axis point.
 #[derive(Clone, Copy, Default)]
 pub struct CapsuleWallHit {
     pub part: u8,
@@ -19,6 +20,70 @@ pub struct CapsuleWallHit {
     pub normal: DVec3,
     pub distance: f64,
     pub axis_point: DVec3,
+}
+
+impl CapsuleWallHit {
+    /// The contact point for a capsule of radius `r`: mid-overlap, `axis point + (r +
+    /// g_c/2) n̂` (PHYSICS.md §6.3); when the axis pierces a triangle, the crossing point
+    /// itself, the closest point of the triangle (§6.3 step 1; mid-overlap would sit up to
+    /// r/2 off the triangle, in front of it).
+    #[inline]
+    pub fn contact_point(&self, r: f64) -> DVec3 {
+        if self.distance < 0.0 {
+            self.axis_point
+        } else {
+            let gap = self.distance - r;
+            self.axis_point + self.normal * (r + 0.5 * gap)
+        }
+    }
+}
+
+/// The interior contact of the open segment `pq` with the nearest edge of a rectangle
+/// within `r + rgap` (PHYSICS.md §6.3's interior rule on the rectangle's four edges): a
+/// piece lying across an edge is held there. `None` where the nearest point is an end of
+/// the segment (the end spheres cover it) or where an end sphere's closest point already
+/// lies on that edge (a piece lying along the edge keeps its two end contacts).
+fn rect_edge_hit(shape: &WallShape, p: DVec3, q: DVec3, r: f64, rgap: f64) -> Option<CapsuleWallHit> {
+    let WallShape::Rect { center, u, v, half_u, half_v } = *shape else {
+        return None;
+    };
+    let (a, b) = (u * half_u, v * half_v);
+    let corners = [center - a - b, center + a - b, center + a + b, center - a + b];
+    let on_edge = |x: DVec3, k: usize| {
+        let c = shape.closest_point(x) - center;
+        let (cu, cv) = (c.dot(u), c.dot(v));
+        let tol = 1e-9 * (half_u + half_v);
+        match k {
+            0 => (cv + half_v).abs() <= tol,
+            1 => (cu - half_u).abs() <= tol,
+            2 => (cv - half_v).abs() <= tol,
+            _ => (cu + half_u).abs() <= tol,
+        }
+    };
+    let mut best: Option<CapsuleWallHit> = None;
+    for k in 0..4 {
+        let (e0, e1) = (corners[k], corners[(k + 1) % 4]);
+        let (s, _, x, y) = closest_segments(p, q, e0, e1);
+        let d = (y - x).length();
+        if s <= 1e-9 || s >= 1.0 - 1e-9 || d - r > rgap || d <= 1e-12 * r {
+            continue;
+        }
+        let along = |end: DVec3| (end - shape.closest_point(end)).length() - r <= rgap && on_edge(end, k);
+        if along(p) || along(q) {
+            continue;
+        }
+        if best.map_or(true, |h| d < h.distance) {
+            let (i, j) = (k as u32, ((k + 1) % 4) as u32);
+            best = Some(CapsuleWallHit {
+                part: INTERIOR,
+                key: FeatureKey::of(Feature::Edge(0, 1), 0, [i, j, 0]),
+                normal: (y - x) / d,
+                distance: d,
+                axis_point: x,
+            });
+        }
+    }
+    best
 }
 
 /// The contacts of a capsule with a wall (PHYSICS.md §6.3): each end sphere as a sphere
@@ -60,6 +125,9 @@ pub fn hits(
         }
     }
     let WallShape::Mesh(m) = &wl.shape else {
+        if let Some(h) = rect_edge_hit(&wl.shape, p, q, r, rgap) {
+            push(out, h, &mut n);
+        }
         return (n, false);
     };
     let (pl, ql) = (m.to_local(p), m.to_local(q));
