@@ -24,7 +24,8 @@ use crate::world::World;
 use glam::{DQuat, DVec3};
 
 /// Version of the state encoding; bump on any change (4: hand-written little-endian bytes;
-/// 5: postcard + zstd; 6: then the walls' load integrals — version 5 still reads).
+/// 5: postcard + zstd; 6: the sphere–wall shell-crossing count in the state, then the
+/// walls' load integrals).
 pub const STATE_VERSION: u32 = 6;
 
 /// zstd level: 3 (zstd's default) packs a soil bin about as well as 9 at a fraction of the time.
@@ -58,8 +59,8 @@ struct WallLoad {
     work: f64,
 }
 
-/// Version 6: the version-5 state followed by the walls' load integrals, so a version-5
-/// checkpoint or saved bin still reads (its integrals start at zero).
+/// Version 6: the state followed by the walls' load integrals. (Version 5 is not read: its
+/// state lacks the shell-crossing count; a saved bin of it is rebuilt, a checkpoint refused.)
 #[derive(Serialize, Deserialize)]
 struct Saved<'a> {
     state: State<'a>,
@@ -198,9 +199,9 @@ fn same_kind(shape: &WallShape, pose: &Pose) -> bool {
 fn decode(bytes: &[u8]) -> Result<Saved<'static>, EngineError> {
     let word = |at: usize, n: usize| bytes.get(at..at + n).ok_or_else(|| corrupt("truncated"));
     let version = u32::from_le_bytes(word(0, 4)?.try_into().unwrap());
-    if version != STATE_VERSION && version != 5 {
+    if version != STATE_VERSION {
         return Err(EngineError::Invalid(format!(
-            "checkpoint state version {version} is not supported (this build reads versions 5 and {STATE_VERSION})"
+            "checkpoint state version {version} is not supported (this build reads version {STATE_VERSION})"
         )));
     }
     let checksum = u64::from_le_bytes(word(4, 8)?.try_into().unwrap());
@@ -218,11 +219,7 @@ fn decode(bytes: &[u8]) -> Result<Saved<'static>, EngineError> {
     if raw.len() as u64 != length {
         return Err(corrupt("body length"));
     }
-    let body = |e: postcard::Error| corrupt(&format!("body: {e}"));
-    if version == 5 {
-        return Ok(Saved { state: postcard::from_bytes(&raw).map_err(body)?, wall_loads: Vec::new() });
-    }
-    postcard::from_bytes(&raw).map_err(body)
+    postcard::from_bytes(&raw).map_err(|e| corrupt(&format!("body: {e}")))
 }
 
 impl World {
@@ -495,10 +492,9 @@ mod tests {
         w
     }
 
-    /// Version 6 carries the load integrals; a version-5 state (the same bytes without
-    /// them) still restores, with the integrals at zero.
+    /// Version 6 carries the load integrals; another version is refused by name.
     #[test]
-    fn load_integrals_round_trip_and_version_5_still_reads() {
+    fn load_integrals_round_trip_and_other_versions_are_refused() {
         let mut a = world();
         a.run_steps(100).unwrap();
         let impulse = a.walls[0].impulse;
@@ -507,16 +503,9 @@ mod tests {
         let mut b = world();
         b.restore_state(&bytes).unwrap();
         assert_eq!(b.walls[0].impulse, impulse);
-        // the version-5 layout: the state alone
-        let Saved { state, .. } = decode(&bytes).unwrap();
-        let raw = postcard::to_allocvec(&state).unwrap();
-        let body = zstd::bulk::compress(&raw, ZSTD_LEVEL).unwrap();
-        let mut v5 = 5u32.to_le_bytes().to_vec();
-        v5.extend_from_slice(&fnv1a64(&body).to_le_bytes());
-        v5.extend_from_slice(&(raw.len() as u64).to_le_bytes());
-        v5.extend_from_slice(&body);
-        let mut c = world();
-        c.restore_state(&v5).unwrap();
-        assert_eq!((c.walls[0].impulse, c.time), (DVec3::ZERO, a.time));
+        let mut v5 = bytes.clone();
+        v5[..4].copy_from_slice(&5u32.to_le_bytes());
+        let e = world().restore_state(&v5).unwrap_err().to_string();
+        assert!(e.contains("state version 5 is not supported"), "{e}");
     }
 }

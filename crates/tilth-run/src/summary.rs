@@ -87,6 +87,11 @@ pub struct Summary {
     /// ahead, but its results may not mean what was intended.
     #[serde(default)]
     pub warnings: Vec<String>,
+    /// Sphere–wall contact-steps in which a sphere centre crossed a thin two-sided shell
+    /// (mesh or rectangle) and was pushed out of the far side (should be 0; a one-sided
+    /// mesh rejects such contacts instead).
+    #[serde(default)]
+    pub shell_crossings: u64,
     /// Sections of further probes, under their names (see docs/architecture.md).
     #[serde(flatten)]
     pub sections: BTreeMap<String, serde_json::Value>,
@@ -186,6 +191,7 @@ mod tests {
             resumed: false,
             residue: None,
             warnings: vec!["a doubt".into()],
+            shell_crossings: 0,
             sections: [("vane".to_string(), serde_json::json!({"torque_nm": 2.0}))].into_iter().collect(),
             state_hash: "00000000000000ff".into(),
         }

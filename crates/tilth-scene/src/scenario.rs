@@ -45,6 +45,10 @@ pub struct Simulation {
     /// Blow-up guard speed [m/s]; `None`: the engine's default.
     pub max_speed: Option<f64>,
     pub reorder_every: u32,
+    /// PFC property inheritance (PHYSICS.md §1.6): contacts combine the materials' surface
+    /// properties (series stiffness, smaller friction). Off by default.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub property_inheritance: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -63,6 +67,13 @@ pub struct MaterialDef {
     pub density: Option<f64>,
     /// Local damping α.
     pub damp: f64,
+    /// PFC surface properties for property inheritance: kn, ks [N/m], fric.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kn: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ks: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fric: Option<f64>,
     #[serde(skip)]
     pub line: usize,
 }
@@ -251,6 +262,10 @@ pub enum ToolShapeDef {
         path: String,
         /// File units → m.
         scale: f64,
+        /// A closed solid with outward normals whose triangles act only on their outer
+        /// side (`one_sided = true`; PHYSICS.md §6.3).
+        #[serde(skip_serializing_if = "std::ops::Not::not")]
+        one_sided: bool,
     },
     Plate {
         /// Full sides along u and v [m] (u horizontal in the plate, v = n × u).
@@ -381,6 +396,11 @@ pub struct ToolDef {
 }
 
 impl ToolDef {
+    /// The tool's triangles act only on their outer side (a one-sided CAD solid).
+    pub fn one_sided(&self) -> bool {
+        matches!(self.shape, ToolShapeDef::Mesh { one_sided: true, .. })
+    }
+
     /// The axle direction as a vector (see [`ToolDef::axis`]).
     pub fn axis_vec(&self) -> Option<glam::DVec3> {
         self.axis.map(glam::DVec3::from_array)
