@@ -1,6 +1,7 @@
 //! Blow-up guard: a non-finite state or a speed far beyond what the set-up allows stops
 //! the run with a diagnosis instead of silent garbage.
 
+use crate::body::WallShape;
 use crate::world::World;
 use glam::DVec3;
 use std::fmt;
@@ -88,16 +89,7 @@ pub(crate) fn diagnose(w: &World, slot: usize, non_finite: bool) -> BlowUpReport
         }
     }
     let stable_dt = 0.8 * w.critical_timestep().dt;
-    let likely_cause = if w.dt > stable_dt {
-        format!(
-            "the timestep {:.3e} s is too large for the contact stiffness; use at most {:.3e} s (or timestep = \"auto\")",
-            w.dt, stable_dt
-        )
-    } else if max_overlap > 0.5 {
-        "overlaps of more than half a radius: bodies were created overlapping, or a wall moves too fast for the stiffness".to_string()
-    } else {
-        "a sudden large force: check stiffness, applied loads and prescribed velocities".to_string()
-    };
+    let likely_cause = sphere_cause(w, slot, non_finite, max_overlap, stable_dt);
     BlowUpReport {
         time: w.time,
         step: w.steps,
@@ -110,6 +102,67 @@ pub(crate) fn diagnose(w: &World, slot: usize, non_finite: bool) -> BlowUpReport
         dt: w.dt,
         stable_dt,
         likely_cause,
+    }
+}
+
+/// Blow-ups within this many steps of the start are checked for bodies created inside a
+/// wall or tool.
+const EARLY_STEPS: u64 = 200;
+
+/// The likeliest cause of a sphere's blow-up, most specific first: a timestep the stiffness
+/// estimate calls too large; a sphere behind a plane (a plane facing away, or a body
+/// outside the walls); a sphere created inside a wall or tool; a speed limit set in the
+/// scenario; large overlaps; else a sudden force.
+fn sphere_cause(w: &World, slot: usize, non_finite: bool, max_overlap: f64, stable_dt: f64) -> String {
+    let s = &w.spheres;
+    let r = s.radius[slot];
+    if w.dt > stable_dt {
+        return format!(
+            "the timestep {:.3e} s is too large for the contact stiffness; use at most {:.3e} s (or timestep = \"auto\")",
+            w.dt, stable_dt
+        );
+    }
+    for wall in &w.walls {
+        if let WallShape::Plane { point, normal } = wall.shape {
+            let behind = -(s.position[slot] - point).dot(normal);
+            if behind > r {
+                return format!(
+                    "the sphere is {:.3e} m behind plane '{}' (on the side its normal points away from): \
+                     the plane faces away from the bodies (its normal must point into the domain), or \
+                     the sphere was created outside the walls",
+                    behind, wall.name
+                );
+            }
+        }
+    }
+    if w.steps <= EARLY_STEPS {
+        let x0 = s.initial_position[slot];
+        let inside = w
+            .walls
+            .iter()
+            .map(|wall| (wall, (r - wall.shape.normal_and_distance(x0).1) / r))
+            .filter(|(_, ov)| *ov > 0.5)
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((wall, ov)) = inside {
+            return format!(
+                "the sphere started {ov:.2} × radius inside wall or tool '{}': it was placed overlapping \
+                 the spheres at the start; move it clear of them (or start it outside the soil)",
+                wall.name
+            );
+        }
+    }
+    if let (Some(limit), false) = (w.settings.max_speed, non_finite) {
+        if s.velocity[slot].length() < 10.0 * limit {
+            return format!(
+                "the state is finite: the speed limit max_speed = {limit:.3e} m/s set in the scenario was \
+                 exceeded; raise it if such speeds are expected (a fast tool, a free fall)"
+            );
+        }
+    }
+    if max_overlap > 0.5 {
+        "overlaps of more than half a radius: bodies were created overlapping, or a wall moves too fast for the stiffness".to_string()
+    } else {
+        "a sudden large force: check stiffness, applied loads and prescribed velocities".to_string()
     }
 }
 

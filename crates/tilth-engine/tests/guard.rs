@@ -1,0 +1,61 @@
+//! The blow-up guard names the real cause when it can (issue 16): a plane facing away, a
+//! body created inside a wall, a speed limit set by the user — and "timestep" only when
+//! the stiffness estimate says so.
+
+mod common;
+use common::*;
+use tilth_engine::*;
+
+fn world(dt: f64, max_speed: Option<f64>, wall: WallShape) -> World {
+    let p = LinearParams::stiff(1e5, 1e5);
+    let (t, _, w) = table(0.0, linear(p), linear(p));
+    let mut s = settings(DVec3::new(0.0, 0.0, -9.81), dt);
+    s.max_speed = max_speed;
+    let mut world = World::new(t, s);
+    world.add_wall(Wall::new("floor", wall, w)).unwrap();
+    world
+}
+
+fn cause(mut w: World, steps: u64) -> String {
+    w.prepare().unwrap();
+    match w.run_steps(steps) {
+        Err(EngineError::BlowUp(r)) => r.likely_cause.clone(),
+        other => panic!("expected a blow-up, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_plane_facing_away_is_named() {
+    let mut w = world(1e-5, None, WallShape::Plane { point: DVec3::ZERO, normal: -DVec3::Z });
+    w.add_sphere(SphereInit::at(DVec3::new(0.0, 0.0, 0.02), R, 0)).unwrap();
+    let c = cause(w, 10);
+    assert!(c.contains("behind plane 'floor'") && c.contains("faces away"), "{c}");
+}
+
+#[test]
+fn a_sphere_created_inside_a_wall_is_named() {
+    // centre 0.1 r above the floor: 0.9 r overlap at the start, shot out at ~ 0.9 r √(k/m)
+    let mut w = world(1e-5, Some(2.0), floor());
+    w.add_sphere(SphereInit::at(DVec3::new(0.0, 0.0, 0.1 * R), R, 0)).unwrap();
+    let c = cause(w, 100);
+    assert!(c.contains("started 0.90 × radius inside wall or tool 'floor'"), "{c}");
+}
+
+#[test]
+fn a_speed_limit_set_by_the_user_is_named() {
+    // a free fall passes 0.5 m/s after 51 ms: nothing wrong but the limit
+    let mut w = world(2e-5, Some(0.5), floor());
+    w.add_sphere(SphereInit::at(DVec3::new(0.0, 0.0, 1.0), R, 0)).unwrap();
+    let c = cause(w, 5000);
+    assert!(c.contains("max_speed = 5.000e-1 m/s set in the scenario was exceeded"), "{c}");
+}
+
+#[test]
+fn the_timestep_is_blamed_only_when_the_estimate_says_so() {
+    // Δt 30 × the critical step of the 1e5 N/m floor contact: the timestep comes first, even
+    // though the sphere also starts inside the floor
+    let mut w = world(2e-3, None, floor());
+    w.add_sphere(SphereInit::at(DVec3::new(0.0, 0.0, 0.4 * R), R, 0)).unwrap();
+    let c = cause(w, 200);
+    assert!(c.contains("the timestep 2.000e-3 s is too large"), "{c}");
+}
