@@ -59,3 +59,46 @@ fn a_sphere_meeting_a_stiff_wall_mid_run_gets_the_walls_step_before_the_contact(
     let peak = 0.5 * (m / 1e8).sqrt();
     assert!((max_overlap - peak).abs() < 0.1 * peak, "peak overlap {max_overlap} vs {peak}");
 }
+
+/// The same for a residue piece: a capsule (r = 5 mm, L = 50 mm, lying along x) flies at
+/// 0.5 m/s, without gravity, at a 1e8 N/m floor 20 mm away; its own material's model is
+/// 1e3 N/m, so its free step (≈ 0.8·√(m/2e3) ≈ 5e-5 s) would meet the floor at
+/// ω_floor·Δt ≈ 5, far beyond the leapfrog's limit of 2. Listed, the floor bounds the step
+/// as a single contact before it forms: the piece bounces back elastically.
+#[test]
+fn a_capsule_meeting_a_stiff_wall_mid_run_gets_the_walls_step_before_the_contact() {
+    let soft = LinearParams::stiff(1e3, 1e3);
+    let stiff = LinearParams::stiff(1e8, 1e8);
+    let (t, b, wm) = table(0.0, linear(soft), linear(stiff));
+    let settings =
+        Settings { gravity: DVec3::ZERO, timestep: Timestep::Auto { safety: 0.8 }, ..Settings::default() };
+    let mut w = World::new(t, settings);
+    let mut c = CapsuleInit::at(DVec3::new(0.0, 0.0, R + 0.02), DVec3::X, R, 0.05, b);
+    c.velocity = DVec3::new(0.0, 0.0, -0.5);
+    w.add_capsule(c).unwrap();
+    w.add_wall(Wall::new("floor", floor(), wm)).unwrap();
+    w.prepare().unwrap();
+    let free = w.dt;
+    let m = w.capsules.mass[0];
+    assert!(free > 0.8 * (m / 2e3).sqrt() * 0.5, "free step {free}");
+    let gap = |w: &World| w.capsules.position[0].z - R;
+    let mut dropped_at_gap = None;
+    let mut max_overlap: f64 = 0.0;
+    while w.time < 0.08 {
+        let g = gap(&w);
+        w.step().unwrap();
+        if w.dt < 0.1 * free && dropped_at_gap.is_none() {
+            dropped_at_gap = Some(g);
+        }
+        max_overlap = max_overlap.max(-gap(&w));
+    }
+    let g = dropped_at_gap.expect("the step drops");
+    assert!(g > 0.0, "the step drops with the floor {g} m away: before the contact");
+    let v = w.capsules.velocity[0];
+    // leapfrog at ω·Δt ≈ 0.8 (the translational bound) with the contact's onset inside a
+    // step: a few per cent of energy error, not the blow-up of the free step
+    assert!((v.z - 0.5).abs() < 0.05 * 0.5, "rebound {v:?}: an elastic bounce returns 0.5 m/s");
+    // both end caps land at once: two contacts of 1e8 N/m, peak overlap v√(m/2k)
+    let peak = 0.5 * (m / 2e8).sqrt();
+    assert!(max_overlap < 1.5 * peak, "peak overlap {max_overlap} vs {peak}");
+}

@@ -123,6 +123,18 @@ fn single_contact_step(m: f64, inertia: f64, r: f64, (k_lin, k_shear): (f64, f64
     t.min(if rot > 0.0 { (inertia / rot).sqrt() } else { f64::INFINITY })
 }
 
+/// The step a single contact of stiffness `(k_lin, k_shear)` allows capsule `c`: its
+/// translation, its tumbling with the contact at an end (lever half length + radius, the
+/// longest) and its spin about its axis — the free-body rule of the capsule estimate.
+fn capsule_single_step(caps: &Capsules, c: usize, (k_lin, k_shear): (f64, f64)) -> f64 {
+    let rc = caps.radius[c];
+    let lever = caps.half_length[c] + rc;
+    let bound = |i: f64, k: f64| if k > 0.0 { (i / k).sqrt() } else { f64::INFINITY };
+    bound(caps.mass[c], k_lin)
+        .min(bound(caps.inertia_transverse[c], k_lin * lever * lever))
+        .min(bound(caps.inertia_axial[c], k_shear * rc * rc))
+}
+
 /// The smallest step a listed, not yet touching contact allows one of its spheres, as
 /// if it were that sphere's only contact (see the module docs), and that sphere's slot.
 #[derive(Clone, Copy)]
@@ -275,6 +287,9 @@ fn capsules(
     let nc = caps.len();
     sums.clear();
     sums.resize(nc, [0.0; 3]);
+    // listed, not yet touching contacts bound the step as a single contact each, like
+    // the spheres' (`ListedLimit`): a stiff tool sets Δt before the residue reaches it
+    let mut listed = f64::INFINITY;
     let l = &cc.spheres;
     for k in 0..l.capsule.len() {
         let (c, j) = (l.capsule[k] as usize, l.sphere[k] as usize);
@@ -282,6 +297,9 @@ fn capsules(
         let t = capsule_sphere::touch(p, q, caps.radius[c], s.position[j], s.radius[j]);
         let law = &mats.model(l.model[k]).law;
         if t.gap > law.rgap() {
+            let k = contact_stiffness(law, caps.radius[c], s.radius[j], 0.0);
+            let sphere = single_contact_step(s.mass[j], s.inertia[j], s.radius[j], k);
+            listed = listed.min(sphere).min(capsule_single_step(caps, c, k));
             continue;
         }
         let (k_lin, k_sh) = contact_stiffness(law, caps.radius[c], s.radius[j], t.gap);
@@ -297,6 +315,8 @@ fn capsules(
         let t = capsule_capsule::touch(&capsule_eval::shape(caps, a), &capsule_eval::shape(caps, b));
         let law = &mats.model(l.model[k]).law;
         if t.gap > law.rgap() {
+            let k = contact_stiffness(law, caps.radius[a], caps.radius[b], 0.0);
+            listed = listed.min(capsule_single_step(caps, a, k)).min(capsule_single_step(caps, b, k));
             continue;
         }
         let (k_lin, k_sh) = contact_stiffness(law, caps.radius[a], caps.radius[b], t.gap);
@@ -317,10 +337,13 @@ fn capsules(
             sums[c][0] += k_lin;
             sums[c][1] += k_lin * lever * lever;
             sums[c][2] += k_sh * caps.radius[c] * caps.radius[c];
+        } else {
+            let k = wall_stiffness(&mats.model(l.model[k]).law, caps.radius[c], &[0.0]);
+            listed = listed.min(capsule_single_step(caps, c, k));
         }
     }
     let hertz = any_hertz(mats);
-    let mut dt = f64::INFINITY;
+    let mut dt = listed;
     for c in 0..nc {
         let [mut t, mut r, mut a] = sums[c];
         let rc = caps.radius[c];
