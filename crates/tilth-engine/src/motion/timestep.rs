@@ -10,8 +10,9 @@
 //!
 //! A contact that is listed (within the skin) but not touching yet may touch before the
 //! next renewal, so it bounds the step of its bodies as if it were their only contact
-//! (`listed_limit`): a sphere nearing a stiff tool (1e8 N/m) gets the tool's step at the
-//! list build that finds the tool, before the first contact, not up to 50 steps later.
+//! (`ListedLimit` for spheres, `capsule_single_step` for residue pieces): a sphere or a
+//! piece nearing a stiff tool (1e8 N/m) gets the tool's step at the list build that finds
+//! the tool, before the first contact, not up to 50 steps later.
 //! Lists are rebuilt before anything can move the skin's half, so no contact forms
 //! without having been listed at a renewal (PHYSICS.md §4.1 step 7, §4.3).
 
@@ -156,8 +157,9 @@ impl ListedLimit {
 /// PFC-style estimate: per body √(m/k_t) and √(I/k_r) with the stiffnesses of the
 /// contacts touching now (gap ≤ rgap, or bonded) summed: `k_t = Σ(k_n + k_s)`,
 /// `k_r = Σ k_s R² (+ bond k̄_s J̄ + k̄_n Ī)`, since only shear springs and bond moments
-/// resist a sphere's spin; sphere contacts listed but not touching bound it as a single
-/// contact each (`ListedLimit`). Right before the first force evaluation too.
+/// resist a sphere's spin; sphere and capsule contacts listed but not touching bound it as
+/// a single contact each (`ListedLimit`, `capsule_single_step`). Right before the first
+/// force evaluation too.
 pub fn critical(b: Bodies<'_>, c: Contacts<'_>, scratch: &mut Scratch) -> CriticalStep {
     let (kt, kr, capsule_k) = scratch;
     let s = b.spheres;
