@@ -120,3 +120,11 @@ fn a_tool_below_the_floor_is_refused_and_one_above_the_soil_is_flagged() {
         err(&o)
     );
 }
+
+#[test]
+fn bodies_that_stages_lay_out_later_count() {
+    // the blade calibration has no [[spheres]]: its stalk is laid out by a stage
+    let sc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/ch4/blade_calibration_scaled.toml");
+    let o = tilth().args(["check", sc.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success(), "{}", err(&o));
+}

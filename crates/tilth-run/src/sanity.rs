@@ -25,7 +25,9 @@ pub fn findings(sc: &Scenario, world: &World) -> Vec<Finding> {
     let (mut errors, mut warnings) = (Vec::new(), Vec::new());
     let mut error = |m: String| errors.push(m);
     let mut warn = |m: String| warnings.push(m);
-    if world.spheres.is_empty() && world.capsules.is_empty() {
+    // residue and stalks are laid out by stages, so they count though absent at the start
+    let later = !sc.residue.is_empty() || !sc.stalks.is_empty();
+    if world.spheres.is_empty() && world.capsules.is_empty() && !later {
         error(
             "the scenario makes no spheres and no residue: there is nothing to simulate ([[spheres]])".into(),
         );
@@ -33,7 +35,8 @@ pub fn findings(sc: &Scenario, world: &World) -> Vec<Finding> {
     let dt = world.dt;
     for st in &sc.stages {
         if let StageEnd::Duration(d) = st.end {
-            if d < dt {
+            // an infinite Δt: nothing to bound it before the stages lay bodies out
+            if dt.is_finite() && d < dt {
                 error(format!(
                     "stage '{}' (line {}): duration {d:.3e} s is shorter than one timestep ({dt:.3e} s), \
                      so it would run no step",
