@@ -6,8 +6,6 @@
 //! with it. The selection is by stable id, so the caller (the scene layer) keeps the id
 //! range of each stalk and the engine knows nothing of stalks.
 
-use crate::bonds::BondStatus;
-use crate::contact::neighbours;
 use crate::error::EngineError;
 use crate::world::World;
 use glam::DVec3;
@@ -25,45 +23,9 @@ impl World {
         gap_max: f64,
         reset_linear: bool,
     ) -> Result<usize, EngineError> {
-        if !self.prepared {
-            self.prepare()?;
-        }
-        let extra = (gap_max - self.skin).max(0.0);
-        neighbours::rebuild(self, None, extra);
-        let s = &self.spheres;
-        let mut made = 0;
-        for k in 0..self.pairs.len() {
-            let (i, j) = (self.pairs.end1[k] as usize, self.pairs.end2[k] as usize);
-            if !(ids.contains(&s.id[i]) && ids.contains(&s.id[j])) {
-                continue;
-            }
-            let model = self.pairs.model[k];
-            if self.materials.model(model).bond.is_none() {
-                continue;
-            }
-            let gap = (s.position[j] - s.position[i]).length() - s.radius[i] - s.radius[j];
-            if !(gap <= gap_max) {
-                continue;
-            }
-            let existing = self.pairs.bond[k];
-            if existing != crate::contact::NO_BOND {
-                let e = existing as usize;
-                if self.bonds.status[e] == BondStatus::Bonded {
-                    continue;
-                }
-                self.bonds.status[e] = BondStatus::Bonded;
-                self.bonds.load[e] = Default::default();
-            } else {
-                self.pairs.bond[k] = self.bonds.len() as u32;
-                self.bonds.push(i as u32, j as u32, model);
-            }
-            if reset_linear {
-                self.pairs.history[k].linear = Default::default();
-            }
-            made += 1;
-        }
-        self.bonds.adjacency.build(self.spheres.len(), &self.bonds.end1, &self.bonds.end2);
-        Ok(made)
+        self.install_bonds_where(f64::NEG_INFINITY, gap_max, reset_linear, |a, b| {
+            ids.contains(&a) && ids.contains(&b)
+        })
     }
 
     /// Calls `f(slot 1, slot 2, force on end 2)` for every sphere–sphere pair that carried

@@ -171,6 +171,18 @@ impl World {
         gap_max: f64,
         reset_linear: bool,
     ) -> Result<usize, EngineError> {
+        self.install_bonds_where(gap_min, gap_max, reset_linear, |_, _| true)
+    }
+
+    /// `install_bonds` restricted to the pairs whose two stable ids pass `chosen` (the one
+    /// loop behind `install_bonds` and `install_bonds_among`).
+    pub(crate) fn install_bonds_where(
+        &mut self,
+        gap_min: f64,
+        gap_max: f64,
+        reset_linear: bool,
+        chosen: impl Fn(u32, u32) -> bool,
+    ) -> Result<usize, EngineError> {
         if !self.prepared {
             self.prepare()?;
         }
@@ -184,6 +196,9 @@ impl World {
                 continue;
             }
             let (i, j) = (self.pairs.end1[k] as usize, self.pairs.end2[k] as usize);
+            if !chosen(s.id[i], s.id[j]) {
+                continue;
+            }
             let d = s.position[j] - s.position[i];
             let dist = d.length();
             let gap = dist - s.radius[i] - s.radius[j];
