@@ -135,10 +135,24 @@ impl BondParams {
     /// Bond cross-section `(R̄, Ā, Ī, J̄)` for pieces of radii `r1`, `r2` (§3.2).
     #[inline]
     pub fn section(&self, r1: f64, r2: f64) -> BondSection {
+        use std::f64::consts::{FRAC_1_PI, PI};
         let r = self.pb_rmul * r1.min(r2);
-        let a = std::f64::consts::PI * r * r;
-        let i = std::f64::consts::PI * r.powi(4) / 4.0;
-        BondSection { radius: r, area: a, inertia: i, polar: 2.0 * i }
+        let a = PI * r * r;
+        let i = 0.25 * a * r * r;
+        // the reciprocals the stresses need, from one division: 1/Ā = 1/(π R̄²),
+        // R̄/Ī = 4/(π R̄³), R̄/J̄ = 2/(π R̄³)
+        let inv_r = 1.0 / r;
+        let inv_area = inv_r * inv_r * FRAC_1_PI;
+        let r_over_inertia = 4.0 * inv_area * inv_r;
+        BondSection {
+            radius: r,
+            area: a,
+            inertia: i,
+            polar: 2.0 * i,
+            inv_area,
+            r_over_inertia,
+            r_over_polar: 0.5 * r_over_inertia,
+        }
     }
 }
 
@@ -151,6 +165,10 @@ pub struct BondSection {
     pub inertia: f64,
     /// J̄ = 2Ī, polar.
     pub polar: f64,
+    /// 1/Ā, R̄/Ī and R̄/J̄ (the stresses multiply instead of dividing).
+    pub inv_area: f64,
+    pub r_over_inertia: f64,
+    pub r_over_polar: f64,
 }
 
 /// The PFC `linear` model, or `linearpbond` when `bond` is set (bonds are then installed
@@ -504,6 +522,28 @@ impl MaterialTable {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// §3.2's section and the reciprocals the stresses use instead of dividing.
+    #[test]
+    fn a_bond_section_and_its_reciprocals() {
+        let p = BondParams {
+            stiffness: BondStiffness::Fixed { pb_kn: 1.0, pb_ks: 1.0 },
+            pb_rmul: 0.5,
+            pb_mcf: 1.0,
+            pb_ten: 1.0,
+            pb_coh: 1.0,
+            pb_fa: 0.0,
+        };
+        let sec = p.section(4e-3, 6e-3);
+        let r = 2e-3;
+        let (a, i) = (std::f64::consts::PI * r * r, std::f64::consts::PI * r.powi(4) / 4.0);
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-15 * y.abs();
+        assert!(
+            close(sec.radius, r) && close(sec.area, a) && close(sec.inertia, i) && close(sec.polar, 2.0 * i)
+        );
+        assert!(close(sec.inv_area, 1.0 / a), "{} vs {}", sec.inv_area, 1.0 / a);
+        assert!(close(sec.r_over_inertia, r / i) && close(sec.r_over_polar, r / (2.0 * i)));
+    }
 
     fn surface(kn: f64, fric: f64) -> SurfaceProperties {
         SurfaceProperties { kn: Some(kn), ks: Some(kn), fric: Some(fric) }

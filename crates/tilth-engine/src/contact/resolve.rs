@@ -7,7 +7,7 @@ use crate::body::mesh::FeatureKey;
 use crate::contact::narrow::Touch;
 use crate::contact::{PairHistory, PairOut, WallSlot};
 use crate::law::linear::{self, Increments};
-use crate::law::{carry_with_plane, hertz_mindlin};
+use crate::law::{hertz_mindlin, PlaneCarry};
 use crate::material::ContactLaw;
 use glam::DVec3;
 
@@ -25,22 +25,11 @@ pub struct Pieces {
 pub struct Resolved {
     /// Force of the law on end 2.
     pub force2: DVec3,
-    /// The previous contact normal (this step's normal on activation).
-    pub normal_prev: DVec3,
+    /// This step's carry of the contact plane (`None` on activation: nothing was stored),
+    /// which a bond in the same contact applies to its own stored vectors.
+    pub carry: Option<PlaneCarry>,
     pub dn: f64,
     pub ds: DVec3,
-    /// Spin of the contact plane about the normal this step.
-    pub spin_angle: f64,
-    /// The contact was inactive in the previous step.
-    pub just_activated: bool,
-}
-
-/// Relative translational increment of end 2 w.r.t. end 1 at the contact point, split
-/// into normal (opening +) and shear parts.
-#[inline]
-pub fn split_increment(vrel: DVec3, n: DVec3, dt: f64) -> (f64, DVec3) {
-    let vn = vrel.dot(n);
-    (vn * dt, (vrel - n * vn) * dt)
 }
 
 /// One step of one contact. `normal_prev` gives the previous normal (only asked for when
@@ -60,13 +49,14 @@ pub fn resolve(
     hist: &mut PairHistory,
 ) -> Resolved {
     let just_activated = !hist.active;
-    let spin_angle = 0.5 * spin_sum.dot(t.normal) * dt;
-    let normal_prev = if just_activated { t.normal } else { normal_prev() };
-    if !just_activated {
-        hist.linear.shear = carry_with_plane(hist.linear.shear, normal_prev, t.normal, spin_angle);
-    }
-    let (dn, ds) = split_increment(u_rel, t.normal, dt);
-    let inc = Increments { overlap: law.rgap() - t.gap, dn, ds, dt };
+    let carry = (!just_activated).then(|| {
+        let c = PlaneCarry::new(normal_prev(), t.normal, 0.5 * spin_sum.dot(t.normal) * dt);
+        hist.linear.shear = c.apply(hist.linear.shear);
+        c
+    });
+    // relative velocity at the contact point: normal (opening +) and in-plane parts
+    let vn = u_rel.dot(t.normal);
+    let inc = Increments::at(law.rgap() - t.gap, vn, u_rel - t.normal * vn, dt);
     let f = match law {
         ContactLaw::Linear(lp) => {
             let (kn, ks) = lp.stiffness_for(pieces.r1, pieces.r2);
@@ -77,7 +67,7 @@ pub fn resolve(
         }
     };
     hist.active = true;
-    Resolved { force2: t.normal * f.normal + f.shear, normal_prev, dn, ds, spin_angle, just_activated }
+    Resolved { force2: t.normal * f.normal + f.shear, carry, dn: inc.dn, ds: inc.ds }
 }
 
 /// `resolve` for a contact slot that stores its normal (walls, capsules: their previous

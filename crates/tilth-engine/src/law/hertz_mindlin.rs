@@ -48,14 +48,14 @@ pub fn update(
     let f_el = 2.0 / 3.0 * sn * overlap;
     // −2√(5/6)β ≥ 0: the dashpot coefficient per √(S m*)
     let c = -2.0 * DASHPOT * p.beta();
-    let dash_n = -c * (sn * inertial_mass).sqrt() * inc.dn / inc.dt;
+    let dash_n = -c * (sn * inertial_mass).sqrt() * inc.vn;
     let trial = state.shear - inc.ds * st;
     let limit = p.fric * f_el;
     let (shear, slip) = super::coulomb_cap(trial, limit);
     state.normal = f_el;
     state.shear = shear;
     state.slip = slip;
-    let dash_s = if slip { DVec3::ZERO } else { -inc.ds * (c * (st * inertial_mass).sqrt() / inc.dt) };
+    let dash_s = if slip { DVec3::ZERO } else { -inc.vs * (c * (st * inertial_mass).sqrt()) };
     LinearForce { normal: f_el + dash_n, shear: shear + dash_s }
 }
 
@@ -94,7 +94,7 @@ mod tests {
     fn sliding_caps_the_elastic_shear_and_switches_the_dashpot_off() {
         let p = HertzMindlinParams { restitution: 0.5, ..params() };
         let mut s = LinearState::default();
-        let inc = Increments { overlap: 1e-5, dn: 0.0, ds: DVec3::new(1e-3, 0.0, 0.0), dt: 1e-6 };
+        let inc = Increments::at(1e-5, 0.0, DVec3::new(1e3, 0.0, 0.0), 1e-6);
         let f = update(&p, 0.01, 0.01, 1e-3, &inc, &mut s);
         assert!(s.slip);
         assert!((f.shear.length() - 0.5 * s.normal).abs() < 1e-12 * s.normal);

@@ -22,7 +22,19 @@ pub struct Increments {
     pub dn: f64,
     /// Shear increment Δδ_s (in the contact plane).
     pub ds: DVec3,
-    pub dt: f64,
+    /// The relative velocities they come from (`dn = vn Δt`, `ds = vs Δt`), for the
+    /// dashpots (a multiplication where `dn/Δt` would take a division).
+    pub vn: f64,
+    pub vs: DVec3,
+}
+
+impl Increments {
+    /// Increments of one step `dt` at relative velocities `vn` (normal, opening +) and
+    /// `vs` (in the plane).
+    #[inline(always)]
+    pub fn at(overlap: f64, vn: f64, vs: DVec3, dt: f64) -> Self {
+        Increments { overlap, dn: vn * dt, ds: vs * dt, vn, vs }
+    }
 }
 
 /// Force of the linear part this step: normal (compression +) and shear on end 2,
@@ -70,14 +82,14 @@ pub fn update(
     let mut dash_s = DVec3::ZERO;
     if p.dp_nratio > 0.0 {
         let cn = 2.0 * p.dp_nratio * (inertial_mass * kn).sqrt();
-        dash_n = -cn * inc.dn / inc.dt;
+        dash_n = -cn * inc.vn;
         if (p.dp_mode == 1 || p.dp_mode == 3) && !bonded && fnorm + dash_n < 0.0 {
             dash_n = -fnorm;
         }
     }
     if p.dp_sratio > 0.0 && !((p.dp_mode == 2 || p.dp_mode == 3) && slip) {
         let cs = 2.0 * p.dp_sratio * (inertial_mass * ks).sqrt();
-        dash_s = -inc.ds * (cs / inc.dt);
+        dash_s = -inc.vs * cs;
     }
     LinearForce { normal: fnorm + dash_n, shear: shear + dash_s }
 }
@@ -102,7 +114,7 @@ mod tests {
     #[test]
     fn reference_gap_overlap_gives_force() {
         let mut s = LinearState::default();
-        let inc = Increments { overlap: 2e-4 - 1e-4, dn: 0.0, ds: DVec3::ZERO, dt: 1e-6 };
+        let inc = Increments::at(2e-4 - 1e-4, 0.0, DVec3::ZERO, 1e-6);
         let f = update(&params(), 1e5, 1e5, 1.0, &inc, false, false, &mut s);
         assert!((f.normal - 10.0).abs() < 1e-12);
     }
@@ -112,7 +124,7 @@ mod tests {
         let mut p = params();
         p.fric = 0.5;
         let mut s = LinearState::default();
-        let inc = Increments { overlap: 1e-5, dn: 0.0, ds: DVec3::new(1e-4, 0.0, 0.0), dt: 1e-6 };
+        let inc = Increments::at(1e-5, 0.0, DVec3::new(100.0, 0.0, 0.0), 1e-6);
         let f = update(&p, 1e5, 1e5, 1.0, &inc, false, false, &mut s);
         // Fn = 1 N, trial shear 10 N → limited to 0.5 N opposite the increment
         assert!((f.normal - 1.0).abs() < 1e-12);
@@ -128,7 +140,7 @@ mod tests {
         p.dp_mode = 1;
         let mut s = LinearState { normal: 0.1, ..Default::default() };
         // opening fast: spring goes to 0, dashpot would pull → capped so total ≥ 0
-        let inc = Increments { overlap: 1e-7, dn: 1e-5, ds: DVec3::ZERO, dt: 1e-6 };
+        let inc = Increments::at(1e-7, 10.0, DVec3::ZERO, 1e-6);
         let f = update(&p, 1e5, 1e5, 1e-3, &inc, false, false, &mut s);
         assert_eq!(s.normal, 0.0);
         assert_eq!(f.normal, 0.0);
@@ -145,7 +157,7 @@ mod tests {
         p.fric = 1.0;
         let mut s = LinearState::default();
         // closed by 1e-6 this step but only 2.5e-7 of it in contact: corr = 0.25
-        let inc = Increments { overlap: 2.5e-7, dn: -1e-6, ds: DVec3::new(1e-6, 0.0, 0.0), dt: 1e-6 };
+        let inc = Increments::at(2.5e-7, -1.0, DVec3::new(1.0, 0.0, 0.0), 1e-6);
         let f = update(&p, 1e5, 1e5, 1.0, &inc, true, false, &mut s);
         assert!((f.normal - 1e5 * 2.5e-7).abs() < 1e-15);
         assert!((s.shear.x + 0.25 * 1e5 * 1e-6).abs() < 1e-15);

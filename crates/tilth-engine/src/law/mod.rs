@@ -10,28 +10,81 @@ pub mod parallel_bond;
 
 use glam::DVec3;
 
-/// Carries a vector stored in the contact plane along with the plane (PHYSICS.md §1.3,
+/// Carries vectors stored in the contact plane along with the plane (PHYSICS.md §1.3,
 /// exact variant): rotate `n_old → n_new`, spin about `n_new` by `spin_angle`, drop any
-/// normal residue. Magnitude-preserving; no trigonometry for the small angles of a step.
-/// Always inlined: it runs once or three times per contact and step.
+/// normal residue. Magnitude-preserving; no trigonometry and no division for the small
+/// angles of a step. Built once per contact and step, then applied to the contact's shear
+/// force and, for a bonded contact, to the bond's shear force and bending moment.
+#[derive(Clone, Copy, Debug)]
+pub struct PlaneCarry {
+    /// Rotation axis `n_old × n_new` and cosine `n_old·n_new`, both rescaled (see `new`).
+    c: DVec3,
+    d: f64,
+    /// `1/(1 + d)`.
+    k: f64,
+    /// The normal turned by (almost) half a turn: the vector is reversed.
+    flipped: bool,
+    /// The spin about the new normal: cos, sin (`spins` false: no spin this step).
+    cos: f64,
+    sin: f64,
+    spins: bool,
+    n_new: DVec3,
+}
+
+impl PlaneCarry {
+    /// The carry of one step. `n_old` and `n_new` are unit normals to round-off.
+    #[inline(always)]
+    pub fn new(n_old: DVec3, n_new: DVec3, spin_angle: f64) -> Self {
+        // rotation taking n_old to n_new: R v = v d + c × v + c (c·v)/(1 + d), c = n_old × n_new,
+        // d = n_old·n_new, with c and d rescaled by 1/(|n_old||n_new|) (to first order in the
+        // normals' round-off) so that |R v| = |v| does not drift
+        let s = 2.0 - 0.5 * (n_old.length_squared() + n_new.length_squared());
+        let c = n_old.cross(n_new) * s;
+        let d = n_old.dot(n_new) * s;
+        let (sin, cos) = small_sin_cos(spin_angle);
+        PlaneCarry {
+            c,
+            d,
+            k: one_over_one_plus(d),
+            flipped: d <= -0.999_999,
+            cos,
+            sin,
+            spins: spin_angle != 0.0,
+            n_new,
+        }
+    }
+
+    /// `v` carried into the new plane.
+    #[inline(always)]
+    pub fn apply(&self, v: DVec3) -> DVec3 {
+        let mut r =
+            if self.flipped { -v } else { v * self.d + self.c.cross(v) + self.c * (self.c.dot(v) * self.k) };
+        if self.spins {
+            r = r * self.cos + self.n_new.cross(r) * self.sin;
+        }
+        // the rotations are exact for unit normals: only round-off leaves the plane
+        r - self.n_new * r.dot(self.n_new)
+    }
+}
+
+/// Carries one vector with the plane: [`PlaneCarry`] built and applied once.
 #[inline(always)]
 pub fn carry_with_plane(v: DVec3, n_old: DVec3, n_new: DVec3, spin_angle: f64) -> DVec3 {
-    if v == DVec3::ZERO {
-        return v;
+    PlaneCarry::new(n_old, n_new, spin_angle).apply(v)
+}
+
+/// `1/(1 + d)` for the cosine `d` of a step's tilt: by the series in `ε = 1 − d` while the
+/// tilt is small (relative error below 4e-18 for ε < 1e-4, i.e. tilts up to 0.8°), by a
+/// division otherwise.
+#[inline(always)]
+fn one_over_one_plus(d: f64) -> f64 {
+    let h = 0.5 * (1.0 - d);
+    if h < 0.5e-4 {
+        // 1/(2 − ε) = ½ (1 + h + h² + h³ + …), h = ε/2
+        0.5 * (1.0 + h * (1.0 + h * (1.0 + h)))
+    } else {
+        1.0 / (1.0 + d)
     }
-    // rotation taking n_old to n_new: R v = v d + c × v + c (c·v)/(1 + d), c = n_old × n_new,
-    // d = n_old·n_new, with c and d rescaled by 1/(|n_old||n_new|) (to first order in the
-    // normals' round-off) so that |R v| = |v| does not drift
-    let s = 2.0 - 0.5 * (n_old.length_squared() + n_new.length_squared());
-    let c = n_old.cross(n_new) * s;
-    let d = n_old.dot(n_new) * s;
-    let mut r = if d > -0.999_999 { v * d + c.cross(v) + c * (c.dot(v) / (1.0 + d)) } else { -v };
-    if spin_angle != 0.0 {
-        let (s, co) = small_sin_cos(spin_angle);
-        r = r * co + n_new.cross(r) * s;
-    }
-    // the rotations are exact for unit normals: only round-off leaves the plane
-    r - n_new * r.dot(n_new)
 }
 
 /// sin and cos, by series for the tiny angles of one step (error below 1e-19 for
@@ -67,6 +120,32 @@ pub fn coulomb_cap(trial: DVec3, limit: f64) -> (DVec3, bool) {
 mod tests {
     use super::*;
     use glam::DQuat;
+
+    /// The series of `1/(1 + d)` agrees with the division to two ulps up to its switch
+    /// (a missing h³ term would leave 1.2e-13 at h = 5e-5), and the division is used beyond.
+    #[test]
+    fn the_tilt_series_matches_the_division() {
+        for eps in [0.0, 1e-14, 1e-10, 1e-7, 1e-5, 5e-5, 0.99e-4, 1.01e-4, 1e-2, 0.5] {
+            let d = 1.0 - eps;
+            let (got, want) = (one_over_one_plus(d), 1.0 / (1.0 + d));
+            assert!((got - want).abs() <= 2.0 * f64::EPSILON * want, "ε = {eps}: {got} vs {want}");
+        }
+    }
+
+    /// One carry applied to three vectors gives what three single carries give.
+    #[test]
+    fn one_carry_serves_every_stored_vector() {
+        let n_old = DVec3::new(0.3, -0.2, 1.0).normalize();
+        let n_new = DVec3::new(0.31, -0.19, 1.0).normalize();
+        let carry = PlaneCarry::new(n_old, n_new, 2e-4);
+        for v0 in [DVec3::X, DVec3::new(0.0, 2.0, -1.0), DVec3::new(-5.0, 1.0, 3.0)] {
+            let v = v0 - n_old * v0.dot(n_old);
+            let single = carry_with_plane(v, n_old, n_new, 2e-4);
+            assert_eq!(carry.apply(v), single);
+            assert!((single.length() - v.length()).abs() < 1e-14 * v.length());
+            assert!(single.dot(n_new).abs() < 1e-15 * v.length());
+        }
+    }
 
     #[test]
     fn carrying_matches_the_quaternion_rotation() {

@@ -33,9 +33,9 @@ pub struct BondStresses {
 /// σ_n = −F̄_n/Ā capped at σ̄_c (PHYSICS.md §3.5).
 #[inline]
 pub fn stresses(p: &BondParams, sec: &BondSection, load: &BondLoad) -> BondStresses {
-    let sn = -load.normal / sec.area;
-    let sigma = sn + p.pb_mcf * load.bend.length() * sec.radius / sec.inertia;
-    let tau = load.shear.length() / sec.area + p.pb_mcf * load.twist.abs() * sec.radius / sec.polar;
+    let sn = -load.normal * sec.inv_area;
+    let sigma = sn + p.pb_mcf * load.bend.length() * sec.r_over_inertia;
+    let tau = load.shear.length() * sec.inv_area + p.pb_mcf * load.twist.abs() * sec.r_over_polar;
     let shear_strength = if p.pb_fa == 0.0 { p.pb_coh } else { p.pb_coh - sn.min(p.pb_ten) * p.pb_fa.tan() };
     BondStresses { sigma, tau, shear_strength }
 }

@@ -10,7 +10,6 @@ use crate::bonds::{BondStatus, Bonds};
 use crate::contact::narrow::sphere_sphere;
 use crate::contact::resolve::{resolve, Pieces};
 use crate::contact::{EndSum, PairHistory, PairList, PairLoad, NO_BOND};
-use crate::law::carry_with_plane;
 use crate::law::parallel_bond::{self, BondLoad, Failure};
 use crate::material::MaterialTable;
 use crate::par::DisjointSlice;
@@ -105,12 +104,19 @@ fn pair(
     broke: &mut usize,
 ) -> (DVec3, DVec3) {
     let s = cx.s;
-    let j = cx.end2[k] as usize;
-    let (xb, rb) = (s.position[j], s.radius[j]);
-    let m = cx.materials.model(cx.model[k]);
+    // SAFETY: `k` < the list length (the caller's group bounds come from `start1`), every
+    // end-2 slot is below the sphere count and every model index below the table's length:
+    // the list build makes them so and a checkpoint restore checks them (`checkpoint.rs`).
+    let (j, model, bond) = unsafe {
+        (*cx.end2.get_unchecked(k) as usize, *cx.model.get_unchecked(k), *cx.bond.get_unchecked(k))
+    };
+    debug_assert!(j < s.len() && (model as usize) < cx.materials.models().len());
+    let at = |v: &[DVec3]| unsafe { *v.get_unchecked(j) };
+    let (xb, rb) = (at(&s.position), unsafe { *s.radius.get_unchecked(j) });
+    let m = cx.materials.model(model);
     let rgap = m.law.rgap();
-    let bk = cx.bond[k] as usize;
-    let bonded = cx.bond[k] != NO_BOND && unsafe { *cx.status.get(bk) } == BondStatus::Bonded;
+    let bk = bond as usize;
+    let bonded = bond != NO_BOND && unsafe { *cx.status.get(bk) } == BondStatus::Bonded;
     // cheap rejection before the square root: most listed pairs are apart
     let d = xb - one.x;
     let reach = one.r + rb + rgap.max(0.0);
@@ -123,7 +129,7 @@ fn pair(
         separate(hist, out);
         return (DVec3::ZERO, DVec3::ZERO);
     }
-    let (vb, wb) = (s.velocity[j], s.spin[j]);
+    let (vb, wb) = (at(&s.velocity), at(&s.spin));
     let dt = cx.dt;
     // the previous normal, from the positions before this step's move: a pair needs no
     // stored normal (x(n−1) = x(n) − v(n−½)Δt to round-off)
@@ -131,19 +137,23 @@ fn pair(
         let dp = d - (vb - one.v) * dt;
         dp * (1.0 / dp.length())
     };
-    let ua = one.v + one.w.cross(g.point - one.x);
-    let ub = vb + wb.cross(g.point - xb);
-    let mb = s.mass[j];
+    // the contact point lies on the line of centres, `l1` from end 1 and `l2` from end 2,
+    // so each lever arm is a multiple of the normal: one cross product gives the relative
+    // velocity's spin part, another both torques
+    let half_gap = 0.5 * g.gap;
+    let (l1, l2) = (one.r + half_gap, rb + half_gap);
+    let u_rel = (vb - one.v) - (one.w * l1 + wb * l2).cross(g.normal);
+    let mb = unsafe { *s.mass.get_unchecked(j) };
     let pieces = Pieces { r1: one.r, r2: rb, inertial_mass: one.m * mb / (one.m + mb) };
-    let r = resolve(&m.law, pieces, &g, normal_prev, ub - ua, one.w + wb, dt, bonded, hist);
+    let r = resolve(&m.law, pieces, &g, normal_prev, u_rel, one.w + wb, dt, bonded, hist);
     let mut f2 = r.force2;
     let mut moment2 = DVec3::ZERO;
     if bonded {
         // SAFETY: see `evaluate`
         let load = unsafe { cx.loads.get_mut(bk) };
-        if !r.just_activated {
-            load.shear = carry_with_plane(load.shear, r.normal_prev, g.normal, r.spin_angle);
-            load.bend = carry_with_plane(load.bend, r.normal_prev, g.normal, r.spin_angle);
+        if let Some(carry) = &r.carry {
+            load.shear = carry.apply(load.shear);
+            load.bend = carry.apply(load.bend);
         }
         let bp = m.bond.as_ref().expect("bonds only on bonded models");
         let (kbn, kbs) = bp.stiffness_for(one.r, rb);
@@ -163,8 +173,11 @@ fn pair(
             },
         }
     }
-    *out = PairLoad { force: f2, torque: (g.point - xb).cross(f2) + moment2 };
-    (f2, (g.point - one.x).cross(-f2) - moment2)
+    // torques of f2 at the contact point: (p − x_b) × f2 = −l2 n̂ × f2 on end 2 and
+    // (p − x_a) × (−f2) = −l1 n̂ × f2 on end 1
+    let nf = g.normal.cross(f2);
+    *out = PairLoad { force: f2, torque: moment2 - nf * l2 };
+    (f2, -(nf * l1) - moment2)
 }
 
 /// An inactive pair carries no history and no load (PFC `resetForcesAndMoments`). The
