@@ -49,11 +49,12 @@ pub fn resolve(
     hist: &mut PairHistory,
 ) -> Resolved {
     let just_activated = !hist.active;
-    let carry = (!just_activated).then(|| {
+    let mut carry = None;
+    if !just_activated {
         let c = PlaneCarry::new(normal_prev(), t.normal, 0.5 * spin_sum.dot(t.normal) * dt);
         hist.linear.shear = c.apply(hist.linear.shear);
-        c
-    });
+        carry = Some(c);
+    }
     // relative velocity at the contact point: normal (opening +) and in-plane parts
     let vn = u_rel.dot(t.normal);
     let inc = Increments::at(law.rgap() - t.gap, vn, u_rel - t.normal * vn, dt);

@@ -70,48 +70,59 @@ pub fn evaluate(
                 }
                 return 0;
             }
-            let old = *hist;
-            let mut new = WallHistory { count: n as u8, ..Default::default() };
             let (mut force, mut torque, mut moment) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
             let wi = s.spin[i];
-            let old_n = old.count as usize;
             let mut crossed = 0;
-            let mut keys = [FeatureKey::default(); MAX_WALL_CONTACTS];
-            let (mut normals, mut old_normals) =
-                ([DVec3::ZERO; MAX_WALL_CONTACTS], [DVec3::ZERO; MAX_WALL_CONTACTS]);
-            for h in 0..n {
-                (keys[h], normals[h]) = (hits[h].key, hits[h].normal);
-            }
-            for o in 0..old_n {
-                old_normals[o] = old.slots[o].normal_prev;
-            }
-            let from = hand_over(
-                Features {
-                    keys: &old.keys[..old_n],
-                    parts: &ONE_PART[..old_n],
-                    normals: &old_normals[..old_n],
-                },
-                Features { keys: &keys[..n], parts: &ONE_PART[..n], normals: &normals[..n] },
-            );
-            for (h, hit) in hits[..n].iter().enumerate() {
-                let mut slot = match from[h] {
-                    Some(o) => old.slots[o],
-                    None => WallSlot::default(),
-                };
+            let mut contact = |slot: &mut WallSlot, hit: &sphere_wall::WallHit| {
                 crossed += (slot.history.active && slot.normal_prev.dot(hit.normal) < 0.0) as u64;
                 let gap = hit.distance - r;
                 let t = Touch { normal: hit.normal, gap, point: x + hit.normal * (r + 0.5 * gap) };
                 let u1 = s.velocity[i] + wi.cross(t.point - x);
                 let u2 = wl.velocity_at(t.point);
                 let pieces = Pieces { r1: r, r2: f64::INFINITY, inertial_mass: s.mass[i] };
-                let f2 = resolve_slot(law, pieces, &t, u2 - u1, wi + wl.spin, dt, &mut slot);
+                let f2 = resolve_slot(law, pieces, &t, u2 - u1, wi + wl.spin, dt, slot);
                 force += f2;
                 torque += (t.point - x).cross(-f2);
                 moment += (t.point - wl.center_of_rotation).cross(f2);
-                new.keys[h] = hit.key;
-                new.slots[h] = slot;
+            };
+            let old_n = hist.count as usize;
+            if n == old_n && (0..n).all(|h| hist.keys[h] == hits[h].key) {
+                // the common case, every contact on the feature it was on: the hand-over
+                // keeps each slot where it is, so the history is updated in place
+                for (slot, hit) in hist.slots.iter_mut().zip(&hits[..n]) {
+                    contact(slot, hit);
+                }
+            } else {
+                let old = *hist;
+                let mut new = WallHistory { count: n as u8, ..Default::default() };
+                let mut keys = [FeatureKey::default(); MAX_WALL_CONTACTS];
+                let (mut normals, mut old_normals) =
+                    ([DVec3::ZERO; MAX_WALL_CONTACTS], [DVec3::ZERO; MAX_WALL_CONTACTS]);
+                for h in 0..n {
+                    (keys[h], normals[h]) = (hits[h].key, hits[h].normal);
+                }
+                for o in 0..old_n {
+                    old_normals[o] = old.slots[o].normal_prev;
+                }
+                let from = hand_over(
+                    Features {
+                        keys: &old.keys[..old_n],
+                        parts: &ONE_PART[..old_n],
+                        normals: &old_normals[..old_n],
+                    },
+                    Features { keys: &keys[..n], parts: &ONE_PART[..n], normals: &normals[..n] },
+                );
+                for (h, hit) in hits[..n].iter().enumerate() {
+                    let mut slot = match from[h] {
+                        Some(o) => old.slots[o],
+                        None => WallSlot::default(),
+                    };
+                    contact(&mut slot, hit);
+                    new.keys[h] = hit.key;
+                    new.slots[h] = slot;
+                }
+                *hist = new;
             }
-            *hist = new;
             *out = PairOut { force2: force, torque1: torque, torque2: moment };
             crossed
         })
