@@ -110,7 +110,9 @@ pub fn spheres(
             }
             *x += *v * dt;
             let speed_sq = v.length_squared();
-            let finite = x.is_finite() && v.is_finite() && om.is_finite();
+            // one test for nine numbers: a sum is finite only if every term is (∞ − ∞ is NaN);
+            // it also flags terms near 1e307 whose sum overflows, long past the speed guard
+            let finite = (x.element_sum() + v.element_sum() + om.element_sum()).is_finite();
             MotionStats {
                 max_displacement_sq: (*x - at_build[k]).length_squared(),
                 max_speed_sq: if finite { speed_sq } else { -1.0 },
