@@ -9,6 +9,9 @@
 //!   binary and coloured PNGs.
 //! - [`tracers`]: residue tracer trajectories (`tracers.csv`, long format, resumable), final
 //!   displacements and displacement plots.
+//! - [`render`]: the one renderer of particle-field pictures (PNG): top, side and front
+//!   orthographic views with a z-buffer, sections (slabs), colour maps with a colour bar,
+//!   categorical legends, highlights, overlays (profiles, markers), axis ticks in mm.
 //! - [`image`]: raw RGB / greyscale rasters to PNG.
 //! - [`plot`]: PNG line plots (tool forces against travel distance, time series).
 //! - [`stats`]: steady-state statistics of a sampled signal.
@@ -54,6 +57,7 @@ pub mod frames;
 pub mod fsutil;
 pub mod image;
 pub mod plot;
+pub mod render;
 pub mod stalks;
 pub mod stats;
 pub mod tool_forces;

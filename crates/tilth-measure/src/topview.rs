@@ -488,16 +488,7 @@ impl TopView {
                 match Class::from_u8(c) {
                     Class::Background => style.background,
                     Class::Residue => style.residue,
-                    Class::Soil => {
-                        let f = ((z - lo) / span).clamp(0.0, 1.0);
-                        let mix =
-                            |a: u8, b: u8| (f64::from(a) + f * (f64::from(b) - f64::from(a))).round() as u8;
-                        [
-                            mix(style.soil_low[0], style.soil_high[0]),
-                            mix(style.soil_low[1], style.soil_high[1]),
-                            mix(style.soil_low[2], style.soil_high[2]),
-                        ]
-                    }
+                    Class::Soil => crate::render::mix(style.soil_low, style.soil_high, (z - lo) / span),
                 }
             };
             out.extend_from_slice(&rgb);
@@ -535,8 +526,9 @@ pub fn capsule_top(p: [f64; 3], q: [f64; 3], radius: f64, x: f64, y: f64) -> Opt
     CapsulePlan::new(p, q, radius).top(x, y)
 }
 
-/// A capsule's plan quantities, computed once per capsule for all its pixels.
-struct CapsulePlan {
+/// A capsule's plan quantities, computed once per capsule for all its pixels (the renderer
+/// uses them in any view's frame: "plan" is then the picture plane, "height" the depth).
+pub(crate) struct CapsulePlan {
     p: [f64; 3],
     /// Unit plan direction P→Q (zero for a vertical segment).
     e: [f64; 2],
@@ -549,7 +541,7 @@ struct CapsulePlan {
 }
 
 impl CapsulePlan {
-    fn new(p: [f64; 3], q: [f64; 3], radius: f64) -> Self {
+    pub(crate) fn new(p: [f64; 3], q: [f64; 3], radius: f64) -> Self {
         let (ux, uy) = (q[0] - p[0], q[1] - p[1]);
         let len = ux.hypot(uy);
         let dz = q[2] - p[2];
@@ -559,7 +551,7 @@ impl CapsulePlan {
         CapsulePlan { p, e, len, dz, rise, r2: radius * radius }
     }
 
-    fn top(&self, x: f64, y: f64) -> Option<f64> {
+    pub(crate) fn top(&self, x: f64, y: f64) -> Option<f64> {
         let (hx, hy) = (x - self.p[0], y - self.p[1]);
         if self.len == 0.0 {
             let c2 = self.r2 - (hx * hx + hy * hy);

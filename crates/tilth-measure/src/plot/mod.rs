@@ -14,7 +14,7 @@ use plotters::style::FontStyle;
 use crate::fsutil::{commit, temp_path};
 use crate::MeasureError;
 
-mod text;
+pub(crate) mod text;
 
 /// One named curve; points where `x` or `y` is not finite break the line there.
 #[derive(Clone, Debug, PartialEq)]
@@ -110,17 +110,9 @@ pub fn line_plot_with(
     }
 }
 
-/// Distinct line colours (colour-blind-friendly, after Okabe & Ito, plus greys).
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(0, 114, 178),
-    RGBColor(213, 94, 0),
-    RGBColor(0, 158, 115),
-    RGBColor(204, 121, 167),
-    RGBColor(230, 159, 0),
-    RGBColor(86, 180, 233),
-    RGBColor(0, 0, 0),
-    RGBColor(240, 228, 66),
-];
+/// Distinct line colours: the renderer's categorical colours (Okabe & Ito's
+/// colour-blind-friendly set).
+const PALETTE: [[u8; 3]; 8] = crate::render::CATEGORICAL;
 
 /// The family name the plot font is registered under with plotters (see [`font`]).
 pub const FONT: &str = "sans-serif";
@@ -178,7 +170,8 @@ fn draw(
     }
 
     for (i, s) in series.iter().enumerate() {
-        let style = PALETTE[i % PALETTE.len()].stroke_width(px(2.0).max(1));
+        let [r, g, b] = PALETTE[i % PALETTE.len()];
+        let style = RGBColor(r, g, b).stroke_width(px(2.0).max(1));
         let mut labelled = false;
         for segment in segments(s) {
             let a = chart.draw_series(LineSeries::new(segment, style)).map_err(|x| e(&x))?;
@@ -303,14 +296,14 @@ fn checked_range((lo, hi): (f64, f64), path: &Path, axis: &str) -> Result<(f64, 
 /// How the tick labels of one axis are written, chosen once for the whole axis so that all
 /// its labels look alike: fixed decimals (as many as the tick spacing needs) for magnitudes
 /// from 1e-3 to 1e6, otherwise scientific with a common number of mantissa digits.
-struct TickFormat {
+pub(crate) struct TickFormat {
     scientific: bool,
     decimals: usize,
     step: f64,
 }
 
 impl TickFormat {
-    fn new(lo: f64, hi: f64) -> Self {
+    pub(crate) fn new(lo: f64, hi: f64) -> Self {
         // plotters puts about 10 ticks on a span at 1, 2 or 5 × 10^k spacing.
         let step = ((hi - lo) / 10.0).abs();
         let mag = lo.abs().max(hi.abs());
@@ -336,7 +329,7 @@ impl TickFormat {
         TickFormat { scientific, decimals, step }
     }
 
-    fn label(&self, v: f64) -> String {
+    pub(crate) fn label(&self, v: f64) -> String {
         let d = self.decimals;
         if v == 0.0 || v.abs() < self.step * 1e-6 {
             "0".to_string()

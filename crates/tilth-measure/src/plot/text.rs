@@ -166,3 +166,42 @@ impl<B: DrawingBackend> DrawingBackend for WithText<B> {
         Ok(())
     }
 }
+
+/// Width and height of one line of `text` at `size` px, as [`draw_text_rgb`] draws it.
+pub(crate) fn text_size(font: &FontRef<'static>, size: f64, text: &str) -> (i32, i32) {
+    let (_, w, h) = layout(font, size, text);
+    (w, h)
+}
+
+/// Draws one line of `text` with the top-left corner of its line box at (`x`, `y`) into an
+/// RGB raster of `width` columns (row 0 at the top), blending `colour` by glyph coverage;
+/// what falls outside the raster is dropped. The renderer's text, laid out like the plots'.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn draw_text_rgb(
+    font: &FontRef<'static>,
+    size: f64,
+    text: &str,
+    rgb: &mut [u8],
+    width: usize,
+    x: i32,
+    y: i32,
+    colour: [u8; 3],
+) {
+    let height = rgb.len() / (3 * width.max(1));
+    let (glyphs, _, _) = layout(font, size, text);
+    for g in glyphs {
+        let Some(outline) = font.outline_glyph(g) else { continue };
+        let bounds = outline.px_bounds();
+        let (gx, gy) = (bounds.min.x as i32, bounds.min.y as i32);
+        outline.draw(|px, py, coverage| {
+            let (cx, cy) = (x + gx + px as i32, y + gy + py as i32);
+            if coverage <= 0.0 || cx < 0 || cy < 0 || cx as usize >= width || cy as usize >= height {
+                return;
+            }
+            let k = 3 * (cy as usize * width + cx as usize);
+            let f = f64::from(coverage.min(1.0));
+            let old = [rgb[k], rgb[k + 1], rgb[k + 2]];
+            rgb[k..k + 3].copy_from_slice(&crate::render::mix(old, colour, f));
+        });
+    }
+}
