@@ -1,5 +1,6 @@
-//! VTK frames of a running world for ParaView: spheres (`.vtu`, with velocity,
-//! displacement, contact-force magnitude, material/layer, broken-bond count and id),
+//! VTK frames of a running world for ParaView: spheres (`.vtu`, with velocity, speed,
+//! displacement, contact-force magnitude, material/layer, broken- and intact-bond counts,
+//! id, and what the caller adds: the stalk id),
 //! walls and tools (`.vtp`), residue capsules (`.vtu` points with axis, length, radius,
 //! velocity for glyphs and arrows, and `.vtp` surfaces), and a `.pvd` collection so the
 //! whole series opens at once (parts: 0 spheres, 1 walls, 2 capsule points, 3 capsule
@@ -57,6 +58,17 @@ impl FrameWriter {
 
     /// Writes a frame if its time has come (or `force`).
     pub fn sample(&mut self, w: &World, force: bool) -> Result<bool, MeasureError> {
+        self.sample_with(w, force, Vec::new)
+    }
+
+    /// [`FrameWriter::sample`] with further per-sphere arrays (one value per slot, such as
+    /// the stalk id of each sphere), made only when a frame is written.
+    pub fn sample_with(
+        &mut self,
+        w: &World,
+        force: bool,
+        extra: impl FnOnce() -> Vec<DataArray>,
+    ) -> Result<bool, MeasureError> {
         if !force && w.time + 1e-12 * self.interval < self.next {
             return Ok(false);
         }
@@ -66,14 +78,17 @@ impl FrameWriter {
         let pts: Vec<[f64; 3]> = s.position.iter().map(|p| p.to_array()).collect();
         let disp: Vec<[f64; 3]> =
             s.position.iter().zip(&s.initial_position).map(|(p, q)| (*p - *q).to_array()).collect();
-        let data = vec![
+        let mut data = vec![
             DataArray::vectors_from_dvec3("velocity", &s.velocity),
+            DataArray::scalars("speed", s.velocity.iter().map(|v| v.length()).collect()),
             DataArray::vectors("displacement", disp),
             DataArray::scalars("contact_force", w.contact_force_magnitudes()),
             DataArray::ints("material", s.material.iter().map(|&m| m as i32).collect()),
             DataArray::ints("broken_bonds", w.broken_bonds_per_sphere().iter().map(|&n| n as i32).collect()),
+            DataArray::ints("intact_bonds", intact_bonds(w)),
             DataArray::ints("id", s.id.iter().map(|&i| i as i32).collect()),
         ];
+        data.extend(extra());
         let name = format!("spheres_{k:05}.vtu");
         write_particles_vtu(self.dir.join(&name), &pts, &s.radius, &data)?;
         self.pvd.add(w.time, format!("vtk/{name}"), 0);
@@ -126,4 +141,17 @@ impl FrameWriter {
         self.count += 1;
         Ok(true)
     }
+}
+
+/// Intact bonds each sphere takes part in (with `broken_bonds`, the bond state per particle).
+fn intact_bonds(w: &World) -> Vec<i32> {
+    let mut n = vec![0; w.spheres.len()];
+    let b = &w.bonds;
+    for k in 0..b.len() {
+        if b.status[k] == tilth_engine::BondStatus::Bonded {
+            n[b.end1[k] as usize] += 1;
+            n[b.end2[k] as usize] += 1;
+        }
+    }
+    n
 }

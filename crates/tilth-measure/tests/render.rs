@@ -298,3 +298,10 @@ fn the_png_decodes_to_the_canvas() {
     assert_eq!(&buf[..info.buffer_size()], &out.rgb[..]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn legend_values_have_three_significant_digits() {
+    use tilth_measure::render::format_value;
+    let got: Vec<String> = [0.0, 0.0123, 12.5, 812.4, -3.0, 1.234e-5, 4.567e6].map(format_value).to_vec();
+    assert_eq!(got, ["0", "0.0123", "12.5", "812", "-3.00", "1.23e-5", "4.57e6"]);
+}

@@ -626,11 +626,54 @@ pub struct TopViewDef {
     pub max: [f64; 2],
 }
 
+/// A kind of particle-field picture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PictureMap {
+    /// Stalk particles coloured by speed.
+    StalkSpeed,
+    /// Soil particles coloured by their contact-force sum, the highest highlighted.
+    SoilForce,
+}
+
+/// Orthographic directions of the pictures (`"top"`, `"side"`, `"front"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PictureView {
+    Top,
+    Side,
+    Front,
+}
+
+/// Pictures drawn through `tilth_measure::render` at chosen instants (`[output.pictures]`;
+/// on by default with stalks: both maps, top and side, at every cut).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PicturesDef {
+    /// At the first force sample where each stalk is fully cut.
+    pub at_cuts: bool,
+    /// Simulated times [s], increasing: drawn at the first progress report at or after each.
+    pub times: Vec<f64>,
+    pub maps: Vec<PictureMap>,
+    pub views: Vec<PictureView>,
+    /// Pixel size [m]; `None`: `width` pixels across the plot.
+    pub pixel: Option<f64>,
+    pub width: u32,
+    /// Share of soil particles with the largest contact-force sum drawn highlighted.
+    pub high_force_share: f64,
+    /// Side and front views are sections of this thickness [m] through the first tool's
+    /// centre (the bodies' centre without tools).
+    pub section_thickness: f64,
+    /// Tool triangles drawn (in a section, those whose centroid lies in it).
+    pub tools: bool,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Output {
     /// Top view before and after the tool's pass (default: over the first residue layer's
     /// area at 1 mm; `None` without residue).
     pub topview: Option<TopViewDef>,
+    /// Particle-field pictures (`None`: none; default with stalks, see [`PicturesDef`]).
+    pub pictures: Option<PicturesDef>,
     /// Sampling interval of history.csv [s]; `None`: 1/200 of the run's planned duration.
     pub interval: Option<f64>,
     /// Sampling interval of the tool forces in forces.csv [s] (default 1 ms, at most 1/65 s).

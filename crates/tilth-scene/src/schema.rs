@@ -524,11 +524,27 @@ pub struct RawDamp {
 #[serde(deny_unknown_fields)]
 pub struct RawOutput {
     pub topview: Option<Spanned<RawTopView>>,
+    pub pictures: Option<Spanned<RawPictures>>,
     pub interval: Option<PositiveTime>,
     pub force_interval: Option<PositiveTime>,
     pub frame_interval: Option<PositiveTime>,
     pub checkpoint_every: Option<PositiveTime>,
     pub steady_window: Option<[f64; 2]>,
+}
+
+/// Pictures of particle fields at chosen instants (`[output.pictures]`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPictures {
+    pub at_cuts: Option<Spanned<bool>>,
+    pub times: Option<Spanned<Vec<PositiveTime>>>,
+    pub maps: Option<Spanned<Vec<Spanned<String>>>>,
+    pub views: Option<Spanned<Vec<Spanned<String>>>>,
+    pub pixel: Option<Spanned<PositiveLength>>,
+    pub width: Option<Spanned<u32>>,
+    pub high_force_share: Option<Spanned<Fraction>>,
+    pub section_thickness: Option<Spanned<PositiveLength>>,
+    pub tools: Option<bool>,
 }
 
 /// The top view for residue incorporation (`[output] topview = { … }`).

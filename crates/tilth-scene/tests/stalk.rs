@@ -189,3 +189,81 @@ fn a_blade_that_starts_inside_the_stalk_is_refused() {
     let e = run_stage(&mut w, &s, 1, &mut |_, _| {}).unwrap_err().to_string();
     assert!(e.contains("tool 'blade'") && e.contains("starts inside stalk 1 of 'corn'"), "{e}");
 }
+
+/// `[output.pictures]`: on by default with stalks (both maps, top and side, at every cut);
+/// keys with units, and bad values refused naming the key, the value and what is allowed.
+#[test]
+fn picture_keys_are_validated_with_units() {
+    use tilth_scene::{PictureMap, PictureView};
+    let base = scenario("spheres = 1264", "0.2 m");
+    let d = parse(&base, "s.toml").unwrap().output.pictures.expect("on with stalks");
+    assert!(d.at_cuts && d.times.is_empty());
+    assert_eq!(d.maps, [PictureMap::StalkSpeed, PictureMap::SoilForce]);
+    assert_eq!(d.views, [PictureView::Top, PictureView::Side]);
+    assert_eq!((d.pixel, d.width, d.high_force_share, d.section_thickness), (None, 1000, 0.05, 0.05));
+    let with = |t: &str| format!("{base}\n[output.pictures]\n{t}\n");
+    let d = parse(
+        &with("times = [\"5 ms\", \"0.1 s\"]\nviews = [\"front\"]\npixel = \"0.5 mm\"\nsection_thickness = \"30 mm\"\nhigh_force_share = 0.1"),
+        "s.toml",
+    )
+    .unwrap()
+    .output
+    .pictures
+    .unwrap();
+    assert_eq!(
+        (d.times, d.views, d.pixel, d.section_thickness),
+        (vec![0.005, 0.1], vec![PictureView::Front], Some(5e-4), 0.03)
+    );
+    assert_eq!(d.high_force_share, 0.1);
+    let err = |t: &str| parse(&with(t), "s.toml").unwrap_err().to_string();
+    let e = err("views = [\"back\"]");
+    assert!(
+        e.contains("s.toml:")
+            && e.contains("output.pictures.views")
+            && e.contains("\"back\"")
+            && e.contains("\"top\", \"side\", \"front\""),
+        "{e}"
+    );
+    let e = err("views = [\"top\", \"top\"]");
+    assert!(e.contains("output.pictures.views") && e.contains("twice"), "{e}");
+    let e = err("maps = [\"speed\"]");
+    assert!(e.contains("output.pictures.maps") && e.contains("\"stalk_speed\", \"soil_force\""), "{e}");
+    let e = err("times = [\"0.2 s\", \"0.1 s\"]");
+    assert!(e.contains("output.pictures.times") && e.contains("must increase"), "{e}");
+    let e = err("times = [0.1]");
+    assert!(e.contains("times") && e.contains("unit"), "{e}");
+    let e = err("times = [\"0.1 m\"]");
+    assert!(e.contains("times"), "{e}");
+    let e = err("pixel = \"1 mm\"\nwidth = 800");
+    assert!(e.contains("output.pictures.width") && e.contains("not both"), "{e}");
+    let e = err("width = 20");
+    assert!(e.contains("output.pictures.width") && e.contains("100 to 8192"), "{e}");
+    let e = err("at_cuts = false");
+    assert!(e.contains("output.pictures") && e.contains("no instant"), "{e}");
+    let e = err("high_force_share = 1.5");
+    assert!(e.contains("high_force_share"), "{e}");
+    let e = err("colour = \"red\"");
+    assert!(e.contains("colour"), "{e}");
+    // without stalks: off by default, and the stalk map or cut instants are refused
+    let start = base.find("[[stalk]]").unwrap();
+    let end = base.find("[[stage]]").unwrap();
+    let no_stalk = format!("{}{}", &base[..start], &base[end..]).replace("stage = \"lay\"\n", "");
+    let sc = parse(&no_stalk, "s.toml").unwrap();
+    assert!(sc.output.pictures.is_none());
+    let e =
+        parse(&format!("{no_stalk}\n[output.pictures]\nat_cuts = true\n"), "s.toml").unwrap_err().to_string();
+    assert!(e.contains("output.pictures.at_cuts") && e.contains("[[stalk]]"), "{e}");
+    let e = parse(
+        &format!("{no_stalk}\n[output.pictures]\ntimes = [\"1 ms\"]\nmaps = [\"stalk_speed\"]\n"),
+        "s.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("output.pictures.maps") && e.contains("[[stalk]]"), "{e}");
+    let d = parse(&format!("{no_stalk}\n[output.pictures]\ntimes = [\"1 ms\"]\n"), "s.toml")
+        .unwrap()
+        .output
+        .pictures
+        .unwrap();
+    assert_eq!((d.at_cuts, d.maps), (false, vec![PictureMap::SoilForce]));
+}

@@ -73,7 +73,7 @@ fn nice_ticks(a: f64, b: f64, n: f64) -> (Vec<f64>, usize) {
     ((first..=last).map(|k| k as f64 * step).collect(), decimals)
 }
 
-fn fixed(v: f64, decimals: usize) -> String {
+pub(super) fn fixed(v: f64, decimals: usize) -> String {
     let s = format!("{v:.decimals$}");
     // zero is "0", never "-0" or "0.00"
     if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
@@ -90,26 +90,21 @@ fn mm_ticks(lo: f64, hi: f64) -> Vec<(f64, String)> {
 }
 
 /// The colour bar's labels as (fraction of the bar, text): both ends of the range, with
-/// three significant digits, and round values between them not crowding the ends.
+/// three significant digits ([`super::format_value`]), and round values between them not
+/// crowding the ends (in the plots' scientific notation beyond 1e-3 … 1e6).
 fn bar_labels(lo: f64, hi: f64) -> Vec<(f64, String)> {
-    let ends = |v: f64| {
-        let f = TickFormat::new(lo, hi);
-        let mag = v.abs();
-        if mag == 0.0 || !(1e-3..1e6).contains(&mag) {
-            f.label(v)
-        } else {
-            fixed(v, (2 - mag.log10().floor() as i64).max(0) as usize)
-        }
-    };
+    let mag = lo.abs().max(hi.abs());
+    let scientific = !(1e-3..1e6).contains(&mag);
     let (ticks, d) = nice_ticks(lo, hi, 4.0);
-    let mut out = vec![(0.0, ends(lo))];
+    let sci = TickFormat::new(lo, hi);
+    let mut out = vec![(0.0, super::format_value(lo))];
     for t in ticks {
         let f = (t - lo) / (hi - lo);
         if f > 0.12 && f < 0.88 {
-            out.push((f, fixed(t, d)));
+            out.push((f, if scientific { sci.label(t) } else { fixed(t, d) }));
         }
     }
-    out.push((1.0, ends(hi)));
+    out.push((1.0, super::format_value(hi)));
     out
 }
 
@@ -330,6 +325,9 @@ mod tests {
         let labels: Vec<&str> = b.iter().map(|(_, l)| l.as_str()).collect();
         assert_eq!(labels, ["12.5", "200", "400", "600", "812"]);
         assert!((b[1].1 == "200") && (b[1].0 - 187.5 / 799.5).abs() < 1e-12);
+        let b = bar_labels(0.0, 1e-5);
+        let labels: Vec<&str> = b.iter().map(|(_, l)| l.as_str()).collect();
+        assert_eq!(labels, ["0", "2.0e-6", "4.0e-6", "6.0e-6", "8.0e-6", "1.00e-5"]);
     }
 
     #[test]

@@ -56,6 +56,21 @@ pub const MAX_PIXELS: usize = 1 << 26;
 
 const NO_BODY: u32 = u32::MAX;
 
+/// A value with three significant digits, as legends write it: `0`, `0.0123`, `12.5`,
+/// `812`, `1.23e-5`, `4.57e6` (scientific below 1e-3 and from 1e6 on).
+pub fn format_value(v: f64) -> String {
+    let mag = v.abs();
+    if !v.is_finite() {
+        format!("{v}")
+    } else if mag == 0.0 {
+        "0".to_string()
+    } else if (1e-3..1e6).contains(&mag) {
+        draw::fixed(v, (2 - mag.log10().floor() as i64).max(0) as usize)
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
 /// Which way a picture looks (see the module notes for the axes of each).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum View {

@@ -14,6 +14,7 @@ pub mod bond_breaks;
 pub mod checkpoint;
 pub mod frames;
 pub mod history;
+pub mod pictures;
 pub mod residue;
 pub mod stalks;
 pub mod tool_forces;
@@ -96,7 +97,7 @@ pub trait Probe {
 }
 
 /// The probes of every run, in the order they are called: history, tool forces, VTK
-/// frames, residue (top views and tracers), bond breaks, checkpoints.
+/// frames, residue (top views and tracers), stalks, pictures, bond breaks, checkpoints.
 pub fn standard(s: &Setup) -> Result<Vec<Box<dyn Probe>>> {
     let mut probes: Vec<Box<dyn Probe>> = vec![Box::new(history::History::new(s)?)];
     if let Some(p) = tool_forces::ToolForces::new(s)? {
@@ -107,6 +108,9 @@ pub fn standard(s: &Setup) -> Result<Vec<Box<dyn Probe>>> {
         probes.push(Box::new(p));
     }
     if let Some(p) = stalks::Stalks::new(s)? {
+        probes.push(Box::new(p));
+    }
+    if let Some(p) = pictures::Pictures::new(s)? {
         probes.push(Box::new(p));
     }
     probes.push(Box::new(bond_breaks::BondBreaks::new(s)));

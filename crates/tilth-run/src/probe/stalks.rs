@@ -77,7 +77,58 @@ pub struct Stalks {
     interval: f64,
     next: f64,
     tracks: Vec<Track>,
+    cuts: CutWatch,
+}
+
+/// Which stalks are fully cut: the bond graph of each stalk not yet cut is checked whenever
+/// bonds have broken since the last check. Shared by the stalk outcomes and the pictures
+/// at cuts, so both see a cut at the same sample.
+pub(crate) struct CutWatch {
     broken_seen: usize,
+    cut: Vec<bool>,
+}
+
+impl CutWatch {
+    /// Watching from `w` on; `known_cut` marks the stalks already cut now (a resumed run's
+    /// pictures are not drawn again), else every stalk counts as uncut.
+    pub(crate) fn new(w: &World, sc: &Scenario, known_cut: bool) -> Self {
+        let mut c = CutWatch { broken_seen: w.bonds.len() - w.bonds.intact(), cut: Vec::new() };
+        if known_cut {
+            let stalks = stalk_id_ranges(w, sc);
+            let slots = Stalks::slots(w, &stalks);
+            c.cut = (0..stalks.len()).map(|i| Stalks::fully_cut(w, sc, &stalks, &slots, i)).collect();
+        }
+        c
+    }
+
+    /// Whether bonds have broken since the last look (only then can a stalk be newly cut).
+    pub(crate) fn bonds_broke(&self, w: &World) -> bool {
+        w.bonds.len() - w.bonds.intact() != self.broken_seen
+    }
+
+    /// The stalks (indices into `stalks`) that are fully cut now and were not before.
+    pub(crate) fn newly_cut(
+        &mut self,
+        w: &World,
+        sc: &Scenario,
+        stalks: &[StalkSpheres],
+        slots: &[Vec<usize>],
+    ) -> Vec<usize> {
+        self.cut.resize(stalks.len(), false);
+        let broken = w.bonds.len() - w.bonds.intact();
+        if broken == self.broken_seen {
+            return Vec::new();
+        }
+        self.broken_seen = broken;
+        let mut out = Vec::new();
+        for i in 0..stalks.len() {
+            if !self.cut[i] && Stalks::fully_cut(w, sc, stalks, slots, i) {
+                self.cut[i] = true;
+                out.push(i);
+            }
+        }
+        out
+    }
 }
 
 impl Stalks {
@@ -93,12 +144,20 @@ impl Stalks {
             interval,
             next: tilth_measure::next_on_grid(s.world.time, interval),
             tracks: Vec::new(),
-            broken_seen: s.world.bonds.len() - s.world.bonds.intact(),
+            cuts: CutWatch::new(s.world, s.sc, false),
         }))
     }
 
+    /// Whether stalk `i` is fully cut now (its bond graph split, §3.8).
+    fn fully_cut(w: &World, sc: &Scenario, stalks: &[StalkSpheres], slots: &[Vec<usize>], i: usize) -> bool {
+        let own = &slots[i];
+        let (intact, _) = Self::bonds_of(w, own);
+        let sizes = component_sizes(own.len(), intact);
+        is_fully_cut(&sizes, own.len(), sc.stalks[stalks[i].row].cut_share)
+    }
+
     /// Slots of each stalk's spheres, in id order (the slot order changes with reordering).
-    fn slots(w: &World, stalks: &[StalkSpheres]) -> Vec<Vec<usize>> {
+    pub(crate) fn slots(w: &World, stalks: &[StalkSpheres]) -> Vec<Vec<usize>> {
         let mut out: Vec<Vec<(u32, usize)>> = vec![Vec::new(); stalks.len()];
         for k in 0..w.spheres.len() {
             let id = w.spheres.id[k];
@@ -180,9 +239,6 @@ impl Stalks {
             stalks.len(),
             Track { first_lowest: None, max_speed: 0.0, sinkage: f64::NEG_INFINITY, drop: 0.0, cut: None },
         );
-        let broken = w.bonds.len() - w.bonds.intact();
-        let check_cuts = broken != self.broken_seen;
-        self.broken_seen = broken;
         for (i, st) in stalks.iter().enumerate() {
             let s = &w.spheres;
             let own = &slots[i];
@@ -196,14 +252,10 @@ impl Stalks {
             if let Some(zs) = surface {
                 t.sinkage = t.sinkage.max(sinkage_below_surface(zs, lowest));
             }
-            if check_cuts && t.cut.is_none() {
-                let (intact, _) = Self::bonds_of(w, own);
-                let sizes = component_sizes(own.len(), intact);
-                if is_fully_cut(&sizes, own.len(), self.sc.stalks[st.row].cut_share) {
-                    let f = self.cut_forces(w, own, w.time);
-                    self.tracks[i].cut = Some(f);
-                }
-            }
+        }
+        for i in self.cuts.newly_cut(w, &self.sc, &stalks, &slots) {
+            let f = self.cut_forces(w, &slots[i], w.time);
+            self.tracks[i].cut = Some(f);
         }
     }
 

@@ -71,6 +71,7 @@ pub(crate) type R<T> = Result<T, SceneError>;
 
 mod contacts;
 mod materials;
+mod pictures;
 pub(crate) use contacts::pair_has_model;
 pub(crate) use materials::material_id;
 mod simulation;
@@ -171,9 +172,11 @@ impl Ctx<'_> {
         let stalks =
             self.stalks(&raw.stalk, &materials, &contacts, &raw.spheres, &stalk_partners, &stages, &bin)?;
         let topview = self.topview(raw.output.as_ref().and_then(|o| o.topview.as_ref()), &residue)?;
+        let pictures = self.pictures(raw.output.as_ref().and_then(|o| o.pictures.as_ref()), &stalks)?;
         let output = match raw.output {
             None => Output {
                 topview,
+                pictures,
                 interval: None,
                 force_interval: 1e-3,
                 frame_interval: None,
@@ -182,6 +185,7 @@ impl Ctx<'_> {
             },
             Some(o) => Output {
                 topview,
+                pictures,
                 interval: o.interval.map(|q| q.si),
                 force_interval: o.force_interval.map_or(1e-3, |q| q.si),
                 frame_interval: o.frame_interval.map(|q| q.si),
