@@ -765,14 +765,17 @@ impl Scenario {
     /// steps when the timestep is fixed (stages in steps under an automatic timestep have no
     /// known duration and are not counted).
     pub fn planned_duration(&self) -> f64 {
-        self.stages
-            .iter()
-            .map(|st| match (st.end, self.simulation.timestep) {
-                (StageEnd::Duration(t), _) => t,
-                (StageEnd::Steps(n), TimestepDef::Fixed { dt }) => n as f64 * dt,
-                (StageEnd::Steps(_), TimestepDef::Auto { .. }) => 0.0,
-            })
-            .sum()
+        self.stages.iter().map(|st| self.planned_stage_duration(st)).sum()
+    }
+
+    /// Simulated time a stage is planned to take [s]: its duration, or its steps at a fixed
+    /// timestep (0 for steps at an automatic one, which are not known in advance).
+    pub fn planned_stage_duration(&self, st: &Stage) -> f64 {
+        match (st.end, self.simulation.timestep) {
+            (StageEnd::Duration(t), _) => t,
+            (StageEnd::Steps(n), TimestepDef::Fixed { dt }) => n as f64 * dt,
+            (StageEnd::Steps(_), TimestepDef::Auto { .. }) => 0.0,
+        }
     }
 
     pub fn material_index(&self, name: &str) -> Option<usize> {

@@ -378,23 +378,45 @@ fn capsules(
 /// (undamped k_n + k_s; Hertz pairs by their Rayleigh cap), times `safety`. ∞ without
 /// spheres or stiffness.
 pub fn packed_timestep(spheres: &Spheres, materials: &MaterialTable, safety: f64) -> f64 {
-    let undamped = |i: u16, r: f64| match &materials.model(i).law {
+    let hertz = any_hertz(materials);
+    let mut dt = f64::INFINITY;
+    for k in 0..spheres.len() {
+        dt = dt.min(packed_sphere_step(
+            materials,
+            spheres.material[k],
+            spheres.radius[k],
+            spheres.mass[k],
+            hertz,
+        ));
+    }
+    safety * dt
+}
+
+/// [`packed_timestep`] of one sphere of `material`, `radius` and `mass` that is not in the
+/// world yet (the spheres of a stalk laid by a later stage), before the safety factor.
+pub fn packed_sphere_timestep(
+    materials: &MaterialTable,
+    material: MaterialId,
+    radius: f64,
+    mass: f64,
+) -> f64 {
+    packed_sphere_step(materials, material, radius, mass, any_hertz(materials))
+}
+
+fn packed_sphere_step(materials: &MaterialTable, m: MaterialId, r: f64, mass: f64, hertz: bool) -> f64 {
+    let undamped = |i: u16| match &materials.model(i).law {
         ContactLaw::Linear(lp) => {
             let (kn, ks) = lp.stiffness_for(r, r);
             kn + ks
         }
         ContactLaw::HertzMindlin(_) => 0.0,
     };
-    let hertz = any_hertz(materials);
     let mut dt = f64::INFINITY;
-    for k in 0..spheres.len() {
-        let (m, r) = (spheres.material[k], spheres.radius[k]);
-        if let Some(i) = stiffest_model(materials, m, |i| undamped(i, r)) {
-            dt = dt.min((spheres.mass[k] / (4.0 * undamped(i, r))).sqrt());
-        }
-        if hertz {
-            dt = dt.min(rayleigh_cap(materials, m, r));
-        }
+    if let Some(i) = stiffest_model(materials, m, undamped) {
+        dt = dt.min((mass / (4.0 * undamped(i))).sqrt());
     }
-    safety * dt
+    if hertz {
+        dt = dt.min(rayleigh_cap(materials, m, r));
+    }
+    dt
 }
