@@ -646,11 +646,13 @@ pub enum PictureView {
 }
 
 /// Pictures drawn through `tilth_measure::render` at chosen instants (`[output.pictures]`;
-/// on by default with stalks: both maps, top and side, at every cut).
+/// on by default with stalks: both maps, top and side, at every cut and at the end).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PicturesDef {
     /// At the first force sample where each stalk is fully cut.
     pub at_cuts: bool,
+    /// Of the final state, at the end of the run.
+    pub at_end: bool,
     /// Simulated times [s], increasing: drawn at the first progress report at or after each.
     pub times: Vec<f64>,
     pub maps: Vec<PictureMap>,

@@ -537,6 +537,7 @@ pub struct RawOutput {
 #[serde(deny_unknown_fields)]
 pub struct RawPictures {
     pub at_cuts: Option<Spanned<bool>>,
+    pub at_end: Option<bool>,
     pub times: Option<Spanned<Vec<PositiveTime>>>,
     pub maps: Option<Spanned<Vec<Spanned<String>>>>,
     pub views: Option<Spanned<Vec<Spanned<String>>>>,

@@ -197,7 +197,7 @@ fn picture_keys_are_validated_with_units() {
     use tilth_scene::{PictureMap, PictureView};
     let base = scenario("spheres = 1264", "0.2 m");
     let d = parse(&base, "s.toml").unwrap().output.pictures.expect("on with stalks");
-    assert!(d.at_cuts && d.times.is_empty());
+    assert!(d.at_cuts && d.at_end && d.times.is_empty());
     assert_eq!(d.maps, [PictureMap::StalkSpeed, PictureMap::SoilForce]);
     assert_eq!(d.views, [PictureView::Top, PictureView::Side]);
     assert_eq!((d.pixel, d.width, d.high_force_share, d.section_thickness), (None, 1000, 0.05, 0.05));
@@ -238,7 +238,7 @@ fn picture_keys_are_validated_with_units() {
     assert!(e.contains("output.pictures.width") && e.contains("not both"), "{e}");
     let e = err("width = 20");
     assert!(e.contains("output.pictures.width") && e.contains("100 to 8192"), "{e}");
-    let e = err("at_cuts = false");
+    let e = err("at_cuts = false\nat_end = false");
     assert!(e.contains("output.pictures") && e.contains("no instant"), "{e}");
     let e = err("high_force_share = 1.5");
     assert!(e.contains("high_force_share"), "{e}");
@@ -265,5 +265,5 @@ fn picture_keys_are_validated_with_units() {
         .output
         .pictures
         .unwrap();
-    assert_eq!((d.at_cuts, d.maps), (false, vec![PictureMap::SoilForce]));
+    assert_eq!((d.at_cuts, d.at_end, d.maps), (false, false, vec![PictureMap::SoilForce]));
 }

@@ -1,6 +1,7 @@
 //! Pictures of particle fields (`images/`, through `tilth_measure::render`) at chosen
 //! instants (`[output.pictures]`): at the first force sample where a stalk is fully cut
-//! (the same sample at which `stalks.csv` takes its cut forces) and at given times.
+//! (the same sample at which `stalks.csv` takes its cut forces), at given times and at the
+//! end of the run.
 //!
 //! Two maps, each in the chosen views (top; side = the longitudinal section y = y_c ± t/2;
 //! front = the lateral section x = x_c ± t/2, with (x_c, y_c) the centre of the first
@@ -12,7 +13,7 @@
 //!   magnitudes (pairs and walls), the `high_force_share` with the largest sums in red.
 //!
 //! Tool triangles are drawn flat grey (in a section only those whose centroid lies in it).
-//! `<tag>` is `cut_t<time>s` or `t<time>s`. A picture that cannot be drawn (too many pixels)
+//! `<tag>` is `cut_t<time>s`, `t<time>s` or `end_t<time>s`. A picture that cannot be drawn (too many pixels)
 //! is a warning in the log, not the end of the run.
 
 use super::stalks::{CutWatch, Stalks};
@@ -338,6 +339,9 @@ impl Probe for Pictures {
             let which: Vec<String> = cut.iter().map(|i| i.to_string()).collect();
             self.draw(w, &format!("cut_t{:.4}s", w.time), format!("stalk {} fully cut", which.join(", ")))?;
         }
+        if self.def.at_end {
+            self.draw(w, &format!("end_t{:.4}s", w.time), "end of the run".into())?;
+        }
         let n: usize = self.drawn.iter().map(|d| d.files.len()).sum();
         let mut lines = vec![format!(
             "pictures: {n} PNG at {} instants in images/ ({})",
@@ -608,6 +612,11 @@ steps = 1
         assert_eq!(files, ["images/soil_force_front_t0.0015s.png", "images/soil_force_front_t0.0030s.png"]);
         sample(&mut p, &w);
         assert_eq!(p.drawn.len(), 2);
+        // and the final state (at_end is on by default with stalks)
+        let done = p.finish(&w).unwrap();
+        assert_eq!(p.drawn.len(), 3);
+        assert_eq!(p.drawn[2].files, ["images/soil_force_front_end_t0.0032s.png"]);
+        assert!(done.lines[0].starts_with("pictures: 3 PNG at 3 instants"), "{:?}", done.lines);
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -30,6 +30,7 @@ impl Ctx<'_> {
         let Some(raw) = raw else {
             return Ok(has_stalks.then(|| PicturesDef {
                 at_cuts: true,
+                at_end: true,
                 times: Vec::new(),
                 maps: default_maps,
                 views: vec![PictureView::Top, PictureView::Side],
@@ -60,11 +61,12 @@ impl Ctx<'_> {
                 ));
             }
         }
-        if !at_cuts && times.is_empty() {
+        let at_end = p.at_end.unwrap_or(has_stalks);
+        if !at_cuts && !at_end && times.is_empty() {
             return Err(self.near(
                 raw.span(),
                 KEY,
-                "no instant to draw: give times = [\"0.1 s\", …] or at_cuts = true (with [[stalk]] rows)",
+                "no instant to draw: give times = [\"0.1 s\", …], at_end = true, or at_cuts = true (with [[stalk]] rows)",
             ));
         }
         let maps = match &p.maps {
@@ -100,6 +102,7 @@ impl Ctx<'_> {
         };
         Ok(Some(PicturesDef {
             at_cuts,
+            at_end,
             times,
             maps,
             views,
