@@ -267,3 +267,14 @@ fn picture_keys_are_validated_with_units() {
         .unwrap();
     assert_eq!((d.at_cuts, d.at_end, d.maps), (false, false, vec![PictureMap::SoilForce]));
 }
+
+/// The blade calibration has no soil: its default pictures are the stalk-speed maps only.
+#[test]
+fn a_scenario_without_soil_draws_no_soil_map_by_default() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/ch4/blade_calibration_scaled.toml");
+    let sc = tilth_scene::load(&path).unwrap();
+    let d = sc.output.pictures.unwrap();
+    assert_eq!(d.maps, [tilth_scene::PictureMap::StalkSpeed]);
+    assert!(d.at_cuts && d.at_end);
+}

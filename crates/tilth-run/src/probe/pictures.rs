@@ -200,10 +200,13 @@ impl Pictures {
                 }
                 if view != PictureView::Top {
                     // the soil of the section, behind and around the stalk, in grey
+                    let n = pic.spheres.len();
                     for k in (0..s.len()).filter(|&k| stalk[k] < 0 && inside(s.position[k].to_array())) {
                         pic.sphere(s.position[k].to_array(), s.radius[k], NO_VALUE);
                     }
-                    pic.category("soil", NO_VALUE);
+                    if pic.spheres.len() > n {
+                        pic.category("soil", NO_VALUE);
+                    }
                 }
                 // the stalks with a margin of a quarter of their size (at least 10 mm)
                 let m = (0.25 * (box_[1] - box_[0]).max(box_[3] - box_[2])).max(0.01);

@@ -172,7 +172,11 @@ impl Ctx<'_> {
         let stalks =
             self.stalks(&raw.stalk, &materials, &contacts, &raw.spheres, &stalk_partners, &stages, &bin)?;
         let topview = self.topview(raw.output.as_ref().and_then(|o| o.topview.as_ref()), &residue)?;
-        let pictures = self.pictures(raw.output.as_ref().and_then(|o| o.pictures.as_ref()), &stalks)?;
+        let pictures = self.pictures(
+            raw.output.as_ref().and_then(|o| o.pictures.as_ref()),
+            &stalks,
+            !raw.spheres.is_empty(),
+        )?;
         let output = match raw.output {
             None => Output {
                 topview,

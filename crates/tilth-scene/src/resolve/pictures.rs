@@ -20,12 +20,14 @@ impl Ctx<'_> {
         &self,
         raw: Option<&Spanned<RawPictures>>,
         stalks: &[StalkDef],
+        has_soil: bool,
     ) -> R<Option<PicturesDef>> {
         let has_stalks = !stalks.is_empty();
-        let default_maps = if has_stalks {
-            vec![PictureMap::StalkSpeed, PictureMap::SoilForce]
-        } else {
-            vec![PictureMap::SoilForce]
+        // the soil map by default only where there is soil (a blade calibration has none)
+        let default_maps = match (has_stalks, has_soil) {
+            (true, true) => vec![PictureMap::StalkSpeed, PictureMap::SoilForce],
+            (true, false) => vec![PictureMap::StalkSpeed],
+            (false, _) => vec![PictureMap::SoilForce],
         };
         let Some(raw) = raw else {
             return Ok(has_stalks.then(|| PicturesDef {
