@@ -545,9 +545,7 @@ steps = 1
         w.time += sc.output.force_interval;
         sample(&mut p, &w);
         assert_eq!(p.drawn.len(), 1);
-        if std::env::var_os("TILTH_KEEP").is_none() {
-            let _ = std::fs::remove_dir_all(&dir);
-        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
