@@ -393,6 +393,23 @@ pub struct ToolDef {
     pub mesh: std::sync::Arc<tilth_geometry::TriMesh>,
     #[serde(skip)]
     pub line: usize,
+    /// The implement this tool is one disc of (a `type = "harrow"` tool's name), with the
+    /// gang it sits in (0 front, 1 rear); `None` for a tool of its own.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub implement: Option<ImplementPart>,
+    /// Index of the `[[tool]]` table it came from (a harrow gives several tools).
+    #[serde(skip)]
+    pub source: usize,
+}
+
+/// Where a disc of an implement sits in it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ImplementPart {
+    pub name: String,
+    /// 0: front gang, 1: rear gang.
+    pub gang: usize,
+    /// 1-based order of engagement over the whole implement (D1 leads).
+    pub number: usize,
 }
 
 impl ToolDef {

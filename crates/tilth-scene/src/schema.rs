@@ -265,6 +265,27 @@ pub enum RawToolType {
     Plate,
     #[serde(rename = "notched_blade")]
     NotchedBlade,
+    /// A tandem disc harrow (one or two gangs of discs on one carriage; tool/harrow.rs).
+    #[serde(rename = "harrow")]
+    Harrow,
+}
+
+/// The edge of a harrow disc: plain or notched (studies.md §4.6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum RawDiscEdge {
+    #[serde(rename = "plain")]
+    Plain,
+    #[serde(rename = "notched")]
+    Notched,
+}
+
+/// A lateral side: +y (`left` of +x travel) or −y (`right`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum RawSide {
+    #[serde(rename = "left")]
+    Left,
+    #[serde(rename = "right")]
+    Right,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]

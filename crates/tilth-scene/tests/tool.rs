@@ -335,7 +335,7 @@ fn tool_errors_name_the_key_and_the_allowed_values() {
     assert_eq!(
         e,
         "test.toml:38: tool[0].type = \"disk\": unknown value \"disk\"; allowed: \"concave_disc\", \
-         \"notched_disc\", \"mesh\", \"plate\", \"notched_blade\""
+         \"notched_disc\", \"mesh\", \"plate\", \"notched_blade\", \"harrow\""
     );
     let e = error_of(&with_tool(
         "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"mesh\"\nfile = \"b.stl\"\n\

@@ -5,7 +5,7 @@ use crate::error::{line_col, reword, Located, SceneError};
 use crate::scenario::*;
 use crate::schema::*;
 use std::ops::Range;
-use walls::default_bin_area;
+pub(crate) use walls::default_bin_area;
 
 /// Parses and validates scenario text; `file` is used in messages.
 pub fn parse(text: &str, file: &str) -> Result<Scenario, SceneError> {

@@ -144,7 +144,7 @@ impl Ctx<'_> {
 }
 
 /// The bin for V_d when no `bulk_density` names one: the only `box` wall, else the spheres.
-pub(super) fn default_bin_area(walls: &[WallDef]) -> BinAreaDef {
+pub(crate) fn default_bin_area(walls: &[WallDef]) -> BinAreaDef {
     let boxes: Vec<&WallDef> = walls.iter().filter(|w| matches!(w.shape, WallShapeDef::Box { .. })).collect();
     match boxes.as_slice() {
         [w] => match &w.shape {

@@ -134,6 +134,30 @@ tool_keys! {
 }
 
 tool_keys! {
+    /// A tandem disc harrow (tool/harrow.rs, studies.md §4.6): a front gang and, with
+    /// `gangs = 2`, a rear gang throwing the other way, all on one carriage.
+    HarrowKeys {
+        gangs: u32,
+        discs_per_gang: u32,
+        diameter: PositiveLength,
+        segments: u32,
+        rings: u32,
+        spacing: PositiveLength,
+        gang_angle: AngleQ,
+        tilt_angle: AngleQ,
+        front_edge: RawDiscEdge,
+        rear_edge: RawDiscEdge,
+        front_concave: RawSide,
+        gang_distance: PositiveLength,
+        rear_offset: LengthQ,
+        depth: LengthQ,
+        soil_surface: LengthQ,
+        start: Vec2Q<Length>,
+        disc_prefix: String,
+    }
+}
+
+tool_keys! {
     /// Where a rigid (non-disc) tool goes and what it may spin about.
     PoseKeys {
         position: Vec3Q<Length>,
@@ -150,6 +174,7 @@ pub enum RawToolKind {
     Mesh(MeshKeys, PoseKeys),
     Plate(PlateKeys, PoseKeys),
     NotchedBlade(BladeKeys, PoseKeys),
+    Harrow(HarrowKeys),
 }
 
 /// Why the kind-specific keys of a tool could not be read.
@@ -168,16 +193,18 @@ pub fn type_name(kind: RawToolType) -> &'static str {
         RawToolType::Mesh => "mesh",
         RawToolType::Plate => "plate",
         RawToolType::NotchedBlade => "notched_blade",
+        RawToolType::Harrow => "harrow",
     }
 }
 
 /// All tool types (for telling a misplaced key from an unknown one).
-pub const ALL_TYPES: [RawToolType; 5] = [
+pub const ALL_TYPES: [RawToolType; 6] = [
     RawToolType::ConcaveDisc,
     RawToolType::NotchedDisc,
     RawToolType::Mesh,
     RawToolType::Plate,
     RawToolType::NotchedBlade,
+    RawToolType::Harrow,
 ];
 
 /// The kind-specific keys of `kind`, in the order messages list them.
@@ -188,6 +215,7 @@ pub fn keys_of(kind: RawToolType) -> Vec<&'static str> {
         RawToolType::Mesh => &[MeshKeys::KEYS, PoseKeys::KEYS],
         RawToolType::Plate => &[PlateKeys::KEYS, PoseKeys::KEYS],
         RawToolType::NotchedBlade => &[BladeKeys::KEYS, PoseKeys::KEYS],
+        RawToolType::Harrow => &[HarrowKeys::KEYS],
     };
     groups.iter().flat_map(|g| g.iter().copied()).collect()
 }
@@ -202,6 +230,7 @@ impl RawToolKind {
             RawToolType::Mesh => RawToolKind::Mesh(MeshKeys::default(), PoseKeys::default()),
             RawToolType::Plate => RawToolKind::Plate(PlateKeys::default(), PoseKeys::default()),
             RawToolType::NotchedBlade => RawToolKind::NotchedBlade(BladeKeys::default(), PoseKeys::default()),
+            RawToolType::Harrow => RawToolKind::Harrow(HarrowKeys::default()),
         };
         let mut sorted: Vec<&Entry> = entries.iter().collect();
         sorted.sort_by_key(|(_, v)| v.span().start);
@@ -212,6 +241,7 @@ impl RawToolKind {
                 RawToolKind::Mesh(m, p) => m.set(key, value).or_else(|| p.set(key, value)),
                 RawToolKind::Plate(pl, p) => pl.set(key, value).or_else(|| p.set(key, value)),
                 RawToolKind::NotchedBlade(b, p) => b.set(key, value).or_else(|| p.set(key, value)),
+                RawToolKind::Harrow(h) => h.set(key, value),
             };
             match taken {
                 Some(Ok(())) => {}

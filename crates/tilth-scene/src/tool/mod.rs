@@ -5,6 +5,7 @@
 
 mod blade;
 mod disc;
+mod harrow;
 pub mod kinds;
 
 use crate::resolve::{Ctx, R};
@@ -78,71 +79,134 @@ impl Ctx<'_> {
         let largest_radius = spheres.iter().map(|g| g.radius.max()).fold(0.0, f64::max);
         let mut out: Vec<ToolDef> = Vec::new();
         for (i, t) in raw.iter().enumerate() {
-            let key = |k: &str| format!("tool[{i}].{k}");
             let name = self.tool_name(t, i, &out, walls)?;
             if !names.contains(&t.material.get_ref().as_str()) {
-                return Err(self.unknown_material(&t.material, key("material"), names));
+                return Err(self.unknown_material(&t.material, format!("tool[{i}].material"), names));
             }
             let kind = self.tool_kind(t, i)?;
             let ramping = self.ramping(t, i, &kind)?;
-            let placed = match &kind {
-                RawToolKind::ConcaveDisc(d) => self.disc(t, d, None, i)?,
-                RawToolKind::NotchedDisc(d, n) => self.disc(t, d, Some(n), i)?,
-                RawToolKind::Mesh(m, p) => self.mesh_file(t, m, p, i)?,
-                RawToolKind::Plate(pl, p) => self.plate(t, pl, p, i)?,
-                RawToolKind::NotchedBlade(b, p) => self.notched_blade(t, b, p, i)?,
-            };
-            let speed = t.speed.as_ref().map(|s| s.get_ref().si).unwrap_or(0.0);
-            // the calibration blade is pressed down onto the stalk; everything else travels along +x
-            let travel = if matches!(kind, RawToolKind::NotchedBlade(..)) { -DVec3::Z } else { DVec3::X };
-            let (rolling, spin) = self.spin(t, i, &placed, speed)?;
-            let mesh_cell = match &t.mesh_cell {
-                Some(c) => c.get_ref().si,
-                None if largest_radius > 0.0 => 4.0 * largest_radius,
-                None => {
-                    let (lo, hi) = placed.mesh.aabb();
-                    ((hi - lo).length() / 20.0).max(1e-3)
+            // a harrow is several discs on one carriage: one engine wall (tool) per disc
+            let parts: Vec<(String, Option<ImplementPart>, Placed)> = match &kind {
+                RawToolKind::ConcaveDisc(d) => vec![(name, None, self.disc(t, d, None, i)?)],
+                RawToolKind::NotchedDisc(d, n) => vec![(name, None, self.disc(t, d, Some(n), i)?)],
+                RawToolKind::Mesh(m, p) => vec![(name, None, self.mesh_file(t, m, p, i)?)],
+                RawToolKind::Plate(pl, p) => vec![(name, None, self.plate(t, pl, p, i)?)],
+                RawToolKind::NotchedBlade(b, p) => vec![(name, None, self.notched_blade(t, b, p, i)?)],
+                RawToolKind::Harrow(h) => {
+                    let discs = self.harrow(t, h, i, walls)?;
+                    let mut parts = Vec::with_capacity(discs.len());
+                    for d in discs {
+                        self.part_name_free(t, i, &d.0, &out, walls)?;
+                        parts.push((d.0, Some(d.1), d.2));
+                    }
+                    parts
                 }
             };
-            // a ramping disc starts raised by its working depth (lowest rim point at the surface)
-            let ramp = match (&t.ramp_length, &placed.disc) {
-                (Some(r), Some(d)) if ramping => Some((r.get_ref().si, d.depth)),
-                _ => None,
-            };
-            let lift = DVec3::new(0.0, 0.0, ramp.map_or(0.0, |r| r.1));
-            let placed =
-                Placed { translation: placed.translation + lift, center: placed.center + lift, ..placed };
-            out.push(ToolDef {
-                name,
-                material_id: crate::resolve::material_id(names, t.material.get_ref()),
-                material: t.material.get_ref().clone(),
-                shape: placed.shape,
-                disc: placed.disc,
-                rotation: placed.rotation.to_array(),
-                translation: placed.translation.to_array(),
-                center: placed.center.to_array(),
-                wall_index: first_index + i,
-                speed,
-                travel_direction: travel.to_array(),
-                velocity: (travel * speed).to_array(),
-                axis: placed.axis.map(|a| a.to_array()),
-                radius: placed.radius,
-                rolling,
-                angular_speed: placed.axis.map(|a| spin.dot(a)).unwrap_or(0.0),
-                spin: spin.to_array(),
-                enter: if ramping { ENTER_RAMP } else { ENTER_AT_DEPTH }.to_string(),
-                ramp,
-                stage: String::new(),
-                stage_index: 0,
-                mesh_cell,
-                vertices: placed.mesh.vertices.len(),
-                triangles: placed.mesh.triangles.len(),
-                mesh_warnings: placed.warnings,
-                mesh: Arc::new(placed.mesh),
-                line: self.line(&t.name.span()),
-            });
+            for (name, implement, placed) in parts {
+                let def =
+                    self.tool_def(t, i, &kind, ramping, name, implement, placed, names, largest_radius)?;
+                out.push(ToolDef { wall_index: first_index + out.len(), ..def });
+            }
         }
         Ok(out)
+    }
+
+    /// The resolved tool of one placed mesh (a whole tool, or one disc of a harrow).
+    #[allow(clippy::too_many_arguments)]
+    fn tool_def(
+        &self,
+        t: &RawTool,
+        i: usize,
+        kind: &RawToolKind,
+        ramping: bool,
+        name: String,
+        implement: Option<ImplementPart>,
+        placed: Placed,
+        names: &[&str],
+        largest_radius: f64,
+    ) -> R<ToolDef> {
+        let speed = t.speed.as_ref().map(|s| s.get_ref().si).unwrap_or(0.0);
+        // the calibration blade is pressed down onto the stalk; everything else travels along +x
+        let travel = if matches!(kind, RawToolKind::NotchedBlade(..)) { -DVec3::Z } else { DVec3::X };
+        let (rolling, spin) = self.spin(t, i, &placed, speed)?;
+        let mesh_cell = match &t.mesh_cell {
+            Some(c) => c.get_ref().si,
+            None if largest_radius > 0.0 => 4.0 * largest_radius,
+            None => {
+                let (lo, hi) = placed.mesh.aabb();
+                ((hi - lo).length() / 20.0).max(1e-3)
+            }
+        };
+        // a ramping disc starts raised by its working depth (lowest rim point at the surface)
+        let ramp = match (&t.ramp_length, &placed.disc) {
+            (Some(r), Some(d)) if ramping => Some((r.get_ref().si, d.depth)),
+            _ => None,
+        };
+        let lift = DVec3::new(0.0, 0.0, ramp.map_or(0.0, |r| r.1));
+        let placed =
+            Placed { translation: placed.translation + lift, center: placed.center + lift, ..placed };
+        Ok(ToolDef {
+            name,
+            material_id: crate::resolve::material_id(names, t.material.get_ref()),
+            material: t.material.get_ref().clone(),
+            shape: placed.shape,
+            disc: placed.disc,
+            rotation: placed.rotation.to_array(),
+            translation: placed.translation.to_array(),
+            center: placed.center.to_array(),
+            wall_index: 0,
+            speed,
+            travel_direction: travel.to_array(),
+            velocity: (travel * speed).to_array(),
+            axis: placed.axis.map(|a| a.to_array()),
+            radius: placed.radius,
+            rolling,
+            angular_speed: placed.axis.map(|a| spin.dot(a)).unwrap_or(0.0),
+            spin: spin.to_array(),
+            enter: if ramping { ENTER_RAMP } else { ENTER_AT_DEPTH }.to_string(),
+            ramp,
+            stage: String::new(),
+            stage_index: 0,
+            mesh_cell,
+            vertices: placed.mesh.vertices.len(),
+            triangles: placed.mesh.triangles.len(),
+            mesh_warnings: placed.warnings,
+            mesh: Arc::new(placed.mesh),
+            line: self.line(&t.name.span()),
+            implement,
+            source: i,
+        })
+    }
+
+    /// A harrow disc's name must be free too (of earlier tools and of walls).
+    fn part_name_free(
+        &self,
+        t: &RawTool,
+        i: usize,
+        name: &str,
+        earlier: &[ToolDef],
+        walls: &[WallDef],
+    ) -> R<()> {
+        let taken =
+            earlier.iter().map(|p| (p.name.as_str(), p.line)).find(|p| p.0 == name).map(|p| p.1).or_else(
+                || {
+                    walls
+                        .iter()
+                        .find(|w| w.name == name || w.engine_names().iter().any(|n| n == name))
+                        .map(|w| w.line)
+                },
+            );
+        match taken {
+            Some(line) => Err(self.at(
+                t.name.span(),
+                format!("tool[{i}].name"),
+                format!(
+                    "the harrow's disc '{name}' would take a name already used at line {line}; set disc_prefix \
+                     (e.g. disc_prefix = \"H\") so its discs are named H1, H2, …"
+                ),
+            )),
+            None => Ok(()),
+        }
     }
 
     /// The tool's name, checked to be given and free (of earlier tools and of walls).
@@ -431,7 +495,8 @@ impl Ctx<'_> {
 
     /// Links each tool to the stage at which it starts moving (default: the last).
     pub(crate) fn tool_stages(&self, raw: &[RawTool], tools: &mut [ToolDef], stages: &[Stage]) -> R<()> {
-        for (i, (t, def)) in raw.iter().zip(tools.iter_mut()).enumerate() {
+        for def in tools.iter_mut() {
+            let (i, t) = (def.source, &raw[def.source]);
             let index = match &t.stage {
                 None => stages.len() - 1,
                 Some(name) => {
