@@ -52,6 +52,7 @@ pub mod csv;
 mod error;
 pub mod frames;
 pub mod fsutil;
+pub mod harrow;
 pub mod image;
 pub mod plot;
 pub mod stalks;
