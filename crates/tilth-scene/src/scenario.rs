@@ -410,6 +410,9 @@ pub struct ImplementPart {
     pub gang: usize,
     /// 1-based order of engagement over the whole implement (D1 leads).
     pub number: usize,
+    /// Discs per gang and their lateral spacing [m]: the working width is their product.
+    pub per_gang: usize,
+    pub spacing: f64,
 }
 
 impl ToolDef {
@@ -660,6 +663,28 @@ pub struct Output {
     /// Part of each tool's travel the steady-state forces are averaged over, as fractions
     /// (from, to) of the distance covered; default the middle half (0.25, 0.75).
     pub steady_window: (f64, f64),
+    /// The cross-section and cover behind a harrow (present when a `type = "harrow"` tool is).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub harrow: Option<HarrowOutputDef>,
+}
+
+/// `[output] harrow`: where and how the soil profiles behind a harrow are taken (SI).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HarrowOutputDef {
+    /// Distance of the cross-section behind the rear gang's centre at the end (default 300 mm).
+    pub section_behind: f64,
+    /// Thickness of the slice along travel (default one coarse sphere diameter).
+    pub slice: f64,
+    /// Width of the lateral bins (default 10 mm).
+    pub bin: f64,
+    /// Disturbed: moved more than this since the harrow's stage began (default 5 mm) ...
+    pub displacement: f64,
+    /// ... or, the other rule, faster than this (default 0.01 m/s).
+    pub speed: f64,
+    /// Side of the square residue-cover window (default 600 mm).
+    pub window: f64,
+    /// Pixel of the cover top views (default 1 mm).
+    pub pixel: f64,
 }
 
 impl Scenario {

@@ -550,6 +550,20 @@ pub struct RawOutput {
     pub frame_interval: Option<PositiveTime>,
     pub checkpoint_every: Option<PositiveTime>,
     pub steady_window: Option<[f64; 2]>,
+    pub harrow: Option<Spanned<RawHarrowOutput>>,
+}
+
+/// The soil-profile cross-section behind a harrow (`[output] harrow = { … }`, studies.md §4.8).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawHarrowOutput {
+    pub section_behind: Option<Spanned<PositiveLength>>,
+    pub slice: Option<Spanned<PositiveLength>>,
+    pub bin: Option<Spanned<PositiveLength>>,
+    pub displacement: Option<Spanned<PositiveLength>>,
+    pub speed: Option<Spanned<PositiveSpeed>>,
+    pub window: Option<Spanned<PositiveLength>>,
+    pub pixel: Option<Spanned<PositiveLength>>,
 }
 
 /// The top view for residue incorporation (`[output] topview = { … }`).

@@ -13,6 +13,7 @@
 pub mod bond_breaks;
 pub mod checkpoint;
 pub mod frames;
+pub mod harrow;
 pub mod history;
 pub mod residue;
 pub mod stalks;
@@ -96,7 +97,8 @@ pub trait Probe {
 }
 
 /// The probes of every run, in the order they are called: history, tool forces, VTK
-/// frames, residue (top views and tracers), bond breaks, checkpoints.
+/// frames, residue (top views and tracers), harrow (after the tool forces, whose file it
+/// reads), stalks, bond breaks, checkpoints.
 pub fn standard(s: &Setup) -> Result<Vec<Box<dyn Probe>>> {
     let mut probes: Vec<Box<dyn Probe>> = vec![Box::new(history::History::new(s)?)];
     if let Some(p) = tool_forces::ToolForces::new(s)? {
@@ -104,6 +106,9 @@ pub fn standard(s: &Setup) -> Result<Vec<Box<dyn Probe>>> {
     }
     probes.push(Box::new(frames::Frames::new(s)?));
     if let Some(p) = residue::ResidueProbe::new(s)? {
+        probes.push(Box::new(p));
+    }
+    if let Some(p) = harrow::HarrowProbe::new(s)? {
         probes.push(Box::new(p));
     }
     if let Some(p) = stalks::Stalks::new(s)? {

@@ -171,7 +171,7 @@ impl Ctx<'_> {
         let stalks =
             self.stalks(&raw.stalk, &materials, &contacts, &raw.spheres, &stalk_partners, &stages, &bin)?;
         let topview = self.topview(raw.output.as_ref().and_then(|o| o.topview.as_ref()), &residue)?;
-        let output = match raw.output {
+        let output = match &raw.output {
             None => Output {
                 topview,
                 interval: None,
@@ -179,6 +179,7 @@ impl Ctx<'_> {
                 frame_interval: None,
                 checkpoint_every: 600.0,
                 steady_window: (0.25, 0.75),
+                harrow: None,
             },
             Some(o) => Output {
                 topview,
@@ -187,8 +188,12 @@ impl Ctx<'_> {
                 frame_interval: o.frame_interval.map(|q| q.si),
                 checkpoint_every: o.checkpoint_every.map_or(600.0, |q| q.si),
                 steady_window: o.steady_window.map_or((0.25, 0.75), |w| (w[0], w[1])),
+                harrow: None,
             },
         };
+        let raw_harrow = raw.output.as_ref().and_then(|o| o.harrow.as_ref());
+        let mut output = output;
+        output.harrow = self.harrow_output(raw_harrow, &tools, &spheres)?;
         let (a, b) = output.steady_window;
         if !(0.0 <= a && a < b && b <= 1.0) {
             return Err(self.at_line(

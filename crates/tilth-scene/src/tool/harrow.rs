@@ -376,10 +376,48 @@ impl Ctx<'_> {
                 name: t.name.get_ref().trim().to_string(),
                 gang: disc.gang,
                 number: disc.number,
+                per_gang,
+                spacing,
             };
             out.push((format!("{prefix}{}", disc.number), part, placed));
         }
         Ok(out)
+    }
+}
+
+impl Ctx<'_> {
+    /// `[output] harrow`: defaults whenever a harrow is present; refused without one.
+    pub(crate) fn harrow_output(
+        &self,
+        raw: Option<&toml::Spanned<RawHarrowOutput>>,
+        tools: &[ToolDef],
+        spheres: &[SphereGen],
+    ) -> R<Option<HarrowOutputDef>> {
+        let has_harrow = tools.iter().any(|t| t.implement.is_some());
+        if !has_harrow {
+            return match raw {
+                Some(r) => Err(self.near(
+                    r.span(),
+                    "output.harrow",
+                    "[output] harrow applies only to scenarios with a tool of type \"harrow\"",
+                )),
+                None => Ok(None),
+            };
+        }
+        let largest = spheres.iter().map(|g| g.radius.max()).fold(0.0, f64::max);
+        let get =
+            |v: Option<&toml::Spanned<crate::units::PositiveLength>>, d: f64| v.map_or(d, |x| x.get_ref().si);
+        let r = raw.map(|r| r.get_ref());
+        let out = HarrowOutputDef {
+            section_behind: get(r.and_then(|r| r.section_behind.as_ref()), 0.3),
+            slice: get(r.and_then(|r| r.slice.as_ref()), if largest > 0.0 { 2.0 * largest } else { 0.02 }),
+            bin: get(r.and_then(|r| r.bin.as_ref()), 0.01),
+            displacement: get(r.and_then(|r| r.displacement.as_ref()), 0.005),
+            speed: r.and_then(|r| r.speed.as_ref()).map_or(0.01, |x| x.get_ref().si),
+            window: get(r.and_then(|r| r.window.as_ref()), 0.6),
+            pixel: get(r.and_then(|r| r.pixel.as_ref()), 1e-3),
+        };
+        Ok(Some(out))
     }
 }
 

@@ -1,0 +1,142 @@
+//! A small tandem harrow (2 + 2 discs of 200 mm) through soil carrying residue: forces.csv
+//! has one column group per disc D1 … D4, harrow_forces.csv their totals row by row, and
+//! summary.json the steady per-disc means, F_t, I, I_b, the section measures and cover.
+
+mod common;
+use common::{temp_dir, tilth};
+
+fn scenario_text() -> String {
+    let materials =
+        include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/residue_materials.toml"));
+    format!(
+        r#"
+[simulation]
+name = "harrow_small"
+seed = 5
+timestep = "auto"
+
+{materials}
+[[wall]]
+name = "bin"
+material = "steel"
+type = "box"
+min = ["0 m", "0 m", "0 m"]
+max = ["0.8 m", "0.5 m", "0.3 m"]
+open_top = true
+
+[[tool]]
+name = "harrow"
+material = "steel"
+type = "harrow"
+discs_per_gang = 2
+diameter = "200 mm"
+spacing = "100 mm"
+gang_distance = "250 mm"
+rear_offset = "50 mm"
+segments = 32
+rings = 4
+depth = "30 mm"
+soil_surface = "60 mm"
+start = ["-0.11 m", "0.35 m"]
+speed = "4 km/h"
+stage = "cut"
+
+[[spheres]]
+material = "soil"
+radius = "10 mm"
+arrangement = "lattice"
+min = ["0 m", "0 m", "0 m"]
+max = ["0.8 m", "0.5 m", "0.06 m"]
+
+[[residue]]
+name = "straw"
+material = "residue"
+diameter = "12 mm"
+length = "80 mm"
+count = 20
+min = ["0 m", "0 m"]
+max = ["0.8 m", "0.5 m"]
+stage = "residue"
+
+[[stage]]
+name = "residue"
+duration = "0.03 s"
+
+[[stage]]
+name = "cut"
+duration = "0.6 s"
+
+[output]
+interval = "5 ms"
+force_interval = "2 ms"
+frame_interval = "1 s"
+harrow = {{ section_behind = "100 mm", pixel = "2 mm", window = "100 mm" }}
+"#
+    )
+}
+
+fn table(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    (header, rows)
+}
+
+#[test]
+fn harrow_forces_section_and_cover() {
+    let dir = temp_dir("harrow-run");
+    let scenario = dir.join("harrow_small.toml");
+    std::fs::write(&scenario, scenario_text()).unwrap();
+    let out = dir.join("run");
+    let st = tilth()
+        .args(["run", scenario.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let (h, rows) = table(&std::fs::read_to_string(out.join("forces.csv")).unwrap());
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap_or_else(|| panic!("{n} not in {h:?}"));
+    let (th, totals) = table(&std::fs::read_to_string(out.join("harrow_forces.csv")).unwrap());
+    assert_eq!(th, ["time_s", "travel_m", "Ft_N", "sum_lateral_N", "sum_vertical_N", "sum_torque_Nm"]);
+    assert_eq!(rows.len(), totals.len());
+    // the implement total of each interval is the sum of the four discs' interval averages
+    let mut loaded = 0;
+    for (r, t) in rows.iter().zip(&totals) {
+        assert_eq!(r[0], t[0]);
+        for (q, k) in [("draft_N", 2), ("lateral_N", 3), ("vertical_N", 4), ("torque_Nm", 5)] {
+            let sum: f64 = (1..=4).map(|d| r[col(&format!("D{d}_{q}"))]).sum();
+            assert!((sum - t[k]).abs() <= 1e-8 * (1.0 + sum.abs()), "{q} at {}: {sum} vs {}", t[0], t[k]);
+        }
+        if t[2].abs() > 0.0 {
+            loaded += 1;
+        }
+    }
+    assert!(loaded > 10, "the discs cut soil ({loaded} loaded rows)");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let hs = &s["harrow"];
+    let discs = hs["discs"].as_array().unwrap();
+    assert_eq!(discs.len(), 4);
+    let names: Vec<&str> = discs.iter().map(|d| d["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["D1", "D2", "D3", "D4"]);
+    // the steady total is the sum of the discs' steady means
+    let sum: f64 = discs.iter().map(|d| d["draft_n"].as_f64().unwrap()).sum();
+    let ft = hs["total_draft_n"].as_f64().unwrap();
+    assert!((sum - ft).abs() < 1e-9 * (1.0 + ft.abs()), "{sum} vs {ft}");
+    assert!(ft > 0.0, "the harrow draws: F_t {ft}");
+    let i = hs["imbalance_per_disc"].as_f64().unwrap();
+    let ib = hs["imbalance_between_discs"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&i) && (0.0..=1.0).contains(&ib), "I {i}, I_b {ib}");
+    assert!(hs["section_particles"].as_u64().unwrap() > 10);
+    let a = hs["by_displacement"]["disturbed_area_m2"].as_f64().unwrap();
+    assert!(a > 0.0, "A_h {a}");
+    let eta = hs["by_displacement"]["efficiency_raw"].as_f64().unwrap();
+    assert!((eta - a * 1e6 / ft).abs() < 1e-9 * eta, "η {eta}");
+    for c in ["cover_window", "cover_strip"] {
+        let v = hs[c].as_f64().unwrap_or_else(|| panic!("{c}: {}", hs[c]));
+        assert!((0.0..=1.0).contains(&v), "{c} {v}");
+    }
+    for f in ["harrow_section.csv", "harrow_profile.csv", "images/cover_window.png", "images/cover_strip.png"]
+    {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+}

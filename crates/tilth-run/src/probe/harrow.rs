@@ -1,0 +1,436 @@
+//! Disc-harrow outputs (studies.md §4.8) for scenarios with a `type = "harrow"` tool:
+//! * `harrow_forces.csv`: the implement totals per force interval — F_t = Σ F_D, Σ F_L,
+//!   Σ F_V, Σ torque — summed from the discs' interval averages in `forces.csv` (a sum of
+//!   interval averages is the interval average of the sum);
+//! * the steady-window per-disc means, F_t, Σ F_L, the imbalance ratios I (Eq. 5.1 per
+//!   disc) and I_b (between discs);
+//! * a lateral cross-section `section_behind` the rear gang at the end of the run:
+//!   `harrow_section.csv` (its particles, with both disturbance rules) and
+//!   `harrow_profile.csv` (surface and furrow-bottom profiles in lateral bins), both
+//!   roughness values, A_h and η by each rule;
+//! * the residue cover after tillage from the top view (the `window` square centred on
+//!   the harrowed width in the middle of the tilled strip, and the whole strip), with
+//!   binary images `images/cover_{window,strip}.png`.
+//!
+//! Displacements are taken from the positions at the start of the harrow's stage, kept in
+//! `harrow_reference.bin` (id, x, y, z as little-endian f64) so a resumed run has them.
+
+use super::{Finished, Probe, Section, Setup};
+use crate::error::{io, Result};
+use serde::Serialize;
+use std::path::PathBuf;
+use tilth_engine::{DVec3, World};
+use tilth_measure::harrow::{
+    disturbed_by_displacement, disturbed_by_velocity, efficiency, imbalance_between, imbalance_per_disc,
+    profiles, roughness, Bins, Dlv, Profiles, SectionParticle,
+};
+use tilth_measure::topview::{Class, TopCapsule, TopSphere, TopView, ViewArea};
+use tilth_measure::CsvWriter;
+use tilth_scene::HarrowOutputDef;
+
+const REFERENCE: &str = "harrow_reference.bin";
+
+struct Disc {
+    name: String,
+    wall: usize,
+    gang: usize,
+    start: DVec3,
+    radius: f64,
+}
+
+pub struct HarrowProbe {
+    dir: PathBuf,
+    discs: Vec<Disc>,
+    stage: usize,
+    def: HarrowOutputDef,
+    steady_window: (f64, f64),
+    /// Working width: lateral centre and width [m].
+    lateral: (f64, f64),
+    /// Sphere positions by stable id at the start of the harrow's stage.
+    reference: Vec<[f64; 3]>,
+    /// x range of the residue-bearing soil (the bin) for the cover views.
+    area_x: (f64, f64),
+}
+
+/// Steady-window mean of one disc.
+#[derive(Clone, Debug, Serialize)]
+pub struct DiscMean {
+    pub name: String,
+    pub draft_n: f64,
+    pub lateral_n: f64,
+    pub vertical_n: f64,
+    pub torque_nm: f64,
+}
+
+/// One disturbance rule's section results.
+#[derive(Clone, Debug, Serialize)]
+pub struct SectionResult {
+    pub rule: String,
+    pub disturbed_particles: usize,
+    pub furrow_bottom_roughness_m: Option<f64>,
+    pub disturbed_area_m2: f64,
+    /// η_raw = A_h[mm²]/F_t[N] (mm³ per N·mm) and η_SI = 1000 η_raw [mm³/J].
+    pub efficiency_raw: Option<f64>,
+    pub efficiency_si_mm3_per_j: Option<f64>,
+}
+
+/// The `harrow` section of `summary.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct HarrowSummary {
+    pub discs: Vec<DiscMean>,
+    pub window_travel_m: (f64, f64),
+    pub samples: usize,
+    pub total_draft_n: Option<f64>,
+    pub total_lateral_n: Option<f64>,
+    pub total_vertical_n: Option<f64>,
+    pub imbalance_per_disc: Option<f64>,
+    pub imbalance_between_discs: Option<f64>,
+    pub section_x_m: f64,
+    pub section_particles: usize,
+    pub surface_roughness_m: Option<f64>,
+    pub by_displacement: SectionResult,
+    pub by_velocity: SectionResult,
+    pub cover_window: Option<f64>,
+    pub cover_strip: Option<f64>,
+}
+
+impl HarrowProbe {
+    pub fn new(s: &Setup) -> Result<Option<Self>> {
+        let Some(def) = s.sc.output.harrow.clone() else { return Ok(None) };
+        let mut tools: Vec<_> = s.sc.tools.iter().filter(|t| t.implement.is_some()).collect();
+        tools.sort_by_key(|t| t.implement.as_ref().map(|p| p.number));
+        let first = tools[0];
+        let part = first.implement.as_ref().expect("a harrow disc");
+        let mean_y = tools.iter().map(|t| t.center[1]).sum::<f64>() / tools.len() as f64;
+        let discs = tools
+            .iter()
+            .map(|t| Disc {
+                name: t.name.clone(),
+                wall: t.wall_index,
+                gang: t.implement.as_ref().map_or(0, |p| p.gang),
+                start: DVec3::from_array(t.center),
+                radius: t.radius.unwrap_or(0.0),
+            })
+            .collect();
+        let area_x = match &s.sc.bin {
+            tilth_scene::BinAreaDef::Box { min, max, .. } => (min[0], max[0]),
+            tilth_scene::BinAreaDef::Spheres => (f64::NEG_INFINITY, f64::INFINITY),
+        };
+        let mut p = Self {
+            dir: s.dir.to_path_buf(),
+            discs,
+            stage: first.stage_index,
+            def,
+            steady_window: s.sc.output.steady_window,
+            lateral: (mean_y, part.per_gang as f64 * part.spacing),
+            reference: Vec::new(),
+            area_x,
+        };
+        if s.resumed.is_some() {
+            if let Ok(bytes) = std::fs::read(p.dir.join(REFERENCE)) {
+                p.reference = decode(&bytes);
+            }
+        }
+        Ok(Some(p))
+    }
+
+    /// Per-disc (travel, [F_D, F_L, F_V], torque) rows read back from forces.csv.
+    fn forces(&self) -> Result<(Vec<f64>, Vec<f64>, Vec<Vec<(f64, Dlv, f64)>>)> {
+        let path = self.dir.join("forces.csv");
+        let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+        let col = |name: &str, q: &str| header.iter().position(|h| *h == format!("{name}_{q}"));
+        let cols: Vec<Option<[usize; 5]>> = self
+            .discs
+            .iter()
+            .map(|d| {
+                Some([
+                    col(&d.name, "travel_m")?,
+                    col(&d.name, "draft_N")?,
+                    col(&d.name, "lateral_N")?,
+                    col(&d.name, "vertical_N")?,
+                    col(&d.name, "torque_Nm")?,
+                ])
+            })
+            .collect();
+        let mut times = Vec::new();
+        let mut travel = Vec::new();
+        let mut per: Vec<Vec<(f64, Dlv, f64)>> = vec![Vec::new(); self.discs.len()];
+        for line in lines {
+            let v: Vec<f64> = line.split(',').map(|x| x.trim().parse().unwrap_or(f64::NAN)).collect();
+            if v.len() != header.len() {
+                continue;
+            }
+            times.push(v[0]);
+            for (k, c) in cols.iter().enumerate() {
+                let Some(c) = c else { continue };
+                per[k].push((v[c[0]], [v[c[1]], v[c[2]], v[c[3]]], v[c[4]]));
+            }
+            travel.push(cols[0].map_or(f64::NAN, |c| v[c[0]]));
+        }
+        Ok((times, travel, per))
+    }
+}
+
+fn decode(bytes: &[u8]) -> Vec<[f64; 3]> {
+    let f = |k: usize| f64::from_le_bytes(bytes[8 * k..8 * k + 8].try_into().expect("8 bytes"));
+    let n = bytes.len() / 32;
+    let mut out = Vec::new();
+    for r in 0..n {
+        let id = f(4 * r) as usize;
+        if out.len() <= id {
+            out.resize(id + 1, [f64::NAN; 3]);
+        }
+        out[id] = [f(4 * r + 1), f(4 * r + 2), f(4 * r + 3)];
+    }
+    out
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let (n, s) = v.filter(|x| x.is_finite()).fold((0usize, 0.0), |(n, s), x| (n + 1, s + x));
+    (n > 0).then(|| s / n as f64)
+}
+
+impl Probe for HarrowProbe {
+    fn stage_begins(&mut self, w: &World, stage: usize) -> Result<()> {
+        if stage != self.stage {
+            return Ok(());
+        }
+        let s = &w.spheres;
+        let mut bytes = Vec::with_capacity(32 * s.len());
+        let max_id = s.id.iter().copied().max().map_or(0, |m| m as usize + 1);
+        self.reference = vec![[f64::NAN; 3]; max_id];
+        for k in 0..s.len() {
+            let p = s.position[k].to_array();
+            self.reference[s.id[k] as usize] = p;
+            for x in [s.id[k] as f64, p[0], p[1], p[2]] {
+                bytes.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        tilth_measure::fsutil::write_atomic(self.dir.join(REFERENCE), &bytes)?;
+        Ok(())
+    }
+
+    fn sample(&mut self, _: &super::At) -> Result<()> {
+        Ok(())
+    }
+
+    fn finish(&mut self, w: &World) -> Result<Finished> {
+        let mut lines = Vec::new();
+        // implement totals from the discs' interval averages
+        let (times, travel, per) = self.forces()?;
+        let path = self.dir.join("harrow_forces.csv");
+        let mut csv = CsvWriter::create(
+            &path,
+            &["time_s", "travel_m", "Ft_N", "sum_lateral_N", "sum_vertical_N", "sum_torque_Nm"],
+        )?;
+        let mut totals: Vec<[f64; 4]> = Vec::with_capacity(times.len());
+        for r in 0..times.len() {
+            let mut t = [0.0; 4];
+            for d in &per {
+                if let Some((_, f, m)) = d.get(r) {
+                    t[0] += f[0];
+                    t[1] += f[1];
+                    t[2] += f[2];
+                    t[3] += m;
+                }
+            }
+            csv.row(&[times[r], travel[r], t[0], t[1], t[2], t[3]])?;
+            totals.push(t);
+        }
+        csv.flush()?;
+        let total_travel = travel.iter().copied().filter(|x| x.is_finite()).fold(0.0, f64::max);
+        let (lo, hi) = (self.steady_window.0 * total_travel, self.steady_window.1 * total_travel);
+        let inside: Vec<usize> = (0..travel.len()).filter(|&r| travel[r] >= lo && travel[r] <= hi).collect();
+        let steady: Vec<Vec<Dlv>> =
+            per.iter().map(|d| inside.iter().filter_map(|&r| d.get(r).map(|x| x.1)).collect()).collect();
+        let discs: Vec<DiscMean> = self
+            .discs
+            .iter()
+            .zip(&per)
+            .map(|(d, s)| {
+                let at = |f: &dyn Fn(&(f64, Dlv, f64)) -> f64| {
+                    mean(inside.iter().filter_map(|&r| s.get(r)).map(f)).unwrap_or(f64::NAN)
+                };
+                DiscMean {
+                    name: d.name.clone(),
+                    draft_n: at(&|x| x.1[0]),
+                    lateral_n: at(&|x| x.1[1]),
+                    vertical_n: at(&|x| x.1[2]),
+                    torque_nm: at(&|x| x.2),
+                }
+            })
+            .collect();
+        let total = |c: usize| mean(inside.iter().map(|&r| totals[r][c]));
+        let means: Vec<Dlv> = discs.iter().map(|d| [d.draft_n, d.lateral_n, d.vertical_n]).collect();
+        let f_t = total(0);
+
+        // the cross-section behind the rear gang
+        let rear =
+            self.discs.iter().filter(|d| d.gang == self.discs.iter().map(|d| d.gang).max().unwrap_or(0));
+        let rear_x: Vec<f64> = rear.map(|d| w.walls[d.wall].center_of_rotation.x).collect();
+        let rear_now = rear_x.iter().sum::<f64>() / rear_x.len().max(1) as f64;
+        let x_s = rear_now - self.def.section_behind;
+        let (yc, width) = self.lateral;
+        let bins = Bins::across(yc - 0.5 * width, yc + 0.5 * width, self.def.bin);
+        let s = &w.spheres;
+        let mut by_disp = Vec::new();
+        let mut by_vel = Vec::new();
+        let path = self.dir.join("harrow_section.csv");
+        let mut sec = CsvWriter::create(
+            &path,
+            &[
+                "id",
+                "x_m",
+                "y_m",
+                "z_m",
+                "radius_m",
+                "displacement_m",
+                "speed_m_s",
+                "disturbed_displacement",
+                "disturbed_velocity",
+            ],
+        )?;
+        for k in 0..s.len() {
+            let p = s.position[k];
+            if (p.x - x_s).abs() > 0.5 * self.def.slice {
+                continue;
+            }
+            let from = self.reference.get(s.id[k] as usize).copied().unwrap_or([f64::NAN; 3]);
+            let dd =
+                from[0].is_finite() && disturbed_by_displacement(from, p.to_array(), self.def.displacement);
+            let dv = disturbed_by_velocity(s.velocity[k].to_array(), self.def.speed);
+            let disp = (p - DVec3::from_array(from)).length();
+            sec.row(&[
+                s.id[k] as f64,
+                p.x,
+                p.y,
+                p.z,
+                s.radius[k],
+                disp,
+                s.velocity[k].length(),
+                dd as u8 as f64,
+                dv as u8 as f64,
+            ])?;
+            by_disp.push(SectionParticle { y: p.y, z: p.z, radius: s.radius[k], disturbed: dd });
+            by_vel.push(SectionParticle { y: p.y, z: p.z, radius: s.radius[k], disturbed: dv });
+        }
+        sec.flush()?;
+        let pd = profiles(&by_disp, bins);
+        let pv = profiles(&by_vel, bins);
+        let path = self.dir.join("harrow_profile.csv");
+        let mut prof = CsvWriter::create(
+            &path,
+            &["y_m", "surface_m", "furrow_bottom_displacement_m", "furrow_bottom_velocity_m"],
+        )?;
+        for k in 0..bins.count {
+            prof.row(&[bins.centre(k), pd.surface[k], pd.bottom[k], pv.bottom[k]])?;
+        }
+        prof.flush()?;
+        let result = |rule: &str, p: &Profiles, set: &[SectionParticle]| {
+            let a = p.disturbed_area();
+            let eta = f_t.and_then(|f| efficiency(a, f));
+            SectionResult {
+                rule: rule.to_string(),
+                disturbed_particles: set.iter().filter(|q| q.disturbed).count(),
+                furrow_bottom_roughness_m: roughness(&p.bottom),
+                disturbed_area_m2: a,
+                efficiency_raw: eta.map(|e| e.0),
+                efficiency_si_mm3_per_j: eta.map(|e| e.1),
+            }
+        };
+        let by_displacement = result(&format!("displacement > {} m", self.def.displacement), &pd, &by_disp);
+        let by_velocity = result(&format!("speed > {} m/s", self.def.speed), &pv, &by_vel);
+
+        // residue cover after tillage (top view)
+        let (mut cover_window, mut cover_strip) = (None, None);
+        if w.capsules.len() > 0 {
+            let rear_start =
+                rear_now - (w.walls[self.discs[0].wall].center_of_rotation.x - self.discs[0].start.x);
+            let x0 = rear_start.max(self.area_x.0);
+            // tilled: from where the rear gang started to just behind its discs now
+            let x1 = (rear_now - self.discs[0].radius).min(self.area_x.1);
+            if x1 > x0 {
+                let spheres: Vec<TopSphere> = (0..s.len())
+                    .map(|k| TopSphere {
+                        centre: s.position[k].to_array(),
+                        radius: s.radius[k],
+                        class: Class::Soil,
+                    })
+                    .collect();
+                let c = &w.capsules;
+                let capsules: Vec<TopCapsule> = (0..c.len())
+                    .map(|k| {
+                        let (p, q) = c.ends(k);
+                        TopCapsule {
+                            p: p.to_array(),
+                            q: q.to_array(),
+                            radius: c.radius[k],
+                            class: Class::Residue,
+                        }
+                    })
+                    .collect();
+                let images = self.dir.join("images");
+                std::fs::create_dir_all(&images).map_err(io(&images))?;
+                let xm = 0.5 * (x0 + x1);
+                let h = 0.5 * self.def.window;
+                let views = [
+                    ("window", ViewArea::new(xm - h, xm + h, yc - h, yc + h)),
+                    ("strip", ViewArea::new(x0, x1, yc - 0.5 * width, yc + 0.5 * width)),
+                ];
+                for (name, area) in views {
+                    let v = TopView::render(area, self.def.pixel, &spheres, &capsules)?;
+                    v.write_binary_png(images.join(format!("cover_{name}.png")))?;
+                    let c = v.cover();
+                    if name == "window" {
+                        cover_window = Some(c);
+                    } else {
+                        cover_strip = Some(c);
+                    }
+                }
+            }
+        }
+
+        let summary = HarrowSummary {
+            discs,
+            window_travel_m: (lo, hi),
+            samples: inside.len(),
+            total_draft_n: f_t,
+            total_lateral_n: total(1),
+            total_vertical_n: total(2),
+            imbalance_per_disc: imbalance_per_disc(&steady),
+            imbalance_between_discs: imbalance_between(&means),
+            section_x_m: x_s,
+            section_particles: by_disp.len(),
+            surface_roughness_m: roughness(&pd.surface),
+            by_displacement,
+            by_velocity,
+            cover_window,
+            cover_strip,
+        };
+        let f = |x: Option<f64>| x.map_or("n/a".to_string(), |v| format!("{v:.4}"));
+        for d in &summary.discs {
+            lines.push(format!(
+                "harrow disc {}: F_D {:.2} N, F_L {:.2} N, F_V {:.2} N, torque {:.3} N·m (steady travel {lo:.3}–{hi:.3} m)",
+                d.name, d.draft_n, d.lateral_n, d.vertical_n, d.torque_nm
+            ));
+        }
+        lines.push(format!(
+            "harrow: F_t {} N, ΣF_L {} N, I {}, I_b {}, surface roughness {} m, furrow-bottom roughness {} m, A_h {:.5} m², \
+             η_raw {} (by displacement); cover {} (window), {} (strip)",
+            f(summary.total_draft_n),
+            f(summary.total_lateral_n),
+            f(summary.imbalance_per_disc),
+            f(summary.imbalance_between_discs),
+            f(summary.surface_roughness_m),
+            f(summary.by_displacement.furrow_bottom_roughness_m),
+            summary.by_displacement.disturbed_area_m2,
+            f(summary.by_displacement.efficiency_raw),
+            f(summary.cover_window),
+            f(summary.cover_strip),
+        ));
+        let value = serde_json::to_value(&summary).expect("the harrow summary serialises");
+        Ok(Finished { section: Some(Section::Other { name: "harrow".into(), value }), lines })
+    }
+}
