@@ -87,6 +87,8 @@ pub struct World {
     pub(crate) bond_listed: Vec<bool>,
     pub(crate) mesh_scratch: Vec<u32>,
     pub(crate) capsule_contacts: CapsuleContacts,
+    /// Reused buffers of the capsule–capsule cell search (not state).
+    pub(crate) capsule_grid: crate::contact::capsule::CapsuleGridScratch,
     pub(crate) next_capsule_id: u32,
 }
 
@@ -125,6 +127,7 @@ impl World {
             bond_listed: Vec::new(),
             mesh_scratch: Vec::new(),
             capsule_contacts: CapsuleContacts::default(),
+            capsule_grid: Default::default(),
             next_capsule_id: 0,
         }
     }

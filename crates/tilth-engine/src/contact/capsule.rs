@@ -9,6 +9,7 @@ use crate::body::{Capsules, Spheres, Wall, WallShape};
 use crate::contact::grid::SizeLevels;
 use crate::material::MaterialTable;
 use crate::world::World;
+use glam::DVec3;
 use rayon::prelude::*;
 
 /// Most simultaneous contacts of one capsule with one wall: each end sphere may touch a
@@ -106,7 +107,7 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, margin: f64) {
     let old = std::mem::take(&mut w.capsule_contacts);
     let (caps, s, materials) = (&w.capsules, &w.spheres, &w.materials);
     let cs = sphere_list(caps, s, &w.levels, materials, &old.spheres, perm, margin);
-    let cp = pair_list(caps, materials, &old.pairs, margin);
+    let cp = pair_list(caps, materials, &old.pairs, margin, &mut w.capsule_grid);
     let cw = wall_list(caps, &w.walls, materials, &old.walls, &mut w.mesh_scratch, margin);
     w.capsule_contacts = CapsuleContacts { spheres: cs, pairs: cp, walls: cw, piercings: old.piercings };
     let caps = &mut w.capsules;
@@ -191,30 +192,98 @@ fn sphere_list(
     cs
 }
 
-/// Capsule–capsule list: all pairs within reach (residue counts are small), history
-/// carried by identity from `old`.
+/// Scratch of the capsule–capsule search, kept in the world so rebuilds reuse it: per
+/// capsule its cell key, the capsules sorted by cell, the cell ranges and the candidates.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct CapsuleGridScratch {
+    keys: Vec<(u64, u32)>,
+    cells: Vec<(u64, u32, u32)>,
+    near: Vec<u32>,
+}
+
+/// Packs integer cell coordinates (each offset by 2²⁰, so ±10⁶ cells) into one key.
+fn cell_key(c: [i64; 3]) -> u64 {
+    let o = 1i64 << 20;
+    let f = |v: i64| ((v + o).clamp(0, (1 << 21) - 1)) as u64;
+    (f(c[0]) << 42) | (f(c[1]) << 21) | f(c[2])
+}
+
+/// Index of the pair (a, b) in a list sorted by (a, b).
+fn find_pair(list: &CapsulePairList, a: u32, b: u32) -> Option<usize> {
+    let (mut lo, mut hi) = (0usize, list.a.len());
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        match (list.a[mid], list.b[mid]).cmp(&(a, b)) {
+            std::cmp::Ordering::Less => lo = mid + 1,
+            std::cmp::Ordering::Greater => hi = mid,
+            std::cmp::Ordering::Equal => return Some(mid),
+        }
+    }
+    None
+}
+
+/// Capsule–capsule list: the pairs within reach, found on a uniform cell grid of the
+/// capsule centres whose cell is the longest capsule plus the margin (two capsules within
+/// reach then have centres in neighbouring cells), so the work grows with the capsules
+/// times their neighbours, not with all pairs. The list is in (a, b) order, a < b, the
+/// same list all pairs would give; history is carried by identity from `old` (sorted, so
+/// found by binary search).
 fn pair_list(
     caps: &Capsules,
     materials: &MaterialTable,
     old: &CapsulePairList,
     margin: f64,
+    scratch: &mut CapsuleGridScratch,
 ) -> CapsulePairList {
     let nc = caps.len();
     let mut cp = CapsulePairList::default();
+    if nc < 2 {
+        return cp;
+    }
+    let reach = |c: usize| caps.half_length[c] + caps.radius[c];
+    let cell = (0..nc).map(|c| 2.0 * reach(c)).fold(0.0, f64::max) + margin;
+    let coords =
+        |x: DVec3| [(x.x / cell).floor() as i64, (x.y / cell).floor() as i64, (x.z / cell).floor() as i64];
+    let CapsuleGridScratch { keys, cells, near } = scratch;
+    keys.clear();
+    keys.extend((0..nc).map(|c| (cell_key(coords(caps.position[c])), c as u32)));
+    keys.sort_unstable();
+    cells.clear();
+    let mut k = 0;
+    while k < keys.len() {
+        let mut e = k;
+        while e < keys.len() && keys[e].0 == keys[k].0 {
+            e += 1;
+        }
+        cells.push((keys[k].0, k as u32, e as u32));
+        k = e;
+    }
     for a in 0..nc {
         let (pa, qa) = caps.ends(a);
-        for b in a + 1..nc {
+        let ca = coords(caps.position[a]);
+        near.clear();
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let key = cell_key([ca[0] + dx, ca[1] + dy, ca[2] + dz]);
+                    let Ok(at) = cells.binary_search_by_key(&key, |c| c.0) else { continue };
+                    let (_, from, to) = cells[at];
+                    near.extend(
+                        keys[from as usize..to as usize].iter().map(|k| k.1).filter(|&b| b as usize > a),
+                    );
+                }
+            }
+        }
+        near.sort_unstable();
+        for &b in near.iter() {
+            let b = b as usize;
             let (pb, qb) = caps.ends(b);
             let (_, _, x, y) = closest_segments(pa, qa, pb, qb);
             let cut = caps.radius[a] + caps.radius[b] + margin;
             if (y - x).length_squared() >= cut * cut {
                 continue;
             }
-            let hist = old
-                .a
-                .iter()
-                .zip(&old.b)
-                .position(|(&oa, &ob)| oa as usize == a && ob as usize == b)
+            let hist = find_pair(old, a as u32, b as u32)
                 .map(|e| old.history[e])
                 .filter(|h| h.history.active)
                 .unwrap_or_default();
@@ -302,4 +371,70 @@ fn wall_list(
         }
     }
     cw
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::CapsuleInit;
+    use crate::material::{ContactModel, LinearParams, Material};
+
+    /// A small deterministic generator (xorshift64*) for the test's layout.
+    struct Gen(u64);
+    impl Gen {
+        fn gen_range(&mut self, r: std::ops::Range<f64>) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let u = (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
+            r.start + (r.end - r.start) * u
+        }
+    }
+
+    /// 400 capsules of mixed lengths (standing, lying, tilted) packed into a small box: the
+    /// grid finds exactly the pairs the all-pairs test finds, in the same (a, b) order, and
+    /// again after they move (buffers reused).
+    #[test]
+    fn grid_pairs_equal_all_pairs() {
+        let mut t = MaterialTable::new();
+        let m =
+            t.add_material(Material { name: "straw".into(), density: 150.0, local_damping: 0.0 }).unwrap();
+        t.set_model(m, m, ContactModel { linear: LinearParams::stiff(1e3, 1e3), bond: None });
+        let mut caps = Capsules::default();
+        let mut rng = Gen(0x9e37_79b9_7f4a_7c15);
+        for k in 0..400u32 {
+            let c = DVec3::new(rng.gen_range(0.0..0.6), rng.gen_range(0.0..0.5), rng.gen_range(0.0..0.15));
+            let axis = match k % 3 {
+                0 => DVec3::Z,
+                1 => DVec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), 0.0),
+                _ => DVec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)),
+            };
+            let len = if k % 5 == 0 { 0.21 } else { rng.gen_range(0.01..0.12) };
+            let init =
+                CapsuleInit::at(c, axis.normalize_or(DVec3::X), 0.002 + 0.003 * (k % 2) as f64, len, m);
+            caps.push(k, &init, 150.0);
+        }
+        let margin = 0.004;
+        let mut scratch = CapsuleGridScratch::default();
+        for round in 0..2 {
+            let grid = pair_list(&caps, &t, &CapsulePairList::default(), margin, &mut scratch);
+            let mut all = Vec::new();
+            for a in 0..caps.len() {
+                for b in a + 1..caps.len() {
+                    let ((pa, qa), (pb, qb)) = (caps.ends(a), caps.ends(b));
+                    let (_, _, x, y) = closest_segments(pa, qa, pb, qb);
+                    let cut = caps.radius[a] + caps.radius[b] + margin;
+                    if (y - x).length_squared() < cut * cut {
+                        all.push((a as u32, b as u32));
+                    }
+                }
+            }
+            let found: Vec<(u32, u32)> = grid.a.iter().copied().zip(grid.b.iter().copied()).collect();
+            assert!(all.len() > 200, "round {round}: a dense set ({} pairs)", all.len());
+            assert_eq!(found, all, "round {round}");
+            for p in caps.position.iter_mut() {
+                *p += DVec3::new(0.013, -0.007, 0.002);
+            }
+        }
+    }
 }
