@@ -133,6 +133,27 @@ impl Ctx<'_> {
                     "residue is laid on the finished bin: name a stage after the bin = true stages",
                 ));
             }
+            let (standing, embed, rows, tracer_line) = self.residue_rows(i, r, radius, length, walls)?;
+            let socket = match r.anchor.as_ref().map(|a| (a.get_ref().trim().to_string(), a.span())) {
+                None => true,
+                Some((a, _)) if a == "socket" => true,
+                Some((a, _)) if a == "none" => false,
+                Some((_, sp)) => {
+                    return Err(self.at(
+                        sp,
+                        key("anchor"),
+                        "expected \"socket\" (soil spheres overlapping the embedded base are removed; the soil around \
+                         holds it) or \"none\"",
+                    ))
+                }
+            };
+            if let (false, Some(a)) = (standing, &r.anchor) {
+                return Err(self.at(
+                    a.span(),
+                    key("anchor"),
+                    "anchor applies to standing pieces only (standing = true)",
+                ));
+            }
             out.push(ResidueDef {
                 name,
                 material_id: crate::resolve::material_id(&names, &mat.name),
@@ -151,9 +172,163 @@ impl Ctx<'_> {
                 stage: stage_name.to_string(),
                 stage_index,
                 line: self.line(&r.name.span()),
+                standing,
+                embed,
+                socket,
+                rows,
+                tracer_line,
             });
         }
         Ok(out)
+    }
+
+    /// `standing`, `embed`, `rows` and `tracer_line` of layer `i`, checked against its area
+    /// and the bin.
+    fn residue_rows(
+        &self,
+        i: usize,
+        r: &RawResidue,
+        radius: f64,
+        length: f64,
+        walls: &[WallDef],
+    ) -> R<(bool, f64, Option<RowsDef>, Option<TracerLineDef>)> {
+        let key = |k: &str| format!("residue[{i}].{k}");
+        let standing = r.standing.as_ref().is_some_and(|s| *s.get_ref());
+        let embed = r.embed.as_ref().map_or(0.01, |e| e.get_ref().si);
+        if let (false, Some(e)) = (standing, &r.embed) {
+            return Err(self.at(
+                e.span(),
+                key("embed"),
+                "embed applies to standing pieces only (standing = true)",
+            ));
+        }
+        if standing && embed >= length {
+            let sp = r.embed.as_ref().map_or(r.length.span(), |e| e.span());
+            return Err(self.at(
+                sp,
+                key("embed"),
+                format!("a standing piece {length} m long cannot be embedded {embed} m deep"),
+            ));
+        }
+        let (lo, hi) = (r.min.get_ref().si, r.max.get_ref().si);
+        if standing || r.rows.is_some() {
+            if let BinAreaDef::Box { wall, min, max } = crate::resolve::default_bin_area(walls) {
+                for (k, (a, b)) in [("min", (lo, [min[0], min[1]])), ("max", (hi, [max[0], max[1]]))] {
+                    let outside =
+                        if k == "min" { a[0] < b[0] || a[1] < b[1] } else { a[0] > b[0] || a[1] > b[1] };
+                    if outside {
+                        let sp = if k == "min" { r.min.span() } else { r.max.span() };
+                        return Err(self.at(
+                            sp,
+                            key(k),
+                            format!(
+                                "the residue area [{}, {}] .. [{}, {}] m reaches outside bin '{wall}' ([{}, {}] .. [{}, {}] m)",
+                                lo[0], lo[1], hi[0], hi[1], min[0], min[1], max[0], max[1]
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        let rows = match &r.rows {
+            None => None,
+            Some(rw) => {
+                let raw = rw.get_ref();
+                let lateral = match raw.along.get_ref().trim() {
+                    "lateral" => true,
+                    "travel" => false,
+                    _ => {
+                        return Err(self.at(
+                            raw.along.span(),
+                            key("rows.along"),
+                            "expected \"lateral\" (rows across travel: lines of constant x) or \"travel\" (rows along \
+                             travel: lines of constant y)",
+                        ))
+                    }
+                };
+                let count = *raw.count.get_ref();
+                if count == 0 {
+                    return Err(self.at(raw.count.span(), key("rows.count"), "must be at least 1"));
+                }
+                let def = RowsDef {
+                    count,
+                    spacing: raw.spacing.get_ref().si,
+                    lateral,
+                    width: raw.width.as_ref().map_or(0.0, |w| w.get_ref().si),
+                };
+                let axis = if lateral { 0 } else { 1 };
+                let lines = def.lines(0.5 * (lo[axis] + hi[axis]));
+                // what a piece reaches beyond its row line across the row
+                let reach = 0.5 * def.width + if standing { radius } else { 0.5 * length };
+                let (first, last) = (lines[0] - reach, lines[lines.len() - 1] + reach);
+                if first < lo[axis] || last > hi[axis] {
+                    let c = if lateral { "x" } else { "y" };
+                    return Err(self.at(
+                        rw.span(),
+                        key("rows"),
+                        format!(
+                            "{count} rows {} m apart reach {c} = {first:.4} .. {last:.4} m (pieces included) but the residue \
+                             area spans {c} = {} .. {} m: use fewer rows, a smaller spacing or width, or a larger area",
+                            def.spacing, lo[axis], hi[axis]
+                        ),
+                    ));
+                }
+                Some(def)
+            }
+        };
+        let tracer_line = match &r.tracer_line {
+            None => None,
+            Some(t) => {
+                let raw = t.get_ref();
+                if !standing {
+                    return Err(self.at(
+                        t.span(),
+                        key("tracer_line"),
+                        "a tracer line is of standing pieces: add standing = true",
+                    ));
+                }
+                let side = match raw.toward.as_ref().map(|s| s.get_ref().trim().to_string()).as_deref() {
+                    None | Some("right") => -1.0,
+                    Some("left") => 1.0,
+                    Some(_) => {
+                        let sp = raw.toward.as_ref().expect("given").span();
+                        return Err(self.at(
+                            sp,
+                            key("tracer_line.toward"),
+                            "expected \"right\" (−y) or \"left\" (+y)",
+                        ));
+                    }
+                };
+                let count = *raw.count.get_ref();
+                if count == 0 || count > 1000 {
+                    return Err(self.at(
+                        raw.count.span(),
+                        key("tracer_line.count"),
+                        "must lie in 1 ..= 1000",
+                    ));
+                }
+                let def = TracerLineDef {
+                    start: raw.start.get_ref().si,
+                    count,
+                    spacing: raw.spacing.as_ref().map_or(0.095, |s| s.get_ref().si),
+                    side,
+                };
+                for (k, p) in def.positions().iter().enumerate() {
+                    if p[0] < lo[0] || p[0] > hi[0] || p[1] < lo[1] || p[1] > hi[1] {
+                        return Err(self.at(
+                            t.span(),
+                            key("tracer_line"),
+                            format!(
+                                "tracer T{k} at ({:.4}, {:.4}) m lies outside the residue area",
+                                p[0], p[1]
+                            ),
+                        ));
+                    }
+                }
+                Some(def)
+            }
+        };
+        Ok((standing, embed, rows, tracer_line))
     }
 
     /// Every material the pieces of residue `r` can touch needs a model with theirs.
@@ -225,6 +400,16 @@ impl Ctx<'_> {
         tools: &[ToolDef],
     ) -> R<Option<TracerDef>> {
         let Some(raw) = raw else { return Ok(None) };
+        if let Some(r) = residue.iter().find(|r| r.tracer_line.is_some()) {
+            return Err(self.near(
+                raw.span(),
+                "tracers",
+                format!(
+                    "[tracers] and the tracer_line of [[residue]] '{}' (line {}) would both be tracers: keep one",
+                    r.name, r.line
+                ),
+            ));
+        }
         let t = raw.get_ref();
         let rname = t.residue.get_ref().trim();
         let Some(residue_index) = residue.iter().position(|r| r.name == rname) else {
@@ -465,19 +650,63 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
         let seed = s.simulation.seed ^ (0x5eed_0000_0000_0000u64.wrapping_add(index as u64 * 64 + li as u64));
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let half = 0.5 * r.length - r.radius;
+        // a standing piece: upright, its base `embed` below the soil top under it
+        let standing_centre = |world: &World, x: f64, y: f64| {
+            let w = 2.0 * r.radius + 0.02;
+            let t = soil_top(world, [x - w, y - w], [x + w, y + w]);
+            let t = if t.is_finite() { t } else { top.max(0.0) };
+            DVec3::new(x, y, t - r.embed + 0.5 * r.length)
+        };
+        // embedded parts of standing pieces: (lowest point, soil-top point)
+        let mut sockets: Vec<(DVec3, DVec3)> = Vec::new();
+        let base = |c: DVec3| (c - DVec3::Z * (0.5 * r.length), c - DVec3::Z * (0.5 * r.length - r.embed));
+        if let Some(line) = &r.tracer_line {
+            for (k, p) in line.positions().iter().enumerate() {
+                let centre = standing_centre(world, p[0], p[1]);
+                sockets.push(base(centre));
+                let mut init = CapsuleInit::at(centre, DVec3::Z, r.radius, r.length, mat);
+                init.mass_model = mass_model(&r.mass_model);
+                init.tag = k as u32 + 1;
+                world.add_capsule(init).map_err(engine)?;
+                laid.push(Laid { centre, axis: DVec3::Z, half, radius: r.radius });
+                added += 1;
+            }
+        }
+        let lines = r.rows.as_ref().map(|rows| {
+            let axis = if rows.lateral { 0 } else { 1 };
+            rows.lines(0.5 * (r.min[axis] + r.max[axis]))
+        });
         for n in 0..r.count {
             let mut placed = false;
             for _ in 0..TRIES_PER_PIECE {
                 let th = r.heading.unwrap_or_else(|| rng.gen_range(0.0..std::f64::consts::PI));
-                let axis = DVec3::new(th.cos(), th.sin(), 0.0);
+                let axis = if r.standing { DVec3::Z } else { DVec3::new(th.cos(), th.sin(), 0.0) };
                 let ex = half * axis.x.abs() + r.radius;
                 let ey = half * axis.y.abs() + r.radius;
                 if r.max[0] - r.min[0] <= 2.0 * ex || r.max[1] - r.min[1] <= 2.0 * ey {
                     continue;
                 }
-                let x = rng.gen_range(r.min[0] + ex..r.max[0] - ex);
-                let y = rng.gen_range(r.min[1] + ey..r.max[1] - ey);
-                let centre = DVec3::new(x, y, z);
+                let (x, y) = match (&r.rows, &lines) {
+                    (Some(rows), Some(lines)) => {
+                        // rows in turn, random along the row, within the row's band across it
+                        let at = lines[(n % rows.count) as usize];
+                        let off = if rows.width > 0.0 {
+                            rng.gen_range(-0.5 * rows.width..0.5 * rows.width)
+                        } else {
+                            0.0
+                        };
+                        if rows.lateral {
+                            (at + off, rng.gen_range(r.min[1] + ey..r.max[1] - ey))
+                        } else {
+                            (rng.gen_range(r.min[0] + ex..r.max[0] - ex), at + off)
+                        }
+                    }
+                    _ => (
+                        rng.gen_range(r.min[0] + ex..r.max[0] - ex),
+                        rng.gen_range(r.min[1] + ey..r.max[1] - ey),
+                    ),
+                };
+                let centre = if r.standing { standing_centre(world, x, y) } else { DVec3::new(x, y, z) };
                 if overlaps(&laid, centre, axis, half, r.radius) {
                     continue;
                 }
@@ -485,6 +714,9 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
                 init.mass_model = mass_model(&r.mass_model);
                 world.add_capsule(init).map_err(engine)?;
                 laid.push(Laid { centre, axis, half, radius: r.radius });
+                if r.standing {
+                    sockets.push(base(centre));
+                }
                 added += 1;
                 placed = true;
                 break;
@@ -500,6 +732,34 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
                     ),
                 ));
             }
+        }
+        if r.standing && r.socket && !sockets.is_empty() {
+            // the socket: soil spheres overlapping an embedded base go (bucketed by plan cell)
+            // a cell no smaller than the reach, so the neighbouring cells hold every overlap
+            let cell = world.spheres.radius.iter().copied().fold(0.0, f64::max) + r.radius + 1e-6;
+            let mut buckets: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+            for (k, (p, _)) in sockets.iter().enumerate() {
+                buckets
+                    .entry(((p.x / cell).floor() as i64, (p.y / cell).floor() as i64))
+                    .or_default()
+                    .push(k);
+            }
+            let rc = r.radius;
+            world.retain_spheres(|x, rs, _| {
+                let (cx, cy) = ((x.x / cell).floor() as i64, (x.y / cell).floor() as i64);
+                for dx in -1..=1 {
+                    for dy in -1..=1 {
+                        for &k in buckets.get(&(cx + dx, cy + dy)).map_or(&[][..], |v| v.as_slice()) {
+                            let (p, q) = sockets[k];
+                            let (_, on) = tilth_engine::body::segment::closest_on_segment(x, p, q);
+                            if (x - on).length() < rs + rc {
+                                return false;
+                            }
+                        }
+                    }
+                }
+                true
+            });
         }
     }
     Ok(added)

@@ -613,6 +613,55 @@ pub struct ResidueDef {
     pub stage_index: usize,
     #[serde(skip)]
     pub line: usize,
+    /// Stood upright with the base `embed` below the local soil top (standing stubble).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub standing: bool,
+    pub embed: f64,
+    /// Anchoring of standing pieces by the soil alone (no bond or spring): with `socket`
+    /// the soil spheres that overlap a piece's embedded part are removed when it is laid
+    /// out, so it starts in a socket held by the spheres around it; `false` leaves the
+    /// overlaps (the soil pushes the base out).
+    pub socket: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rows: Option<RowsDef>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tracer_line: Option<TracerLineDef>,
+}
+
+/// Rows of residue, centred in the layer's area (SI).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RowsDef {
+    pub count: u64,
+    pub spacing: f64,
+    /// true: rows across travel (row lines x = const); false: along travel (y = const).
+    pub lateral: bool,
+    pub width: f64,
+}
+
+impl RowsDef {
+    /// The row lines' coordinates (x for lateral rows, y for rows along travel) about `centre`.
+    pub fn lines(&self, centre: f64) -> Vec<f64> {
+        let n = self.count as f64;
+        (0..self.count).map(|k| centre + (k as f64 - 0.5 * (n - 1.0)) * self.spacing).collect()
+    }
+}
+
+/// Standing tracers T0 … T(n−1) of a standing layer: plan positions start + k·spacing·side.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TracerLineDef {
+    pub start: [f64; 2],
+    pub count: u64,
+    pub spacing: f64,
+    /// +1: toward +y (left), −1: toward −y (right).
+    pub side: f64,
+}
+
+impl TracerLineDef {
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        (0..self.count)
+            .map(|k| [self.start[0], self.start[1] + self.side * self.spacing * k as f64])
+            .collect()
+    }
 }
 
 /// Residue tracers (studies.md §2.8): pieces like `residue`'s, laid out with it, at

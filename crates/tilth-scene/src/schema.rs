@@ -87,6 +87,40 @@ pub struct RawResidue {
     pub orientation: Option<Spanned<String>>,
     pub mass_model: Option<Spanned<String>>,
     pub stage: Spanned<String>,
+    /// Stood upright (standing stubble, studies.md §4.4) instead of lying.
+    pub standing: Option<Spanned<bool>>,
+    /// How deep a standing piece's base goes below the local soil top (default 10 mm).
+    pub embed: Option<Spanned<NonNegativeLength>>,
+    /// How a standing piece is held: "socket" (default: soil spheres overlapping its
+    /// embedded part are removed, the rest hold it) or "none" (left overlapping).
+    pub anchor: Option<Spanned<String>>,
+    /// Pieces placed along rows instead of anywhere in the area.
+    pub rows: Option<Spanned<RawRows>>,
+    /// Standing tracers T0, T1, … in a line across travel (studies.md §4.7).
+    pub tracer_line: Option<Spanned<RawTracerLine>>,
+}
+
+/// `rows = { count = 5, spacing = "285 mm", along = "lateral", width = "0 mm" }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRows {
+    pub count: Spanned<u64>,
+    pub spacing: Spanned<PositiveLength>,
+    /// "lateral": rows across travel (lines of constant x); "travel": along it (constant y).
+    pub along: Spanned<String>,
+    /// Band around each row line that piece centres fall in (default 0: on the line).
+    pub width: Option<Spanned<NonNegativeLength>>,
+}
+
+/// `tracer_line = { start = ["x", "y"], count = 8, spacing = "95 mm", toward = "right" }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTracerLine {
+    pub start: Spanned<Vec2Q<Length>>,
+    pub count: Spanned<u64>,
+    pub spacing: Option<Spanned<PositiveLength>>,
+    /// "right" (−y, default) or "left" (+y).
+    pub toward: Option<Spanned<String>>,
 }
 
 /// Residue tracers placed relative to a disc's contact contour (`[tracers]`).

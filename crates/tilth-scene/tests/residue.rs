@@ -193,3 +193,126 @@ fn residue_errors_name_the_key() {
     let e = run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap_err().to_string();
     assert!(e.contains("could lay out only") && e.contains("of 4000 pieces"), "{e}");
 }
+
+/// Standing stubble in three lateral rows 150 mm apart, centred in x over 0.1 … 0.5 m
+/// (lines at x = 0.15, 0.30, 0.45 m), 30 pieces: ten a row, upright, their bases 10 mm below
+/// the lattice bed's top, a tracer line T0 … T3 every 95 mm toward −y from
+/// (0.3, 0.35) first (tags 1 … 4); and lying straw within ±20 mm of three rows along travel.
+#[test]
+fn standing_stubble_in_rows_with_a_tracer_line() {
+    let layers = r#"
+[[residue]]
+name = "stubble"
+material = "residue"
+diameter = "3.62 mm"
+length = "210 mm"
+count = 30
+min = ["0.1 m", "0.0 m"]
+max = ["0.5 m", "0.4 m"]
+standing = true
+rows = { count = 3, spacing = "150 mm", along = "lateral" }
+tracer_line = { start = ["0.3 m", "0.35 m"], count = 4 }
+stage = "residue"
+
+[[residue]]
+name = "straw"
+material = "residue"
+diameter = "3.62 mm"
+length = "100 mm"
+count = 40
+min = ["0 m", "0 m"]
+max = ["0.6 m", "0.4 m"]
+rows = { count = 3, spacing = "100 mm", along = "travel", width = "40 mm" }
+stage = "residue"
+"#;
+    let s = parse(&scenario(layers, "20 deg", "17 deg"), "r.toml").unwrap();
+    let mut w = build_world(&s).unwrap();
+    let before = w.spheres.len();
+    let top = (0..w.spheres.len()).map(|k| w.spheres.position[k].z + w.spheres.radius[k]).fold(0.0, f64::max);
+    run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    let c = &w.capsules;
+    assert_eq!(c.len(), 4 + 30 + 40);
+    let r = 0.5 * 3.62e-3;
+    // the sockets: no soil sphere overlaps a stubble's embedded base; some were removed
+    assert!(
+        w.spheres.len() < before && w.spheres.len() + 34 * 4 >= before,
+        "{} of {before}",
+        w.spheres.len()
+    );
+    for k in 0..34 {
+        let (p, _) = c.ends(k);
+        for j in 0..w.spheres.len() {
+            let x = w.spheres.position[j];
+            let (_, on) = tilth_engine::body::segment::closest_on_segment(x, p, p + DVec3::Z * 0.01);
+            assert!(
+                (x - on).length() >= w.spheres.radius[j] + r - 1e-3,
+                "sphere {j} in stubble {k}'s socket"
+            );
+        }
+    }
+    let mut per_row = [0; 3];
+    for k in 0..34 {
+        let p = c.initial_position[k];
+        // laid upright; ten steps of 2e-5 s later still within 1e-4 rad of it
+        assert!((c.axis(k) - DVec3::Z).length() < 1e-4, "upright: {}", c.axis(k));
+        // base (centre − L/2) 10 mm below the top of the lattice bed
+        assert!((p.z - 0.105 - (top - 0.01)).abs() < 1e-12, "piece {k} at z {} (top {top})", p.z);
+        if k < 4 {
+            assert_eq!(c.tag[k], k as u32 + 1);
+            assert!((p.x - 0.3).abs() < 1e-15 && (p.y - (0.35 - 0.095 * k as f64)).abs() < 1e-12, "{p}");
+        } else {
+            assert_eq!(c.tag[k], 0);
+            let row = [0.15, 0.30, 0.45].iter().position(|x| (p.x - x).abs() < 1e-12).expect("on a row line");
+            per_row[row] += 1;
+            assert!(p.y >= r && p.y <= 0.4 - r);
+        }
+    }
+    assert_eq!(per_row, [10, 10, 10]);
+    for k in 34..c.len() {
+        let p = c.initial_position[k];
+        assert!(c.axis(k).z.abs() < 1e-4, "lying");
+        let d = [0.1, 0.2, 0.3].iter().map(|y| (p.y - y).abs()).fold(f64::INFINITY, f64::min);
+        assert!(d <= 0.02, "straw {k} at y {} is outside its row band", p.y);
+    }
+    // no two pieces overlap
+    for a in 0..c.len() {
+        let (p, q) = c.ends(a);
+        for b in a + 1..c.len() {
+            let (pb, qb) = c.ends(b);
+            let (_, _, x, y) = closest_segments(p, q, pb, qb);
+            assert!((y - x).length() >= 2.0 * r, "pieces {a} and {b} overlap");
+        }
+    }
+}
+
+#[test]
+fn stubble_rows_errors_name_the_key() {
+    let layer = |extra: &str, min: &str, max: &str| {
+        format!(
+            "[[residue]]\nname = \"stubble\"\nmaterial = \"residue\"\ndiameter = \"3.62 mm\"\nlength = \"210 mm\"\n\
+             count = 10\nmin = {min}\nmax = {max}\nstanding = true\n{extra}\nstage = \"residue\"\n"
+        )
+    };
+    let err = |text: String| match parse(&scenario(&text, "20 deg", "17 deg"), "r.toml") {
+        Ok(_) => panic!("expected an error:\n{text}"),
+        Err(e) => e.to_string(),
+    };
+    let inside = ("[\"0 m\", \"0 m\"]", "[\"0.6 m\", \"0.4 m\"]");
+    // five rows 285 mm apart span 1.14 m: more than the 0.6 m area
+    let e = err(layer("rows = { count = 5, spacing = \"285 mm\", along = \"lateral\" }", inside.0, inside.1));
+    assert!(e.contains("residue[0].rows") && e.contains("5 rows"), "{e}");
+    // the area itself outside the 0.6 m × 0.4 m bin
+    let e = err(layer(
+        "rows = { count = 2, spacing = \"100 mm\", along = \"travel\" }",
+        inside.0,
+        "[\"0.6 m\", \"0.9 m\"]",
+    ));
+    assert!(e.contains("residue[0].max") && e.contains("outside bin 'bin'"), "{e}");
+    let e =
+        err(layer("rows = { count = 2, spacing = \"100 mm\", along = \"diagonal\" }", inside.0, inside.1));
+    assert!(e.contains("residue[0].rows.along"), "{e}");
+    let e = err(layer("tracer_line = { start = [\"0.3 m\", \"0.35 m\"], count = 8 }", inside.0, inside.1));
+    assert!(e.contains("residue[0].tracer_line") && e.contains("T4"), "{e}");
+    let e = err(layer("embed = \"300 mm\"", inside.0, inside.1));
+    assert!(e.contains("residue[0].embed"), "{e}");
+}

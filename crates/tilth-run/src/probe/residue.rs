@@ -142,12 +142,23 @@ impl ResidueProbe {
             None => sc.tools.first(),
         };
         let Some(tool) = tool else { return Ok(None) };
-        let distances = sc.tracers.as_ref().map_or_else(Vec::new, |t| t.distances.clone());
-        let names: Vec<Tracer> = distances
-            .iter()
-            .enumerate()
-            .map(|(k, d)| Tracer::new(k as u32 + 1, format!("D{}", (d * 1e3).round() as i64)))
-            .collect();
+        // disc-contour tracers D<mm> ([tracers]) or a standing tracer line T0, T1, … (§4.7)
+        let line = sc.residue.iter().find_map(|r| r.tracer_line.as_ref());
+        let (distances, names): (Vec<f64>, Vec<Tracer>) = match (&sc.tracers, line) {
+            (Some(t), _) => (
+                t.distances.clone(),
+                t.distances
+                    .iter()
+                    .enumerate()
+                    .map(|(k, d)| Tracer::new(k as u32 + 1, format!("D{}", (d * 1e3).round() as i64)))
+                    .collect(),
+            ),
+            (None, Some(l)) => (
+                (0..l.count).map(|k| k as f64 * l.spacing).collect(),
+                (0..l.count).map(|k| Tracer::new(k as u32 + 1, format!("T{k}"))).collect(),
+            ),
+            (None, None) => (Vec::new(), Vec::new()),
+        };
         let interval = tilth_scene::sample_interval(sc);
         let path = dir.join("tracers.csv");
         let tracers = if names.is_empty() {
