@@ -19,6 +19,10 @@ use toml::Spanned;
 pub const DEFAULT_TRACER_TRAVEL: f64 = 0.6;
 /// Tries per piece before a layer is declared too dense to lay out without overlap.
 const TRIES_PER_PIECE: usize = 20_000;
+/// With `stack = true`: failed tries in a row after which a layer is full.
+const STACK_AFTER_FAILS: usize = 2_000;
+/// With `stack = true`: at most this many layers above the first.
+const MAX_STACK_LEVELS: u32 = 20;
 /// Clearance kept between laid-out pieces [m].
 const CLEARANCE: f64 = 1e-4;
 
@@ -175,6 +179,7 @@ impl Ctx<'_> {
                 standing,
                 embed,
                 socket,
+                stack: r.stack.as_ref().is_some_and(|s| *s.get_ref()),
                 rows,
                 tracer_line,
             });
@@ -592,6 +597,23 @@ struct Laid {
     radius: f64,
 }
 
+/// Whether a piece overlaps one laid before, in plan (`in_3d` false: the pieces of one
+/// layer lie at one height) or in space (stacked layers).
+fn overlaps_in(laid: &[Laid], c: DVec3, axis: DVec3, half: f64, radius: f64, in_3d: bool) -> bool {
+    if !in_3d {
+        return overlaps(laid, c, axis, half, radius);
+    }
+    laid.iter().any(|o| {
+        let (_, _, x, y) = closest_segments(
+            c - axis * half,
+            c + axis * half,
+            o.centre - o.axis * o.half,
+            o.centre + o.axis * o.half,
+        );
+        (y - x).length() < radius + o.radius + CLEARANCE
+    })
+}
+
 fn overlaps(laid: &[Laid], c: DVec3, axis: DVec3, half: f64, radius: f64) -> bool {
     laid.iter().any(|o| {
         let (_, _, x, y) = closest_segments(
@@ -676,9 +698,15 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
             let axis = if rows.lateral { 0 } else { 1 };
             rows.lines(0.5 * (r.min[axis] + r.max[axis]))
         });
+        // with `stack`, a layer that has no room left for a piece starts another one on top
+        let (mut level, mut fails) = (0u32, 0usize);
         for n in 0..r.count {
             let mut placed = false;
             for _ in 0..TRIES_PER_PIECE {
+                if r.stack && fails >= STACK_AFTER_FAILS && level < MAX_STACK_LEVELS {
+                    level += 1;
+                    fails = 0;
+                }
                 let th = r.heading.unwrap_or_else(|| rng.gen_range(0.0..std::f64::consts::PI));
                 let axis = if r.standing { DVec3::Z } else { DVec3::new(th.cos(), th.sin(), 0.0) };
                 let ex = half * axis.x.abs() + r.radius;
@@ -706,8 +734,11 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
                         rng.gen_range(r.min[1] + ey..r.max[1] - ey),
                     ),
                 };
-                let centre = if r.standing { standing_centre(world, x, y) } else { DVec3::new(x, y, z) };
-                if overlaps(&laid, centre, axis, half, r.radius) {
+                let lift = level as f64 * (2.0 * r.radius + CLEARANCE);
+                let centre =
+                    if r.standing { standing_centre(world, x, y) } else { DVec3::new(x, y, z + lift) };
+                if overlaps_in(&laid, centre, axis, half, r.radius, r.stack) {
+                    fails += 1;
                     continue;
                 }
                 let mut init = CapsuleInit::at(centre, axis, r.radius, r.length, mat);

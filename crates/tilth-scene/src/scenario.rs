@@ -622,6 +622,9 @@ pub struct ResidueDef {
     /// out, so it starts in a socket held by the spheres around it; `false` leaves the
     /// overlaps (the soil pushes the base out).
     pub socket: bool,
+    /// Lying pieces stack in further layers (2r apart) once a layer has no room.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub stack: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rows: Option<RowsDef>,
     #[serde(skip_serializing_if = "Option::is_none")]

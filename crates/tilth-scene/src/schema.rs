@@ -94,6 +94,8 @@ pub struct RawResidue {
     /// How a standing piece is held: "socket" (default: soil spheres overlapping its
     /// embedded part are removed, the rest hold it) or "none" (left overlapping).
     pub anchor: Option<Spanned<String>>,
+    /// Lying pieces that find no room in one layer start another on top (default false).
+    pub stack: Option<Spanned<bool>>,
     /// Pieces placed along rows instead of anywhere in the area.
     pub rows: Option<Spanned<RawRows>>,
     /// Standing tracers T0, T1, … in a line across travel (studies.md §4.7).
