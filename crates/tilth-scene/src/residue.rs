@@ -263,8 +263,9 @@ impl Ctx<'_> {
                 };
                 let axis = if lateral { 0 } else { 1 };
                 let lines = def.lines(0.5 * (lo[axis] + hi[axis]));
-                // what a piece reaches beyond its row line across the row
-                let reach = 0.5 * def.width + if standing { radius } else { 0.5 * length };
+                // the band of piece centres, which must lie inside the area (a lying piece
+                // near the area's edge then takes a heading that keeps it inside)
+                let reach = 0.5 * def.width + radius;
                 let (first, last) = (lines[0] - reach, lines[lines.len() - 1] + reach);
                 if first < lo[axis] || last > hi[axis] {
                     let c = if lateral { "x" } else { "y" };
@@ -723,11 +724,15 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
                         } else {
                             0.0
                         };
-                        if rows.lateral {
+                        let (x, y) = if rows.lateral {
                             (at + off, rng.gen_range(r.min[1] + ey..r.max[1] - ey))
                         } else {
                             (rng.gen_range(r.min[0] + ex..r.max[0] - ex), at + off)
+                        };
+                        if x - ex < r.min[0] || x + ex > r.max[0] || y - ey < r.min[1] || y + ey > r.max[1] {
+                            continue;
                         }
+                        (x, y)
                     }
                     _ => (
                         rng.gen_range(r.min[0] + ex..r.max[0] - ex),

@@ -566,6 +566,10 @@ pub struct BulkDensityDef {
 pub struct Stage {
     pub name: String,
     pub end: StageEnd,
+    /// `travel = …`: the stage lasts while its tools cover this distance (the duration is
+    /// travel / speed of the tools that start moving at it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub travel: Option<f64>,
     pub until_ratio_average: Option<f64>,
     pub delete_above: Option<f64>,
     /// Depth layers, highest first (empty: none).

@@ -527,6 +527,8 @@ pub struct RawStage {
     pub duration: Option<Spanned<PositiveTime>>,
     pub steps: Option<Spanned<u64>>,
     pub until_ratio_average: Option<Spanned<PositiveNum>>,
+    /// Instead of a duration: the distance the tools that start moving at this stage cover.
+    pub travel: Option<Spanned<PositiveLength>>,
     pub delete_above: Option<LengthQ>,
     pub layers: Option<Spanned<Vec<RawLayer>>>,
     pub bulk_density: Option<Spanned<RawBulkDensity>>,

@@ -152,3 +152,20 @@ fn harrow_errors_name_the_key() {
     let e = error_of(&harrow("start = [\"-0.2 m\", \"1.5 m\"]\ngangs = 3"));
     assert!(e.contains("tool[0].gangs"), "{e}");
 }
+
+/// `travel = "1.78 m"` on the harrow's stage: duration 1.78 m / (4 km/h) = 1.602 s.
+#[test]
+fn a_stage_by_travel() {
+    let text = harrow("start = [\"-0.2 m\", \"1.5 m\"]").replace("steps = 10", "travel = \"1.78 m\"");
+    let s = parsed(&text);
+    match s.stages[1].end {
+        tilth_scene::StageEnd::Duration(d) => assert!((d - 1.78 / V).abs() < 1e-12, "{d}"),
+        e => panic!("{e:?}"),
+    }
+    let moving_earlier = harrow("start = [\"-0.2 m\", \"1.5 m\"]\nstage = \"settle\"")
+        .replace("steps = 10", "travel = \"1.78 m\"");
+    let e = error_of(&moving_earlier);
+    assert!(e.contains("stage[1].travel"), "{e}");
+    let e = error_of(&text.replace("travel = \"1.78 m\"", "travel = \"1.78 m\"\nduration = \"1 s\""));
+    assert!(e.contains("stage[1].travel") && e.contains("one of"), "{e}");
+}

@@ -142,6 +142,24 @@ impl Ctx<'_> {
         }))
     }
 
+    /// Stages given by `travel`: duration = travel / speed of the tools starting at them.
+    fn travel_stages(&self, raw: &[RawStage], stages: &mut [Stage], tools: &[ToolDef]) -> R<()> {
+        for (i, (st, def)) in raw.iter().zip(stages.iter_mut()).enumerate() {
+            let Some(t) = &st.travel else { continue };
+            let speed = tools.iter().filter(|x| x.stage_index == i).map(|x| x.speed).fold(0.0, f64::max);
+            if !(speed > 0.0) {
+                return Err(self.at(
+                    t.span(),
+                    format!("stage[{i}].travel"),
+                    "no tool starts moving at this stage with a speed, so a travel gives no duration: give duration \
+                     instead, or set the tools' stage to this one",
+                ));
+            }
+            def.end = StageEnd::Duration(t.get_ref().si / speed);
+        }
+        Ok(())
+    }
+
     fn resolve(&self, raw: RawScenario) -> R<Scenario> {
         let inheritance_span =
             raw.simulation.as_ref().and_then(|s| s.property_inheritance.as_ref()).map(|p| p.span());
@@ -161,6 +179,8 @@ impl Ctx<'_> {
             .find_map(|st| st.bulk_density.as_ref().map(|b| b.area.clone()))
             .unwrap_or_else(|| default_bin_area(&walls));
         self.tool_stages(&raw.tool, &mut tools, &stages)?;
+        let mut stages = stages;
+        self.travel_stages(&raw.stage, &mut stages, &tools)?;
         let residue =
             self.residue(&raw.residue, &materials, &contacts, &raw.spheres, &walls, &tools, &stages)?;
         let tracers = self.tracers(raw.tracers.as_ref(), &residue, &tools)?;

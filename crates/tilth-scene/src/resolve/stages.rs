@@ -47,7 +47,11 @@ impl Ctx<'_> {
             .flatten()
             .min_by_key(|s| s.start);
             let line = first_span.as_ref().map(|s| self.line(s)).unwrap_or(1);
+            if let (Some(t), true) = (&st.travel, st.duration.is_some() || st.steps.is_some()) {
+                return Err(self.at(t.span(), key("travel"), "give one of duration, steps or travel"));
+            }
             let end = match (&st.duration, &st.steps) {
+                (None, None) if st.travel.is_some() => StageEnd::Duration(f64::NAN),
                 (Some(d), None) => StageEnd::Duration(d.get_ref().si),
                 (None, Some(n)) => {
                     if *n.get_ref() == 0 {
@@ -103,6 +107,7 @@ impl Ctx<'_> {
             out.push(Stage {
                 name,
                 end,
+                travel: st.travel.as_ref().map(|t| t.get_ref().si),
                 until_ratio_average: st.until_ratio_average.as_ref().map(|u| u.get_ref().value),
                 delete_above: st.delete_above.map(|q| q.si),
                 layers,
