@@ -15,6 +15,7 @@ pub mod checkpoint;
 pub mod frames;
 pub mod harrow;
 pub mod history;
+pub mod pictures;
 pub mod residue;
 pub mod stalks;
 pub mod tool_forces;
@@ -98,7 +99,7 @@ pub trait Probe {
 
 /// The probes of every run, in the order they are called: history, tool forces, VTK
 /// frames, residue (top views and tracers), harrow (after the tool forces, whose file it
-/// reads), stalks, bond breaks, checkpoints.
+/// reads), stalks, pictures, bond breaks, checkpoints.
 pub fn standard(s: &Setup) -> Result<Vec<Box<dyn Probe>>> {
     let mut probes: Vec<Box<dyn Probe>> = vec![Box::new(history::History::new(s)?)];
     if let Some(p) = tool_forces::ToolForces::new(s)? {
@@ -112,6 +113,9 @@ pub fn standard(s: &Setup) -> Result<Vec<Box<dyn Probe>>> {
         probes.push(Box::new(p));
     }
     if let Some(p) = stalks::Stalks::new(s)? {
+        probes.push(Box::new(p));
+    }
+    if let Some(p) = pictures::Pictures::new(s)? {
         probes.push(Box::new(p));
     }
     probes.push(Box::new(bond_breaks::BondBreaks::new(s)));
