@@ -24,6 +24,9 @@ use tilth_measure::harrow::{
     disturbed_by_displacement, disturbed_by_velocity, efficiency, imbalance_between, imbalance_per_disc,
     profiles, roughness, Bins, Dlv, Profiles, SectionParticle,
 };
+use tilth_measure::render::{
+    category, ColourMap, Picture, Resolution, Scale, Slab, View, HIGHLIGHT_RED, NO_VALUE,
+};
 use tilth_measure::topview::{Class, TopCapsule, TopSphere, TopView, ViewArea};
 use tilth_measure::CsvWriter;
 use tilth_scene::HarrowOutputDef;
@@ -170,6 +173,116 @@ impl HarrowProbe {
             travel.push(cols[0].map_or(f64::NAN, |c| v[c[0]]));
         }
         Ok((times, travel, per))
+    }
+}
+
+/// Splits a profile into polylines at its empty bins.
+fn runs(points: &[[f64; 3]]) -> Vec<Vec<[f64; 3]>> {
+    let mut out = vec![Vec::new()];
+    for p in points {
+        if p[2].is_finite() {
+            out.last_mut().expect("one").push(*p);
+        } else if !out.last().expect("one").is_empty() {
+            out.push(Vec::new());
+        }
+    }
+    out.into_iter().filter(|r| r.len() > 1).collect()
+}
+
+impl HarrowProbe {
+    /// The pictures (tilth_measure::render): the cross-section with its profiles, soil speed
+    /// and residue displacement from above, the stubble tracers' trajectories.
+    fn pictures(
+        &self,
+        w: &World,
+        x_s: f64,
+        section: &[SectionParticle],
+        surface: &[[f64; 3]],
+        bottom: &[[f64; 3]],
+    ) -> Result<Vec<String>> {
+        let images = self.dir.join("images");
+        std::fs::create_dir_all(&images).map_err(io(&images))?;
+        let mut warnings = Vec::new();
+        let s = &w.spheres;
+        // the lateral cross-section seen from the front, disturbed particles red
+        let mut pic = Picture::new(View::Front)
+            .title(format!("cross-section x = {x_s:.3} m: surface and furrow bottom"));
+        pic.slab = Some(Slab::new(tilth_measure::render::Axis::X, x_s, self.def.slice));
+        pic.resolution = Resolution::Pixel(1e-3);
+        for q in section {
+            pic.sphere([x_s, q.y, q.z], q.radius, if q.disturbed { HIGHLIGHT_RED } else { [181, 148, 108] });
+        }
+        for r in runs(surface) {
+            pic.polyline(r, [0, 0, 0]);
+        }
+        for r in runs(bottom) {
+            pic.polyline(r, [30, 60, 200]);
+        }
+        pic.category(format!("disturbed (moved > {} mm)", self.def.displacement * 1e3), HIGHLIGHT_RED);
+        pic.category("surface profile", [0, 0, 0]);
+        pic.category("furrow bottom", [30, 60, 200]);
+        warnings.extend(pic.write_png(images.join("harrow_profile.png"))?);
+        // soil speed from above
+        let speeds: Vec<f64> = s.velocity.iter().map(|v| v.length()).collect();
+        let scale = Scale::fit(ColourMap::Viridis, speeds.iter().copied(), "soil speed", "m/s");
+        let mut pic = Picture::new(View::Top).title(format!("soil velocity, t = {:.3} s", w.time));
+        pic.resolution = Resolution::Pixel(2e-3);
+        for k in 0..s.len() {
+            pic.sphere(s.position[k].to_array(), s.radius[k], scale.colour(speeds[k]));
+        }
+        pic.colour_bar = Some(scale);
+        warnings.extend(pic.write_png(images.join("soil_velocity_top.png"))?);
+        // residue displacement from where it was laid
+        let c = &w.capsules;
+        if c.len() > 0 {
+            let moved: Vec<f64> =
+                (0..c.len()).map(|k| (c.position[k] - c.initial_position[k]).length()).collect();
+            let scale = Scale::fit(ColourMap::Viridis, moved.iter().copied(), "residue displacement", "m");
+            let mut pic = Picture::new(View::Top).title(format!("residue displacement, t = {:.3} s", w.time));
+            pic.resolution = Resolution::Pixel(2e-3);
+            for k in 0..s.len() {
+                pic.sphere(s.position[k].to_array(), s.radius[k], NO_VALUE);
+            }
+            for k in 0..c.len() {
+                let (p, q) = c.ends(k);
+                pic.capsule(p.to_array(), q.to_array(), c.radius[k], scale.colour(moved[k]));
+            }
+            pic.colour_bar = Some(scale);
+            warnings.extend(pic.write_png(images.join("residue_displacement_top.png"))?);
+        }
+        // stubble tracer trajectories (tracers.csv of the residue probe)
+        if let Ok(text) = std::fs::read_to_string(self.dir.join("tracers.csv")) {
+            let mut paths: Vec<(String, Vec<[f64; 3]>)> = Vec::new();
+            for line in text.lines().skip(1) {
+                let f: Vec<&str> = line.split(',').collect();
+                if f.len() < 7 {
+                    continue;
+                }
+                let p: Vec<f64> = f[4..7].iter().map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+                if !p.iter().all(|x| x.is_finite()) {
+                    continue;
+                }
+                match paths.iter_mut().find(|(n, _)| n == f[1]) {
+                    Some((_, v)) => v.push([p[0], p[1], p[2]]),
+                    None => paths.push((f[1].to_string(), vec![[p[0], p[1], p[2]]])),
+                }
+            }
+            if !paths.is_empty() {
+                for view in [View::Top, View::Side] {
+                    let mut pic = Picture::new(view).title("stubble tracers: trajectories (centroids)");
+                    pic.resolution = Resolution::Width(1000);
+                    for (k, (name, v)) in paths.iter().enumerate() {
+                        pic.marker(v[0], category(k));
+                        pic.polyline(v.clone(), category(k));
+                        pic.category(name.clone(), category(k));
+                    }
+                    warnings.extend(
+                        pic.write_png(images.join(format!("stubble_trajectories_{}.png", view.name())))?,
+                    );
+                }
+            }
+        }
+        Ok(warnings)
     }
 }
 
@@ -392,6 +505,12 @@ impl Probe for HarrowProbe {
             }
         }
 
+        let yz: Vec<[f64; 3]> = (0..bins.count).map(|k| [x_s, bins.centre(k), pd.surface[k]]).collect();
+        let bottom: Vec<[f64; 3]> = (0..bins.count).map(|k| [x_s, bins.centre(k), pd.bottom[k]]).collect();
+        match self.pictures(w, x_s, &by_disp, &yz, &bottom) {
+            Ok(warnings) => lines.extend(warnings.into_iter().map(|m| format!("warning: {m}"))),
+            Err(e) => lines.push(format!("warning: no harrow pictures ({e})")),
+        }
         let summary = HarrowSummary {
             discs,
             window_travel_m: (lo, hi),
