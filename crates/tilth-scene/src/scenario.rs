@@ -393,6 +393,26 @@ pub struct ToolDef {
     pub mesh: std::sync::Arc<tilth_geometry::TriMesh>,
     #[serde(skip)]
     pub line: usize,
+    /// The implement this tool is one disc of (a `type = "harrow"` tool's name), with the
+    /// gang it sits in (0 front, 1 rear); `None` for a tool of its own.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub implement: Option<ImplementPart>,
+    /// Index of the `[[tool]]` table it came from (a harrow gives several tools).
+    #[serde(skip)]
+    pub source: usize,
+}
+
+/// Where a disc of an implement sits in it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ImplementPart {
+    pub name: String,
+    /// 0: front gang, 1: rear gang.
+    pub gang: usize,
+    /// 1-based order of engagement over the whole implement (D1 leads).
+    pub number: usize,
+    /// Discs per gang and their lateral spacing [m]: the working width is their product.
+    pub per_gang: usize,
+    pub spacing: f64,
 }
 
 impl ToolDef {
@@ -546,6 +566,10 @@ pub struct BulkDensityDef {
 pub struct Stage {
     pub name: String,
     pub end: StageEnd,
+    /// `travel = …`: the stage lasts while its tools cover this distance (the duration is
+    /// travel / speed of the tools that start moving at it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub travel: Option<f64>,
     pub until_ratio_average: Option<f64>,
     pub delete_above: Option<f64>,
     /// Depth layers, highest first (empty: none).
@@ -593,6 +617,58 @@ pub struct ResidueDef {
     pub stage_index: usize,
     #[serde(skip)]
     pub line: usize,
+    /// Stood upright with the base `embed` below the local soil top (standing stubble).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub standing: bool,
+    pub embed: f64,
+    /// Anchoring of standing pieces by the soil alone (no bond or spring): with `socket`
+    /// the soil spheres that overlap a piece's embedded part are removed when it is laid
+    /// out, so it starts in a socket held by the spheres around it; `false` leaves the
+    /// overlaps (the soil pushes the base out).
+    pub socket: bool,
+    /// Lying pieces stack in further layers (2r apart) once a layer has no room.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub stack: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rows: Option<RowsDef>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tracer_line: Option<TracerLineDef>,
+}
+
+/// Rows of residue, centred in the layer's area (SI).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RowsDef {
+    pub count: u64,
+    pub spacing: f64,
+    /// true: rows across travel (row lines x = const); false: along travel (y = const).
+    pub lateral: bool,
+    pub width: f64,
+}
+
+impl RowsDef {
+    /// The row lines' coordinates (x for lateral rows, y for rows along travel) about `centre`.
+    pub fn lines(&self, centre: f64) -> Vec<f64> {
+        let n = self.count as f64;
+        (0..self.count).map(|k| centre + (k as f64 - 0.5 * (n - 1.0)) * self.spacing).collect()
+    }
+}
+
+/// Standing tracers T0 … T(n−1) of a standing layer: plan positions start + k·spacing·side.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TracerLineDef {
+    pub start: [f64; 2],
+    pub count: u64,
+    pub spacing: f64,
+    /// +1: toward +y (left), −1: toward −y (right).
+    pub side: f64,
+}
+
+impl TracerLineDef {
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        (0..self.count)
+            .map(|k| [self.start[0], self.start[1] + self.side * self.spacing * k as f64])
+            .collect()
+    }
 }
 
 /// Residue tracers (studies.md §2.8): pieces like `residue`'s, laid out with it, at
@@ -688,6 +764,28 @@ pub struct Output {
     /// Part of each tool's travel the steady-state forces are averaged over, as fractions
     /// (from, to) of the distance covered; default the middle half (0.25, 0.75).
     pub steady_window: (f64, f64),
+    /// The cross-section and cover behind a harrow (present when a `type = "harrow"` tool is).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub harrow: Option<HarrowOutputDef>,
+}
+
+/// `[output] harrow`: where and how the soil profiles behind a harrow are taken (SI).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HarrowOutputDef {
+    /// Distance of the cross-section behind the rear gang's centre at the end (default 300 mm).
+    pub section_behind: f64,
+    /// Thickness of the slice along travel (default one coarse sphere diameter).
+    pub slice: f64,
+    /// Width of the lateral bins (default 10 mm).
+    pub bin: f64,
+    /// Disturbed: moved more than this since the harrow's stage began (default 5 mm) ...
+    pub displacement: f64,
+    /// ... or, the other rule, faster than this (default 0.01 m/s).
+    pub speed: f64,
+    /// Side of the square residue-cover window (default 600 mm).
+    pub window: f64,
+    /// Pixel of the cover top views (default 1 mm).
+    pub pixel: f64,
 }
 
 impl Scenario {

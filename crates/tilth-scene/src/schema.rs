@@ -87,6 +87,42 @@ pub struct RawResidue {
     pub orientation: Option<Spanned<String>>,
     pub mass_model: Option<Spanned<String>>,
     pub stage: Spanned<String>,
+    /// Stood upright (standing stubble, studies.md §4.4) instead of lying.
+    pub standing: Option<Spanned<bool>>,
+    /// How deep a standing piece's base goes below the local soil top (default 10 mm).
+    pub embed: Option<Spanned<NonNegativeLength>>,
+    /// How a standing piece is held: "socket" (default: soil spheres overlapping its
+    /// embedded part are removed, the rest hold it) or "none" (left overlapping).
+    pub anchor: Option<Spanned<String>>,
+    /// Lying pieces that find no room in one layer start another on top (default false).
+    pub stack: Option<Spanned<bool>>,
+    /// Pieces placed along rows instead of anywhere in the area.
+    pub rows: Option<Spanned<RawRows>>,
+    /// Standing tracers T0, T1, … in a line across travel (studies.md §4.7).
+    pub tracer_line: Option<Spanned<RawTracerLine>>,
+}
+
+/// `rows = { count = 5, spacing = "285 mm", along = "lateral", width = "0 mm" }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRows {
+    pub count: Spanned<u64>,
+    pub spacing: Spanned<PositiveLength>,
+    /// "lateral": rows across travel (lines of constant x); "travel": along it (constant y).
+    pub along: Spanned<String>,
+    /// Band around each row line that piece centres fall in (default 0: on the line).
+    pub width: Option<Spanned<NonNegativeLength>>,
+}
+
+/// `tracer_line = { start = ["x", "y"], count = 8, spacing = "95 mm", toward = "right" }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTracerLine {
+    pub start: Spanned<Vec2Q<Length>>,
+    pub count: Spanned<u64>,
+    pub spacing: Option<Spanned<PositiveLength>>,
+    /// "right" (−y, default) or "left" (+y).
+    pub toward: Option<Spanned<String>>,
 }
 
 /// Residue tracers placed relative to a disc's contact contour (`[tracers]`).
@@ -265,6 +301,27 @@ pub enum RawToolType {
     Plate,
     #[serde(rename = "notched_blade")]
     NotchedBlade,
+    /// A tandem disc harrow (one or two gangs of discs on one carriage; tool/harrow.rs).
+    #[serde(rename = "harrow")]
+    Harrow,
+}
+
+/// The edge of a harrow disc: plain or notched (studies.md §4.6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum RawDiscEdge {
+    #[serde(rename = "plain")]
+    Plain,
+    #[serde(rename = "notched")]
+    Notched,
+}
+
+/// A lateral side: +y (`left` of +x travel) or −y (`right`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum RawSide {
+    #[serde(rename = "left")]
+    Left,
+    #[serde(rename = "right")]
+    Right,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -470,6 +527,8 @@ pub struct RawStage {
     pub duration: Option<Spanned<PositiveTime>>,
     pub steps: Option<Spanned<u64>>,
     pub until_ratio_average: Option<Spanned<PositiveNum>>,
+    /// Instead of a duration: the distance the tools that start moving at this stage cover.
+    pub travel: Option<Spanned<PositiveLength>>,
     pub delete_above: Option<LengthQ>,
     pub layers: Option<Spanned<Vec<RawLayer>>>,
     pub bulk_density: Option<Spanned<RawBulkDensity>>,
@@ -530,6 +589,20 @@ pub struct RawOutput {
     pub frame_interval: Option<PositiveTime>,
     pub checkpoint_every: Option<PositiveTime>,
     pub steady_window: Option<[f64; 2]>,
+    pub harrow: Option<Spanned<RawHarrowOutput>>,
+}
+
+/// The soil-profile cross-section behind a harrow (`[output] harrow = { … }`, studies.md §4.8).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawHarrowOutput {
+    pub section_behind: Option<Spanned<PositiveLength>>,
+    pub slice: Option<Spanned<PositiveLength>>,
+    pub bin: Option<Spanned<PositiveLength>>,
+    pub displacement: Option<Spanned<PositiveLength>>,
+    pub speed: Option<Spanned<PositiveSpeed>>,
+    pub window: Option<Spanned<PositiveLength>>,
+    pub pixel: Option<Spanned<PositiveLength>>,
 }
 
 /// Pictures of particle fields at chosen instants (`[output.pictures]`).

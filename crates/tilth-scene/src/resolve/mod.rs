@@ -5,7 +5,7 @@ use crate::error::{line_col, reword, Located, SceneError};
 use crate::scenario::*;
 use crate::schema::*;
 use std::ops::Range;
-use walls::default_bin_area;
+pub(crate) use walls::default_bin_area;
 
 /// Parses and validates scenario text; `file` is used in messages.
 pub fn parse(text: &str, file: &str) -> Result<Scenario, SceneError> {
@@ -143,6 +143,24 @@ impl Ctx<'_> {
         }))
     }
 
+    /// Stages given by `travel`: duration = travel / speed of the tools starting at them.
+    fn travel_stages(&self, raw: &[RawStage], stages: &mut [Stage], tools: &[ToolDef]) -> R<()> {
+        for (i, (st, def)) in raw.iter().zip(stages.iter_mut()).enumerate() {
+            let Some(t) = &st.travel else { continue };
+            let speed = tools.iter().filter(|x| x.stage_index == i).map(|x| x.speed).fold(0.0, f64::max);
+            if !(speed > 0.0) {
+                return Err(self.at(
+                    t.span(),
+                    format!("stage[{i}].travel"),
+                    "no tool starts moving at this stage with a speed, so a travel gives no duration: give duration \
+                     instead, or set the tools' stage to this one",
+                ));
+            }
+            def.end = StageEnd::Duration(t.get_ref().si / speed);
+        }
+        Ok(())
+    }
+
     fn resolve(&self, raw: RawScenario) -> R<Scenario> {
         let inheritance_span =
             raw.simulation.as_ref().and_then(|s| s.property_inheritance.as_ref()).map(|p| p.span());
@@ -162,6 +180,8 @@ impl Ctx<'_> {
             .find_map(|st| st.bulk_density.as_ref().map(|b| b.area.clone()))
             .unwrap_or_else(|| default_bin_area(&walls));
         self.tool_stages(&raw.tool, &mut tools, &stages)?;
+        let mut stages = stages;
+        self.travel_stages(&raw.stage, &mut stages, &tools)?;
         let residue =
             self.residue(&raw.residue, &materials, &contacts, &raw.spheres, &walls, &tools, &stages)?;
         let tracers = self.tracers(raw.tracers.as_ref(), &residue, &tools)?;
@@ -177,7 +197,7 @@ impl Ctx<'_> {
             &stalks,
             !raw.spheres.is_empty(),
         )?;
-        let output = match raw.output {
+        let output = match &raw.output {
             None => Output {
                 topview,
                 pictures,
@@ -186,6 +206,7 @@ impl Ctx<'_> {
                 frame_interval: None,
                 checkpoint_every: 600.0,
                 steady_window: (0.25, 0.75),
+                harrow: None,
             },
             Some(o) => Output {
                 topview,
@@ -195,8 +216,12 @@ impl Ctx<'_> {
                 frame_interval: o.frame_interval.map(|q| q.si),
                 checkpoint_every: o.checkpoint_every.map_or(600.0, |q| q.si),
                 steady_window: o.steady_window.map_or((0.25, 0.75), |w| (w[0], w[1])),
+                harrow: None,
             },
         };
+        let raw_harrow = raw.output.as_ref().and_then(|o| o.harrow.as_ref());
+        let mut output = output;
+        output.harrow = self.harrow_output(raw_harrow, &tools, &spheres)?;
         let (a, b) = output.steady_window;
         if !(0.0 <= a && a < b && b <= 1.0) {
             return Err(self.at_line(
