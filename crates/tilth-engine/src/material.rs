@@ -25,6 +25,11 @@ pub enum LinearStiffness {
     Fixed { kn: f64, ks: f64 },
     /// PFC deformability method: `k_n = π r² E*/L`, `k_s = k_n/κ*`, r = min radius, L = Σ radii.
     Deformability { emod: f64, kratio: f64 },
+    /// The thesis's printed Eq. 6.3 (studies.md §1.2c): `K_n = 2·L_c·E_p`, `K_s = K_n/k_p`,
+    /// L_c the centre distance (Σ radii; a facet contributes nothing). Table 6.1 gives
+    /// moduli, and whether the thesis's tables meant this or PFC's form is open, so both
+    /// exist; for equal spheres this is 8/π ≈ 2.55 × stiffer than PFC's.
+    DeformabilityEq63 { emod: f64, kratio: f64 },
 }
 
 /// Normal-force update of the linear model (`lin_mode`).
@@ -76,6 +81,12 @@ impl LinearParams {
             LinearStiffness::Deformability { emod, kratio } => {
                 let (r, l) = deformability_lengths(r1, r2);
                 let kn = std::f64::consts::PI * r * r * emod / l;
+                let ks = if kratio > 0.0 { kn / kratio } else { 0.0 };
+                (kn, ks)
+            }
+            LinearStiffness::DeformabilityEq63 { emod, kratio } => {
+                let (_, l) = deformability_lengths(r1, r2);
+                let kn = 2.0 * l * emod;
                 let ks = if kratio > 0.0 { kn / kratio } else { 0.0 };
                 (kn, ks)
             }
@@ -552,6 +563,45 @@ mod tests {
             inherited(ContactModel { linear: d, bond: None }.into(), &surface(1e6, 0.3), &surface(1e8, 0.5));
         assert_eq!(lin(&m).stiffness, d.stiffness);
         assert_eq!(lin(&m).fric, 0.3);
+    }
+
+    /// studies.md §1.2c worked values with the Table 6.1 moduli: 10 mm spheres (L_c = 0.01 m)
+    /// k_n = 4.47e5 N/m (PFC) and 1.14e6 N/m (Eq. 6.3); 2.5 mm spheres 1.12e5 and 2.85e5;
+    /// k̄_n = E_pb/L_c = 2.5e9 and 1.0e10 Pa/m; shear = normal / ratio.
+    #[test]
+    fn both_deformability_forms_give_the_hand_values() {
+        let pfc = LinearParams {
+            stiffness: LinearStiffness::Deformability { emod: 5.692e7, kratio: 1.0 },
+            ..LinearParams::stiff(0.0, 0.0)
+        };
+        let eq63 = LinearParams {
+            stiffness: LinearStiffness::DeformabilityEq63 { emod: 5.692e7, kratio: 2.0 },
+            ..LinearParams::stiff(0.0, 0.0)
+        };
+        let (kn, ks) = pfc.stiffness_for(5e-3, 5e-3);
+        assert!((kn - 4.4705e5).abs() < 5.0 && kn == ks, "{kn} {ks}");
+        let (kn, ks) = eq63.stiffness_for(5e-3, 5e-3);
+        assert!((kn - 1.1384e6).abs() < 1e-6 && (ks - 5.692e5).abs() < 1e-6, "{kn} {ks}");
+        let (kn, _) = pfc.stiffness_for(1.25e-3, 1.25e-3);
+        assert!((kn - 1.1176e5).abs() < 5.0, "{kn}");
+        let (kn, _) = eq63.stiffness_for(1.25e-3, 1.25e-3);
+        assert!((kn - 2.846e5).abs() < 1e-6, "{kn}");
+        // the ratio of the two forms for equal spheres is 8/π
+        let r = eq63.stiffness_for(2e-3, 2e-3).0 / pfc.stiffness_for(2e-3, 2e-3).0;
+        assert!((r - 8.0 / std::f64::consts::PI).abs() < 1e-12, "{r}");
+        // a facet: L_c = the sphere's radius (2·5e-3·E)
+        let (kn, _) = eq63.stiffness_for(5e-3, f64::INFINITY);
+        assert!((kn - 5.692e5).abs() < 1e-6, "{kn}");
+        let bond = BondParams {
+            stiffness: BondStiffness::Deformability { pb_emod: 2.5e7, pb_kratio: 1.0 },
+            pb_rmul: 0.5,
+            pb_mcf: 1.0,
+            pb_ten: 0.0,
+            pb_coh: 0.0,
+            pb_fa: 0.0,
+        };
+        assert!((bond.stiffness_for(5e-3, 5e-3).0 - 2.5e9).abs() < 1e-3);
+        assert!((bond.stiffness_for(1.25e-3, 1.25e-3).0 - 1.0e10).abs() < 1e-2);
     }
 
     #[test]

@@ -128,6 +128,9 @@ fn serialize_linear<S: serde::Serializer>(k: &LinearStiffnessDef, s: S) -> Resul
         LinearStiffnessDef::Deformability { emod, kratio } => {
             serialize_springs("deformability", [("emod", emod), ("kratio", kratio)], s)
         }
+        LinearStiffnessDef::DeformabilityEq63 { emod, kratio } => {
+            serialize_springs("deformability_eq6.3", [("emod", emod), ("kratio", kratio)], s)
+        }
     }
 }
 
@@ -231,6 +234,25 @@ impl WallDef {
 pub enum ToolShapeDef {
     ConcaveDisc(DiscGeometryDef),
     /// The Chapter 4 calibration blade (tool/blade.rs) [m].
+    /// The Chapter 6 vane (tool/vane.rs): `blades` plates from the axis out [m].
+    Vane {
+        blades: u32,
+        blade_width: f64,
+        blade_height: f64,
+        blade_thickness: f64,
+    },
+    /// The Chapter 6 subsoiler (tool/subsoiler.rs) [m, rad]; `depth` to its lowest point.
+    Subsoiler {
+        share_length: f64,
+        share_angle: f64,
+        share_width: f64,
+        share_thickness: f64,
+        shank_chord: f64,
+        shank_height: f64,
+        shank_width: f64,
+        depth: f64,
+        soil_surface: f64,
+    },
     NotchedBlade {
         width: f64,
         height: f64,
@@ -337,6 +359,23 @@ pub enum RollingDef {
     },
 }
 
+/// One phase of a tool's prescribed motion: from the start of stage `stage_index` until
+/// the next phase's stage, the tool translates with `velocity` and spins with `spin` about
+/// its centre of rotation; with `until_top_at_surface` it stops (velocity and spin zero)
+/// once its highest point is at the bed surface measured when the phase began.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MotionPhaseDef {
+    pub stage: String,
+    pub stage_index: usize,
+    /// [m/s].
+    pub velocity: [f64; 3],
+    /// [rad/s], a vector along the tool's axis.
+    pub spin: [f64; 3],
+    pub until_top_at_surface: bool,
+    #[serde(skip)]
+    pub line: usize,
+}
+
 /// A resolved `[[tool]]`: one engine wall `WallShape::Mesh`, named `name`, at index
 /// `wall_index` of `World::walls`. It rests at its start pose until stage `stage_index`
 /// begins, then moves with `velocity` and `spin` (about `center`, which moves with it).
@@ -382,6 +421,10 @@ pub struct ToolDef {
     /// The stage at whose start the tool begins to move (index into `stages`).
     pub stage: String,
     pub stage_index: usize,
+    /// Prescribed motion phases (`motion = [...]`), in stage order; empty: the tool moves
+    /// with `velocity` and `spin` from `stage` on.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub motion: Vec<MotionPhaseDef>,
     /// Triangle-grid cell for contact detection [m].
     pub mesh_cell: f64,
     pub vertices: usize,

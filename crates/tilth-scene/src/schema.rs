@@ -204,6 +204,8 @@ pub struct RawContact {
     pub ks: Option<Spanned<NonNegativeStiffness>>,
     pub emod: Option<Spanned<PositivePressure>>,
     pub kratio: Option<Spanned<PositiveNum>>,
+    /// Which modulus-to-stiffness form `emod` goes through: "pfc" (default) or "eq6.3".
+    pub deformability: Option<Spanned<String>>,
     pub fric: Option<NonNegativeNum>,
     pub rgap: Option<LengthQ>,
     pub lin_mode: Option<IntIn<0, 1>>,
@@ -265,6 +267,10 @@ pub enum RawToolType {
     Plate,
     #[serde(rename = "notched_blade")]
     NotchedBlade,
+    #[serde(rename = "vane")]
+    Vane,
+    #[serde(rename = "subsoiler")]
+    Subsoiler,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -378,13 +384,28 @@ pub struct RawTool {
     pub ramp_length: Option<Spanned<PositiveLength>>,
     pub stage: Option<Spanned<String>>,
     pub mesh_cell: Option<Spanned<PositiveLength>>,
+    /// Motion phases (instead of `speed`/`stage`/`rolling`): each from its stage on.
+    pub motion: Option<Spanned<Vec<RawMotionPhase>>>,
     /// The kind-specific keys as written, in file order.
     pub entries: Vec<crate::tool::kinds::Entry>,
 }
 
 /// Keys every tool takes, whatever its kind.
 pub const TOOL_COMMON_KEYS: &[&str] =
-    &["name", "material", "type", "speed", "rolling", "enter", "ramp_length", "stage", "mesh_cell"];
+    &["name", "material", "type", "speed", "rolling", "enter", "ramp_length", "stage", "mesh_cell", "motion"];
+
+/// `{ stage = "insert", velocity = [..], spin = "0.5 rpm", until = "top_at_surface" }`: one
+/// phase of a tool's prescribed motion, from the start of `stage` to the next phase.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMotionPhase {
+    pub stage: Spanned<String>,
+    pub velocity: Option<Vec3Q<Speed>>,
+    /// Angular velocity about the tool's `axis` (through its centre of rotation).
+    pub spin: Option<Spanned<AngularVelocityQ>>,
+    /// `"top_at_surface"`: the tool stops when its highest point reaches the bed surface.
+    pub until: Option<Spanned<String>>,
+}
 
 struct ToolVisitor;
 
@@ -407,6 +428,7 @@ impl<'de> Visitor<'de> for ToolVisitor {
             ramp_length: None,
             stage: None,
             mesh_cell: None,
+            motion: None,
             entries: Vec::new(),
         };
         while let Some(key) = map.next_key::<String>()? {
@@ -420,6 +442,7 @@ impl<'de> Visitor<'de> for ToolVisitor {
                 "ramp_length" => t.ramp_length = Some(map.next_value()?),
                 "stage" => t.stage = Some(map.next_value()?),
                 "mesh_cell" => t.mesh_cell = Some(map.next_value()?),
+                "motion" => t.motion = Some(map.next_value()?),
                 _ => {
                     let value = map.next_value()?;
                     t.entries.push((key, value));

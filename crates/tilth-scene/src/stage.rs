@@ -208,6 +208,7 @@ pub fn run_stage_with(
     let report_every = (planned_steps / 200).clamp(1, 200);
     let interval = callback_interval(s);
     let mut next_sample = next_sample_after(world.time, interval);
+    let stops = stop_heights(world, s, index);
     let mut ratio_average = None;
     let mut stopped_by_ratio = false;
     let mut interrupted = false;
@@ -238,6 +239,9 @@ pub fn run_stage_with(
         world.track_equilibrium = false;
         result.map_err(engine)?;
         end_ramps(world, s, index);
+        if !stops.is_empty() {
+            end_descents(world, s, &stops);
+        }
         if check {
             let r = world.equilibrium_ratios().average;
             ratio_average = Some(r);
@@ -280,6 +284,68 @@ pub fn run_stage_with(
         particle_density,
         bin,
     })
+}
+
+/// The motion phase of tool `t` in force during stage `index` (the last one begun).
+fn active_phase(t: &crate::scenario::ToolDef, index: usize) -> Option<&crate::scenario::MotionPhaseDef> {
+    t.motion.iter().rev().find(|p| p.stage_index <= index)
+}
+
+/// The bed surface height [m]: the mean over columns of side two largest diameters of the
+/// highest sphere top in each column (a level read of a rough top, not its highest grain).
+/// `None` without spheres.
+pub fn bed_surface(world: &World) -> Option<f64> {
+    let s = &world.spheres;
+    if s.is_empty() {
+        return None;
+    }
+    let cell = 4.0 * s.radius.iter().copied().fold(0.0, f64::max);
+    let mut tops: std::collections::BTreeMap<(i64, i64), f64> = Default::default();
+    for k in 0..s.len() {
+        let p = s.position[k];
+        let key = ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
+        let top = p.z + s.radius[k];
+        let e = tops.entry(key).or_insert(f64::NEG_INFINITY);
+        *e = e.max(top);
+    }
+    Some(tops.values().sum::<f64>() / tops.len() as f64)
+}
+
+/// The highest point of wall `k` (a tool's mesh at its current pose) [m].
+fn tool_top(world: &World, t: &crate::scenario::ToolDef) -> f64 {
+    match &world.walls[t.wall_index].shape {
+        tilth_engine::WallShape::Mesh(m) => t
+            .mesh
+            .vertices
+            .iter()
+            .map(|v| (m.rotation * *v + m.translation).z)
+            .fold(f64::NEG_INFINITY, f64::max),
+        _ => world.walls[t.wall_index].center_of_rotation.z,
+    }
+}
+
+/// For each tool, the height its top stops at in stage `index` (a phase with
+/// `until_top_at_surface`): the bed surface now. Empty when no tool needs one.
+fn stop_heights(world: &World, s: &Scenario, index: usize) -> Vec<Option<f64>> {
+    let need = s.tools.iter().any(|t| active_phase(t, index).is_some_and(|p| p.until_top_at_surface));
+    if !need {
+        return Vec::new();
+    }
+    let surface = bed_surface(world);
+    s.tools.iter().map(|t| active_phase(t, index).filter(|p| p.until_top_at_surface).and(surface)).collect()
+}
+
+/// Stops every tool whose top has come down to its stop height (the overshoot is at most
+/// the descent speed × Δt).
+fn end_descents(world: &mut World, s: &Scenario, stops: &[Option<f64>]) {
+    for (t, stop) in s.tools.iter().zip(stops) {
+        let Some(z) = *stop else { continue };
+        let k = t.wall_index;
+        if world.walls[k].velocity.z < 0.0 && tool_top(world, t) <= z {
+            world.set_wall_velocity(k, DVec3::ZERO);
+            world.walls[k].spin = DVec3::ZERO;
+        }
+    }
 }
 
 /// While a ramping tool is above its working depth: its velocity, descending by the drop
@@ -389,7 +455,11 @@ fn stage_actions(
             ));
         }
         let moving = index >= t.stage_index;
-        let (v, w) = if moving {
+        let (v, w) = if let Some(p) = active_phase(t, index) {
+            (p.velocity, p.spin)
+        } else if !t.motion.is_empty() {
+            ([0.0; 3], [0.0; 3])
+        } else if moving {
             (ramp_velocity(world, t).unwrap_or(t.velocity), t.spin)
         } else {
             ([0.0; 3], [0.0; 3])

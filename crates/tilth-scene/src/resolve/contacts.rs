@@ -77,7 +77,10 @@ impl Ctx<'_> {
             let keys = ["kn", "ks", "emod", "kratio"].map(|k| key(k));
             let stiffness = match self.spring_pair(&keys, &c.kn, &c.ks, &c.emod, &c.kratio)? {
                 Some(Springs::Fixed(kn, ks)) => LinearStiffnessDef::Fixed { kn, ks },
-                Some(Springs::Modulus(emod, kratio)) => LinearStiffnessDef::Deformability { emod, kratio },
+                Some(Springs::Modulus(emod, kratio)) => match self.deformability_form(c, i)? {
+                    false => LinearStiffnessDef::Deformability { emod, kratio },
+                    true => LinearStiffnessDef::DeformabilityEq63 { emod, kratio },
+                },
                 None => {
                     return Err(self.near(
                         c.materials.span(),
@@ -128,6 +131,32 @@ impl Ctx<'_> {
         Ok(out)
     }
 
+    /// Whether `deformability` picks the printed Eq. 6.3 (`true`) over PFC's form (studies.md
+    /// §1.2c); the key needs `emod`.
+    fn deformability_form(&self, c: &RawContact, i: usize) -> R<bool> {
+        let Some(d) = &c.deformability else { return Ok(false) };
+        let key = format!("contact[{i}].deformability");
+        if c.emod.is_none() {
+            return Err(self.at(
+                d.span(),
+                key,
+                "deformability applies only with emod (a modulus); with kn and ks remove it",
+            ));
+        }
+        match d.get_ref().trim() {
+            "pfc" => Ok(false),
+            "eq6.3" => Ok(true),
+            other => Err(self.at(
+                d.span(),
+                key,
+                format!(
+                    "unknown form '{other}'; allowed: \"pfc\" (k_n = π r² E/L, PFC3D's linear model, the \
+                     default) or \"eq6.3\" (k_n = 2·L_c·E as printed in the thesis)"
+                ),
+            )),
+        }
+    }
+
     /// A `hertz_mindlin` contact: shear_modulus, poisson, restitution required, fric
     /// optional; every linear and bond key is rejected.
     fn hertz_mindlin(&self, c: &RawContact, i: usize, pair: [String; 2], names: &[&str]) -> R<ContactDef> {
@@ -138,6 +167,7 @@ impl Ctx<'_> {
             ("ks", c.ks.as_ref().map(|s| s.span())),
             ("emod", c.emod.as_ref().map(|s| s.span())),
             ("kratio", c.kratio.as_ref().map(|s| s.span())),
+            ("deformability", c.deformability.as_ref().map(|s| s.span())),
         ]
         .into_iter()
         .chain(bond_key_spans(c))

@@ -134,6 +134,32 @@ tool_keys! {
 }
 
 tool_keys! {
+    /// The vane of the Chapter 6 vane shear test (tool/vane.rs).
+    VaneKeys {
+        blades: u32,
+        blade_width: PositiveLength,
+        blade_height: PositiveLength,
+        blade_thickness: PositiveLength,
+    }
+}
+
+tool_keys! {
+    /// The Chapter 6 subsoiler (tool/subsoiler.rs): shank and share (studies.md §5.3).
+    SubsoilerKeys {
+        share_length: PositiveLength,
+        share_angle: AngleQ,
+        share_width: PositiveLength,
+        share_thickness: PositiveLength,
+        shank_chord: PositiveLength,
+        shank_height: PositiveLength,
+        shank_width: PositiveLength,
+        depth: LengthQ,
+        soil_surface: LengthQ,
+        start: Vec2Q<Length>,
+    }
+}
+
+tool_keys! {
     /// Where a rigid (non-disc) tool goes and what it may spin about.
     PoseKeys {
         position: Vec3Q<Length>,
@@ -150,6 +176,8 @@ pub enum RawToolKind {
     Mesh(MeshKeys, PoseKeys),
     Plate(PlateKeys, PoseKeys),
     NotchedBlade(BladeKeys, PoseKeys),
+    Vane(VaneKeys, PoseKeys),
+    Subsoiler(SubsoilerKeys),
 }
 
 /// Why the kind-specific keys of a tool could not be read.
@@ -168,16 +196,20 @@ pub fn type_name(kind: RawToolType) -> &'static str {
         RawToolType::Mesh => "mesh",
         RawToolType::Plate => "plate",
         RawToolType::NotchedBlade => "notched_blade",
+        RawToolType::Vane => "vane",
+        RawToolType::Subsoiler => "subsoiler",
     }
 }
 
 /// All tool types (for telling a misplaced key from an unknown one).
-pub const ALL_TYPES: [RawToolType; 5] = [
+pub const ALL_TYPES: [RawToolType; 7] = [
     RawToolType::ConcaveDisc,
     RawToolType::NotchedDisc,
     RawToolType::Mesh,
     RawToolType::Plate,
     RawToolType::NotchedBlade,
+    RawToolType::Vane,
+    RawToolType::Subsoiler,
 ];
 
 /// The kind-specific keys of `kind`, in the order messages list them.
@@ -188,6 +220,8 @@ pub fn keys_of(kind: RawToolType) -> Vec<&'static str> {
         RawToolType::Mesh => &[MeshKeys::KEYS, PoseKeys::KEYS],
         RawToolType::Plate => &[PlateKeys::KEYS, PoseKeys::KEYS],
         RawToolType::NotchedBlade => &[BladeKeys::KEYS, PoseKeys::KEYS],
+        RawToolType::Vane => &[VaneKeys::KEYS, PoseKeys::KEYS],
+        RawToolType::Subsoiler => &[SubsoilerKeys::KEYS],
     };
     groups.iter().flat_map(|g| g.iter().copied()).collect()
 }
@@ -202,6 +236,8 @@ impl RawToolKind {
             RawToolType::Mesh => RawToolKind::Mesh(MeshKeys::default(), PoseKeys::default()),
             RawToolType::Plate => RawToolKind::Plate(PlateKeys::default(), PoseKeys::default()),
             RawToolType::NotchedBlade => RawToolKind::NotchedBlade(BladeKeys::default(), PoseKeys::default()),
+            RawToolType::Vane => RawToolKind::Vane(VaneKeys::default(), PoseKeys::default()),
+            RawToolType::Subsoiler => RawToolKind::Subsoiler(SubsoilerKeys::default()),
         };
         let mut sorted: Vec<&Entry> = entries.iter().collect();
         sorted.sort_by_key(|(_, v)| v.span().start);
@@ -212,6 +248,8 @@ impl RawToolKind {
                 RawToolKind::Mesh(m, p) => m.set(key, value).or_else(|| p.set(key, value)),
                 RawToolKind::Plate(pl, p) => pl.set(key, value).or_else(|| p.set(key, value)),
                 RawToolKind::NotchedBlade(b, p) => b.set(key, value).or_else(|| p.set(key, value)),
+                RawToolKind::Vane(v, p) => v.set(key, value).or_else(|| p.set(key, value)),
+                RawToolKind::Subsoiler(k) => k.set(key, value),
             };
             match taken {
                 Some(Ok(())) => {}

@@ -6,6 +6,8 @@
 mod blade;
 mod disc;
 pub mod kinds;
+pub mod subsoiler;
+pub mod vane;
 
 use crate::resolve::{Ctx, R};
 use crate::scenario::*;
@@ -91,10 +93,19 @@ impl Ctx<'_> {
                 RawToolKind::Mesh(m, p) => self.mesh_file(t, m, p, i)?,
                 RawToolKind::Plate(pl, p) => self.plate(t, pl, p, i)?,
                 RawToolKind::NotchedBlade(b, p) => self.notched_blade(t, b, p, i)?,
+                RawToolKind::Vane(v, p) => self.vane(t, v, p, i)?,
+                RawToolKind::Subsoiler(k) => self.subsoiler(t, k, i, walls)?,
             };
             let speed = t.speed.as_ref().map(|s| s.get_ref().si).unwrap_or(0.0);
-            // the calibration blade is pressed down onto the stalk; everything else travels along +x
-            let travel = if matches!(kind, RawToolKind::NotchedBlade(..)) { -DVec3::Z } else { DVec3::X };
+            let motion = self.motion(t, i, placed.axis)?;
+            // the calibration blade is pressed down onto the stalk; a tool with motion phases
+            // travels along its first phase's velocity; everything else along +x
+            let first_move = motion.iter().map(|p| DVec3::from_array(p.velocity)).find(|v| v.length() > 0.0);
+            let travel = match first_move {
+                Some(v) => v.normalize(),
+                None if matches!(kind, RawToolKind::NotchedBlade(..) | RawToolKind::Vane(..)) => -DVec3::Z,
+                None => DVec3::X,
+            };
             let (rolling, spin) = self.spin(t, i, &placed, speed)?;
             let mesh_cell = match &t.mesh_cell {
                 Some(c) => c.get_ref().si,
@@ -134,6 +145,7 @@ impl Ctx<'_> {
                 ramp,
                 stage: String::new(),
                 stage_index: 0,
+                motion,
                 mesh_cell,
                 vertices: placed.mesh.vertices.len(),
                 triangles: placed.mesh.triangles.len(),
@@ -254,6 +266,86 @@ impl Ctx<'_> {
             ));
         }
         Ok(ramping)
+    }
+
+    /// The tool's motion phases (`motion = [...]`), stage indices resolved later by
+    /// `tool_stages`. A tool with phases takes no `speed`, `stage` or `rolling`.
+    fn motion(&self, t: &RawTool, i: usize, axis: Option<DVec3>) -> R<Vec<MotionPhaseDef>> {
+        let Some(raw) = &t.motion else { return Ok(Vec::new()) };
+        let key = |k: &str| format!("tool[{i}].{k}");
+        let clash = [
+            ("speed", t.speed.as_ref().map(|s| s.span())),
+            ("stage", t.stage.as_ref().map(|s| s.span())),
+            ("rolling", t.rolling.as_ref().map(|s| s.span())),
+            ("enter", t.enter.as_ref().map(|s| s.span())),
+        ];
+        if let Some((k, Some(span))) = clash.iter().find(|(_, s)| s.is_some()) {
+            return Err(self.at(
+                span.clone(),
+                key(k),
+                format!(
+                    "'{k}' does not go with 'motion': a tool with motion phases moves only as they say; \
+                     give each phase's velocity and spin instead"
+                ),
+            ));
+        }
+        if raw.get_ref().is_empty() {
+            return Err(self.at(
+                raw.span(),
+                key("motion"),
+                "give at least one phase: motion = [{ stage = \"push\", velocity = [\"0 m/s\", \"0 m/s\", \
+                 \"-0.25 m/s\"] }, …]",
+            ));
+        }
+        let mut out = Vec::new();
+        for (k, p) in raw.get_ref().iter().enumerate() {
+            let pkey = |f: &str| format!("tool[{i}].motion[{k}].{f}");
+            let spin = match &p.spin {
+                None => DVec3::ZERO,
+                Some(w) => {
+                    let Some(a) = axis else {
+                        return Err(self.at(
+                            w.span(),
+                            pkey("spin"),
+                            "a spin needs the tool's axis: add axis = [0, 0, 1] (through `position`)",
+                        ));
+                    };
+                    a * w.get_ref().si
+                }
+            };
+            let until_top_at_surface = match &p.until {
+                None => false,
+                Some(u) if u.get_ref().trim() == "top_at_surface" => true,
+                Some(u) => {
+                    return Err(self.at(
+                        u.span(),
+                        pkey("until"),
+                        format!(
+                            "unknown stop '{}'; allowed: \"top_at_surface\" (stop when the tool's highest \
+                             point reaches the bed surface measured at the start of the phase)",
+                            u.get_ref()
+                        ),
+                    ))
+                }
+            };
+            let velocity = p.velocity.map(|v| v.si).unwrap_or([0.0; 3]);
+            if until_top_at_surface && !(velocity[2] < 0.0) {
+                return Err(self.at(
+                    p.stage.span(),
+                    pkey("until"),
+                    "\"top_at_surface\" needs a downward velocity (a negative z component)",
+                ));
+            }
+            out.push(MotionPhaseDef {
+                stage: p.stage.get_ref().trim().to_string(),
+                stage_index: 0,
+                velocity,
+                spin: spin.to_array(),
+                until_top_at_surface,
+                line: self.line(&p.stage.span()),
+            });
+        }
+        Ok(out)
     }
 
     /// The tool's spin rule and its spin vector once moving.
@@ -432,6 +524,35 @@ impl Ctx<'_> {
     /// Links each tool to the stage at which it starts moving (default: the last).
     pub(crate) fn tool_stages(&self, raw: &[RawTool], tools: &mut [ToolDef], stages: &[Stage]) -> R<()> {
         for (i, (t, def)) in raw.iter().zip(tools.iter_mut()).enumerate() {
+            if let Some(phases) = t.motion.as_ref().map(|m| m.get_ref()) {
+                let mut last: Option<usize> = None;
+                for (k, (p, d)) in phases.iter().zip(def.motion.iter_mut()).enumerate() {
+                    let n = p.stage.get_ref().trim();
+                    let key = format!("tool[{i}].motion[{k}].stage");
+                    let Some(index) = stages.iter().position(|s| s.name == n) else {
+                        let list: Vec<&str> = stages.iter().map(|s| s.name.as_str()).collect();
+                        return Err(self.at(
+                            p.stage.span(),
+                            key,
+                            format!("no stage named '{n}'; stages: {}", list.join(", ")),
+                        ));
+                    };
+                    if last.is_some_and(|l| index <= l) {
+                        return Err(self.at(
+                            p.stage.span(),
+                            key,
+                            "motion phases must follow the stage order, one phase per stage",
+                        ));
+                    }
+                    last = Some(index);
+                    d.stage_index = index;
+                }
+                def.stage_index = def.motion[0].stage_index;
+                def.stage = def.motion[0].stage.clone();
+                def.velocity = def.motion[0].velocity;
+                def.spin = def.motion[0].spin;
+                continue;
+            }
             let index = match &t.stage {
                 None => stages.len() - 1,
                 Some(name) => {
