@@ -32,5 +32,5 @@ pub use glam::{DQuat, DVec3};
 pub use io::{load, load_scaled, load_with, parse_stl, write_stl_ascii, write_stl_binary, LoadOptions};
 pub use mesh::{Edge, EdgeUse, TriMesh};
 pub use points::{load_points, parse_points, PointSphere};
-pub use shapes::{box_walls, open_box, plate, rectangle, BoxWall};
+pub use shapes::{box_walls, cylinder_cup, open_box, plate, rectangle, BoxWall};
 pub use validate::{validate, validate_and_clean, MeshFormat, MeshReport, IN_MEMORY};

@@ -181,3 +181,56 @@ pub fn plate(
     }
     Ok(TriMesh { vertices, triangles })
 }
+
+/// An open-topped cylindrical cup (the vane test's container): a floor disc centred at
+/// `center` (a fan of `segments` triangles) and a vertical side of `segments` flat quads
+/// up to `height`, its vertices on the circle of `radius`; normals face the inside.
+pub fn cylinder_cup(center: DVec3, radius: f64, height: f64, segments: usize) -> TriMesh {
+    let n = segments.max(3);
+    let ring = |z: f64| {
+        (0..n).map(move |k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            center + DVec3::new(radius * a.cos(), radius * a.sin(), z)
+        })
+    };
+    let mut vertices: Vec<DVec3> = vec![center];
+    vertices.extend(ring(0.0));
+    vertices.extend(ring(height));
+    let mut triangles = Vec::with_capacity(3 * n);
+    for k in 0..n as u32 {
+        let (a, b) = (1 + k, 1 + (k + 1) % n as u32);
+        // floor, normal +z (counter-clockwise seen from above)
+        triangles.push([0, a, b]);
+        // side quad a b b' a', normal toward the axis
+        let (ta, tb) = (a + n as u32, b + n as u32);
+        triangles.push([a, tb, b]);
+        triangles.push([a, ta, tb]);
+    }
+    TriMesh { vertices, triangles }
+}
+
+#[cfg(test)]
+mod cup_tests {
+    use super::*;
+
+    /// The floor's area is the inscribed polygon's, ½nR²sin(2π/n); the side's is n·2R
+    /// sin(π/n)·h; every floor normal is +z and every side normal points at the axis.
+    #[test]
+    fn the_cup_has_a_polygonal_floor_and_an_inward_side() {
+        let (r, h, n) = (0.045, 0.1, 64usize);
+        let m = cylinder_cup(DVec3::new(0.0, 0.0, 0.01), r, h, n);
+        let pi = std::f64::consts::PI;
+        let floor: f64 = (0..m.triangles.len()).filter(|&i| m.normal(i).z > 0.5).map(|i| m.area(i)).sum();
+        assert!((floor - 0.5 * n as f64 * r * r * (2.0 * pi / n as f64).sin()).abs() < 1e-12, "{floor}");
+        let side: f64 =
+            (0..m.triangles.len()).filter(|&i| m.normal(i).z.abs() < 1e-9).map(|i| m.area(i)).sum();
+        assert!((side - n as f64 * 2.0 * r * (pi / n as f64).sin() * h).abs() < 1e-12, "{side}");
+        for i in 0..m.triangles.len() {
+            let nrm = m.normal(i);
+            if nrm.z.abs() < 1e-9 {
+                let c = m.centroid(i);
+                assert!(nrm.dot(DVec3::new(c.x, c.y, 0.0)) < 0.0, "side normal outward at {i}");
+            }
+        }
+    }
+}

@@ -59,6 +59,7 @@ pub mod stats;
 pub mod tool_forces;
 pub mod topview;
 pub mod tracers;
+pub mod vane;
 pub mod vtk;
 
 pub use csv::CsvWriter;

@@ -314,7 +314,7 @@ impl ToolForceRecorder {
 
 /// Keeps the header and the rows of `path` up to time `t` (a torn last line goes too);
 /// times are printed to 10 digits, so a row at `t` itself may read up to 5e-10·t later.
-fn truncate_after(path: &Path, t: f64) -> Result<(), MeasureError> {
+pub(crate) fn truncate_after(path: &Path, t: f64) -> Result<(), MeasureError> {
     let text = std::fs::read_to_string(path).map_err(|e| MeasureError::io(path, e))?;
     let mut keep = String::with_capacity(text.len());
     for (k, line) in text.split_inclusive('\n').enumerate() {

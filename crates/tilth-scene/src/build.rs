@@ -116,6 +116,14 @@ pub fn build_world(s: &Scenario) -> Result<World, SceneError> {
                     WallShape::Plane { point: v3(*point), normal: v3(*normal).normalize() },
                 )]
             }
+            WallShapeDef::Cylinder { center, radius, height, segments } => {
+                let mesh = tilth_geometry::cylinder_cup(v3(*center), *radius, *height, *segments as usize);
+                let cell = s.spheres.iter().map(|g| 4.0 * g.radius.max()).fold(0.0, f64::max);
+                let cell = if cell > 0.0 { cell } else { *radius / 4.0 };
+                let shape = MeshShape::new(mesh.vertices, mesh.triangles, cell)
+                    .map_err(|e| s.error_at(w.line, "wall", format!("wall '{}': {e}", w.name)))?;
+                vec![(w.name.clone(), WallShape::Mesh(shape))]
+            }
             WallShapeDef::Rect { center, u, v, size } => vec![(
                 w.name.clone(),
                 WallShape::Rect {
@@ -197,6 +205,12 @@ pub fn generate(
 ) -> Result<Vec<(DVec3, f64)>, String> {
     let (lo, hi) = (v3(g.min), v3(g.max));
     let r_max = g.radius.max();
+    // a cylinder region: centres within R − r of the box's vertical axis
+    let axis = 0.5 * (lo + hi);
+    let big_r = 0.5 * (hi.x - lo.x).min(hi.y - lo.y);
+    let inside = |p: DVec3, r: f64| {
+        !g.cylinder || ((p.x - axis.x).powi(2) + (p.y - axis.y).powi(2)).sqrt() <= big_r - r
+    };
     let draw_radius = |rng: &mut ChaCha8Rng| match g.radius {
         RadiusDef::Fixed { radius } => radius,
         RadiusDef::Uniform { min, max } if max > min => rng.gen_range(min..=max),
@@ -260,7 +274,7 @@ pub fn generate(
                                 p[a] = (p[a] + d).clamp(lo[a] + r, hi[a] - r);
                             }
                         }
-                        if !near.is_empty() && grid.overlaps(p, r) {
+                        if !inside(p, r) || (!near.is_empty() && grid.overlaps(p, r)) {
                             continue;
                         }
                         out.push((p, r));
@@ -270,7 +284,7 @@ pub fn generate(
             if let Some(c) = count {
                 if (out.len() as u64) < c {
                     return Err(format!(
-                        "only {} of count = {c} lattice sites are free of the spheres of earlier generators; \
+                        "only {} of count = {c} lattice sites are free (inside the region, clear of earlier generators' spheres); \
                          move the region or lower count",
                         out.len()
                     ));
@@ -293,7 +307,8 @@ pub fn generate(
             };
             let solid = count as f64 * 4.0 / 3.0 * std::f64::consts::PI * mean_r3;
             let size = hi - lo;
-            let region = size.x * size.y * size.z;
+            let region =
+                size.x * size.y * size.z * if g.cylinder { std::f64::consts::FRAC_PI_4 } else { 1.0 };
             let fraction = solid / region;
             if fraction > RANDOM_MAX_FRACTION {
                 return Err(format!(
@@ -312,7 +327,7 @@ pub fn generate(
                         let (a0, a1) = (lo[a] + r, hi[a] - r);
                         p[a] = if a1 > a0 { rng.gen_range(a0..a1) } else { 0.5 * (a0 + a1) };
                     }
-                    if !grid.overlaps(p, r) {
+                    if inside(p, r) && !grid.overlaps(p, r) {
                         grid.insert(p, r);
                         out.push((p, r));
                         placed = true;

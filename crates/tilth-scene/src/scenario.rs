@@ -196,6 +196,9 @@ pub enum WallShapeDef {
     Plane { point: [f64; 3], normal: [f64; 3] },
     /// Finite two-sided rectangle; `u`, `v` orthonormal, `size` the full lengths along them.
     Rect { center: [f64; 3], u: [f64; 3], v: [f64; 3], size: [f64; 2] },
+    /// A rigid cylindrical container (studies.md §5.4): a vertical side of `segments` flat
+    /// facets and a floor disc, open at the top, two-sided; `center` is the floor's centre.
+    Cylinder { center: [f64; 3], radius: f64, height: f64, segments: u32 },
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -512,6 +515,9 @@ pub struct SphereGen {
     pub max: [f64; 3],
     /// [m/s].
     pub velocity: [f64; 3],
+    /// Spheres only inside the vertical cylinder inscribed in the region box.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub cylinder: bool,
     #[serde(skip)]
     pub line: usize,
 }
@@ -569,6 +575,8 @@ pub enum BinAreaDef {
     Box { wall: String, min: [f64; 3], max: [f64; 3] },
     /// The spheres' own x–y extent (centres ± radius) and lowest point.
     Spheres,
+    /// The inside of a `cylinder` wall: plan area πR², floor at its centre's z.
+    Cylinder { wall: String, center: [f64; 3], radius: f64 },
 }
 
 /// Eq. 6.2: set the particle density of `materials` so that their spheres' mass over the
@@ -581,8 +589,9 @@ pub struct BulkDensityDef {
     /// Target dry bulk density [kg/m³].
     pub target: f64,
     pub area: BinAreaDef,
-    /// The trim height (top of V_d) [m]: this stage's or the latest earlier `delete_above`.
-    pub height: f64,
+    /// The trim height (top of V_d) [m]: this stage's or the latest earlier `delete_above`;
+    /// `None` (a cylinder bin without trim): the settled bed surface measured then.
+    pub height: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]

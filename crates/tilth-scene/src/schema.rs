@@ -234,6 +234,8 @@ pub enum RawWallType {
     Plane,
     #[serde(rename = "rect")]
     Rect,
+    #[serde(rename = "cylinder")]
+    Cylinder,
 }
 
 #[derive(Debug, Deserialize)]
@@ -252,6 +254,9 @@ pub struct RawWall {
     pub u: Option<Spanned<Direction>>,
     pub v: Option<Spanned<Direction>>,
     pub size: Option<Spanned<Size2>>,
+    pub radius: Option<Spanned<PositiveLength>>,
+    pub height: Option<Spanned<PositiveLength>>,
+    pub segments: Option<Spanned<u32>>,
     pub velocity: Option<Vec3Q<Speed>>,
 }
 
@@ -484,6 +489,9 @@ pub struct RawSpheres {
     pub spacing: Option<Spanned<PositiveLength>>,
     pub jitter: Option<Spanned<Fraction>>,
     pub velocity: Option<Vec3Q<Speed>>,
+    /// `"box"` (default) or `"cylinder"`: centres also inside the vertical cylinder
+    /// inscribed in the box (axis at its x–y centre, radius the smaller half-side).
+    pub region: Option<Spanned<String>>,
 }
 
 #[derive(Debug, Deserialize)]

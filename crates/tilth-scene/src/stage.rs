@@ -75,6 +75,7 @@ pub fn domain_volume(world: &World, area: &BinAreaDef, top: Option<f64>) -> Opti
     }
     let (plan, floor) = match area {
         BinAreaDef::Box { min, max, .. } => ((max[0] - min[0]) * (max[1] - min[1]), min[2]),
+        BinAreaDef::Cylinder { center, radius, .. } => (std::f64::consts::PI * radius * radius, center[2]),
         BinAreaDef::Spheres => {
             let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
             for k in 0..s.len() {
@@ -208,7 +209,7 @@ pub fn run_stage_with(
     let report_every = (planned_steps / 200).clamp(1, 200);
     let interval = callback_interval(s);
     let mut next_sample = next_sample_after(world.time, interval);
-    let stops = stop_heights(world, s, index);
+    let stops = stop_heights(world, s, index)?;
     let mut ratio_average = None;
     let mut stopped_by_ratio = false;
     let mut interrupted = false;
@@ -325,14 +326,48 @@ fn tool_top(world: &World, t: &crate::scenario::ToolDef) -> f64 {
 }
 
 /// For each tool, the height its top stops at in stage `index` (a phase with
-/// `until_top_at_surface`): the bed surface now. Empty when no tool needs one.
-fn stop_heights(world: &World, s: &Scenario, index: usize) -> Vec<Option<f64>> {
+/// `until_top_at_surface`): the bed surface now. Empty when no tool needs one. A tool
+/// taller than the bed is deep (surface − lowest sphere bottom) is refused: it would
+/// reach the floor before its top reached the surface.
+fn stop_heights(world: &World, s: &Scenario, index: usize) -> Result<Vec<Option<f64>>, SceneError> {
     let need = s.tools.iter().any(|t| active_phase(t, index).is_some_and(|p| p.until_top_at_surface));
     if !need {
-        return Vec::new();
+        return Ok(Vec::new());
     }
     let surface = bed_surface(world);
-    s.tools.iter().map(|t| active_phase(t, index).filter(|p| p.until_top_at_surface).and(surface)).collect()
+    let sp = &world.spheres;
+    let floor = (0..sp.len()).map(|k| sp.position[k].z - sp.radius[k]).fold(f64::INFINITY, f64::min);
+    let mut out = Vec::with_capacity(s.tools.len());
+    for (i, t) in s.tools.iter().enumerate() {
+        let stop = active_phase(t, index).filter(|p| p.until_top_at_surface).and(surface);
+        if let Some(z) = stop {
+            let (lo, hi) = t.mesh.aabb();
+            let tall = hi.z - lo.z;
+            let depth = z - floor;
+            if tall >= depth {
+                let key = match t.shape {
+                    crate::scenario::ToolShapeDef::Vane { .. } => format!("tool[{i}].blade_height"),
+                    _ => format!("tool[{i}].motion"),
+                };
+                return Err(s.error_at(
+                    t.line,
+                    key,
+                    format!(
+                        "tool '{}' is {:.1} mm tall but the bed is only {:.1} mm deep (surface at {:.4} m, floor \
+                         at {:.4} m): pushed until its top is level with the surface it would hit the floor; \
+                         use a shorter vane or more spheres",
+                        t.name,
+                        1e3 * tall,
+                        1e3 * depth,
+                        z,
+                        floor
+                    ),
+                ));
+            }
+        }
+        out.push(stop);
+    }
+    Ok(out)
 }
 
 /// Stops every tool whose top has come down to its stop height (the overshoot is at most
@@ -403,7 +438,8 @@ fn stage_actions(
         Some(b) => {
             let key = format!("stage[{index}].bulk_density");
             let ids = &b.material_ids;
-            let v_d = domain_volume(world, &b.area, Some(b.height)).ok_or_else(|| {
+            let top = b.height.or_else(|| bed_surface(world));
+            let v_d = domain_volume(world, &b.area, top).ok_or_else(|| {
                 s.error_at(st.line, key.clone(), "the soil domain is empty (no spheres, or V_d ≤ 0)")
             })?;
             let sp = &world.spheres;

@@ -17,6 +17,7 @@ pub mod history;
 pub mod residue;
 pub mod stalks;
 pub mod tool_forces;
+pub mod vane;
 
 use crate::checkpoint::Header;
 use crate::error::Result;
@@ -107,6 +108,9 @@ pub fn standard(s: &Setup) -> Result<Vec<Box<dyn Probe>>> {
         probes.push(Box::new(p));
     }
     if let Some(p) = stalks::Stalks::new(s)? {
+        probes.push(Box::new(p));
+    }
+    if let Some(p) = vane::Vane::new(s)? {
         probes.push(Box::new(p));
     }
     probes.push(Box::new(bond_breaks::BondBreaks::new(s)));

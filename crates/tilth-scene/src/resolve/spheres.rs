@@ -140,6 +140,17 @@ impl Ctx<'_> {
                 min: lo,
                 max: hi,
                 velocity: g.velocity.map(|v| v.si).unwrap_or([0.0; 3]),
+                cylinder: match &g.region {
+                    None => false,
+                    Some(r) if r.get_ref().trim() == "box" => false,
+                    Some(r) if r.get_ref().trim() == "cylinder" => true,
+                    Some(r) => return Err(self.at(
+                        r.span(),
+                        format!("spheres[{i}].region"),
+                        "unknown region; allowed: \"box\" (the min–max box) or \"cylinder\" (the vertical \
+                             cylinder inscribed in it)",
+                    )),
+                },
                 line: self.line(&g.material.span()),
             });
         }

@@ -347,12 +347,16 @@ impl Ctx<'_> {
                 Some(WallDef { name, shape: WallShapeDef::Box { min, max, .. }, .. }) => {
                     BinAreaDef::Box { wall: name.clone(), min: *min, max: *max }
                 }
+                Some(WallDef { name, shape: WallShapeDef::Cylinder { center, radius, .. }, .. }) => {
+                    BinAreaDef::Cylinder { wall: name.clone(), center: *center, radius: *radius }
+                }
                 Some(x) => {
                     return Err(self.at(
                         w.span(),
                         key("wall"),
                         format!(
-                            "wall '{}' (line {}) is not a box; V_d needs a box's plan area and floor",
+                            "wall '{}' (line {}) is neither a box nor a cylinder; V_d needs a bin's plan \
+                             area and floor",
                             x.name, x.line
                         ),
                     ))
@@ -375,14 +379,19 @@ impl Ctx<'_> {
                 }
             },
         };
-        let Some(height) = last_trim else {
-            return Err(self.near(
-                raw.span(),
-                format!("stage[{i}].bulk_density"),
-                "V_d needs the trim height: give delete_above in this stage or an earlier one",
-            ));
+        let height = match (last_trim, &area) {
+            (Some(h), _) => Some(h),
+            (None, BinAreaDef::Cylinder { .. }) => None,
+            (None, _) => {
+                return Err(self.near(
+                    raw.span(),
+                    format!("stage[{i}].bulk_density"),
+                    "V_d needs the trim height: give delete_above in this stage or an earlier one (only a \
+                 cylinder bin may go without: its V_d then reaches the measured bed surface)",
+                ));
+            }
         };
-        if let BinAreaDef::Box { wall, min, .. } = &area {
+        if let (BinAreaDef::Box { wall, min, .. }, Some(height)) = (&area, height) {
             if !(height > min[2]) {
                 return Err(self.near(
                     raw.span(),

@@ -30,6 +30,7 @@ impl Ctx<'_> {
                 RawWallType::Box => ("box", &["min", "max", "open_top"]),
                 RawWallType::Plane => ("plane", &["point", "normal"]),
                 RawWallType::Rect => ("rect", &["center", "u", "v", "size"]),
+                RawWallType::Cylinder => ("cylinder", &["center", "radius", "height", "segments"]),
             };
             let given: Vec<(&str, Option<Range<usize>>)> = vec![
                 ("min", w.min.as_ref().map(|s| s.span())),
@@ -41,6 +42,9 @@ impl Ctx<'_> {
                 ("u", w.u.as_ref().map(|s| s.span())),
                 ("v", w.v.as_ref().map(|s| s.span())),
                 ("size", w.size.as_ref().map(|s| s.span())),
+                ("radius", w.radius.as_ref().map(|s| s.span())),
+                ("height", w.height.as_ref().map(|s| s.span())),
+                ("segments", w.segments.as_ref().map(|s| s.span())),
             ];
             for (k, span) in &given {
                 if let Some(span) = span {
@@ -88,6 +92,25 @@ impl Ctx<'_> {
                     let point = w.point.as_ref().ok_or_else(|| need("point"))?;
                     let normal = w.normal.as_ref().ok_or_else(|| need("normal"))?;
                     WallShapeDef::Plane { point: point.get_ref().si, normal: normal.get_ref().0 }
+                }
+                RawWallType::Cylinder => {
+                    let center = w.center.as_ref().ok_or_else(|| need("center"))?;
+                    let radius = w.radius.as_ref().ok_or_else(|| need("radius"))?;
+                    let height = w.height.as_ref().ok_or_else(|| need("height"))?;
+                    let segments = w.segments.as_ref().map_or(64, |s| *s.get_ref());
+                    if !(8..=4096).contains(&segments) {
+                        return Err(self.at(
+                            w.segments.as_ref().expect("given").span(),
+                            key("segments"),
+                            format!("a cylinder needs 8 to 4096 side facets, got {segments}"),
+                        ));
+                    }
+                    WallShapeDef::Cylinder {
+                        center: center.get_ref().si,
+                        radius: radius.get_ref().si,
+                        height: height.get_ref().si,
+                        segments,
+                    }
                 }
                 RawWallType::Rect => {
                     let center = w.center.as_ref().ok_or_else(|| need("center"))?;
@@ -143,8 +166,17 @@ impl Ctx<'_> {
     }
 }
 
-/// The bin for V_d when no `bulk_density` names one: the only `box` wall, else the spheres.
+/// The bin for V_d when no `bulk_density` names one: the only `box` wall, else the only
+/// `cylinder` wall, else the spheres.
 pub(super) fn default_bin_area(walls: &[WallDef]) -> BinAreaDef {
+    let cylinders: Vec<&WallDef> =
+        walls.iter().filter(|w| matches!(w.shape, WallShapeDef::Cylinder { .. })).collect();
+    let boxes = walls.iter().filter(|w| matches!(w.shape, WallShapeDef::Box { .. })).count();
+    if let ([w], 0) = (cylinders.as_slice(), boxes) {
+        if let WallShapeDef::Cylinder { center, radius, .. } = &w.shape {
+            return BinAreaDef::Cylinder { wall: w.name.clone(), center: *center, radius: *radius };
+        }
+    }
     let boxes: Vec<&WallDef> = walls.iter().filter(|w| matches!(w.shape, WallShapeDef::Box { .. })).collect();
     match boxes.as_slice() {
         [w] => match &w.shape {
