@@ -243,6 +243,8 @@ pub enum ToolShapeDef {
         blade_width: f64,
         blade_height: f64,
         blade_thickness: f64,
+        /// T_M [N·m] for the RE of T_S (Eq. 6.5).
+        target_torque: Option<f64>,
     },
     /// The Chapter 6 subsoiler (tool/subsoiler.rs) [m, rad]; `depth` to its lowest point.
     Subsoiler {

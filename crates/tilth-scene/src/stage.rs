@@ -95,6 +95,11 @@ pub fn domain_volume(world: &World, area: &BinAreaDef, top: Option<f64>) -> Opti
 /// The bin report of `world` over V_d (see `domain_volume`). Coordination counts the
 /// sphere–sphere contacts active in the last step.
 pub fn bin_report(world: &World, area: &BinAreaDef, top: Option<f64>) -> Option<BinReport> {
+    // an untrimmed cylinder bin reaches the measured surface, as its Eq. 6.2 does
+    let top = match (top, area) {
+        (None, BinAreaDef::Cylinder { .. }) => bed_surface(world),
+        _ => top,
+    };
     let v = domain_volume(world, area, top)?;
     let s = &world.spheres;
     let n = s.len();

@@ -93,6 +93,11 @@ dimension!(
     [("deg", PI / 180.0), ("rad", 1.0), ("°", PI / 180.0)]
 );
 dimension!(
+    /// Torque [N·m].
+    Torque, "a torque", "0.77 N m", shown = 3,
+    [("N m", 1.0), ("N·m", 1.0), ("N*m", 1.0), ("mN m", 1e-3)]
+);
+dimension!(
     /// Angular velocity [rad/s].
     AngularVelocity, "an angular velocity", "70 rpm", shown = 3,
     [("rad/s", 1.0), ("rpm", 2.0 * PI / 60.0), ("deg/s", PI / 180.0)]
@@ -232,6 +237,7 @@ pub type NonNegativeAngle = Quantity<Angle, NonNegative>;
 pub type AngleQ = Quantity<Angle>;
 pub type NonNegativeSpeed = Quantity<Speed, NonNegative>;
 pub type AngularVelocityQ = Quantity<AngularVelocity>;
+pub type PositiveTorque = Quantity<Torque, Positive>;
 
 /// The `got …` part of a message for a non-string TOML value.
 fn plain_number_hint(v: &dyn fmt::Display) -> String {

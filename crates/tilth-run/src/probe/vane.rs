@@ -24,6 +24,8 @@ pub struct Vane {
     /// Unwrapped angle of the last row [rad].
     angle: f64,
     dir: PathBuf,
+    /// T_M [N·m], if given.
+    target: Option<f64>,
 }
 
 fn orientation(w: &World, wall: usize) -> DQuat {
@@ -66,6 +68,10 @@ impl Vane {
             mark,
             angle,
             dir: s.dir.to_path_buf(),
+            target: match t.shape {
+                ToolShapeDef::Vane { target_torque, .. } => target_torque,
+                _ => None,
+            },
         }))
     }
 
@@ -113,7 +119,17 @@ impl Probe for Vane {
             Some((t, a)) => format!("vane '{}': T_S = {t:.4e} N·m (maximum, at {a:.2}°)", self.name),
             None => format!("vane '{}': it never turned, no T_S", self.name),
         });
+        // Eq. 6.5: RE = |T_S − T_M| / T_M × 100 %
+        let re = match (peak, self.target) {
+            (Some((t, _)), Some(m)) => Some(100.0 * (t - m).abs() / m),
+            _ => None,
+        };
+        if let (Some(re), Some(m)) = (re, self.target) {
+            lines.push(format!("vane '{}': RE against T_M = {m} N·m: {re:.2} %", self.name));
+        }
         let value = serde_json::json!({
+            "target_torque_nm": self.target,
+            "relative_error_pct": re,
             "tool": self.name,
             "t_s_nm": peak.map(|p| p.0),
             "angle_at_t_s_deg": peak.map(|p| p.1),

@@ -140,6 +140,8 @@ tool_keys! {
         blade_width: PositiveLength,
         blade_height: PositiveLength,
         blade_thickness: PositiveLength,
+        /// The measured torque T_M the vane's T_S is compared with (RE, Eq. 6.5).
+        target_torque: PositiveTorque,
     }
 }
 

@@ -61,11 +61,13 @@ impl Ctx<'_> {
             ));
         }
         let mesh = vane_mesh(blades, width, height, thickness);
+        let target_torque = v.target_torque.as_ref().map(|q| q.get_ref().si);
         let shape = ToolShapeDef::Vane {
             blades,
             blade_width: width,
             blade_height: height,
             blade_thickness: thickness,
+            target_torque,
         };
         let (rotation, position, axis) = self.rigid_pose(t, p, i)?;
         // the vane turns about its own axis unless told otherwise
