@@ -8,6 +8,7 @@
 use crate::bonds::{BondBreak, BondStatus};
 use crate::contact::{eval, neighbours};
 use crate::error::EngineError;
+use crate::material::MaterialId;
 use crate::motion::gather::{self, SphereLoads};
 use crate::motion::leapfrog::{self, SphereStep};
 use crate::world::{Timestep, World};
@@ -174,6 +175,22 @@ impl World {
         self.install_bonds_where(gap_min, gap_max, reset_linear, |_, _| true)
     }
 
+    /// `install_bonds` with each bond's model picked by where it is: `pick(contact point)`
+    /// names a material whose own pair model (material with itself) the bond takes — a
+    /// layered bed's bond takes the layer of its contact point, not of either sphere
+    /// (studies.md §5.6). `None`, or a material whose self-model has no bond: the pair's
+    /// own model. The contact point is the midpoint of the overlap (or gap) on the line
+    /// of centres.
+    pub fn install_bonds_at(
+        &mut self,
+        gap_min: f64,
+        gap_max: f64,
+        reset_linear: bool,
+        pick: impl Fn(DVec3) -> Option<MaterialId>,
+    ) -> Result<usize, EngineError> {
+        self.install_bonds_with(gap_min, gap_max, reset_linear, |_, _| true, pick)
+    }
+
     /// `install_bonds` restricted to the pairs whose two stable ids pass `chosen` (the one
     /// loop behind `install_bonds` and `install_bonds_among`).
     pub(crate) fn install_bonds_where(
@@ -182,6 +199,19 @@ impl World {
         gap_max: f64,
         reset_linear: bool,
         chosen: impl Fn(u32, u32) -> bool,
+    ) -> Result<usize, EngineError> {
+        self.install_bonds_with(gap_min, gap_max, reset_linear, chosen, |_| None)
+    }
+
+    /// The one bond-installation loop: pairs passing `chosen`, within the gap range, of a
+    /// bonded model; each bond's model from `pick` at its contact point, else the pair's.
+    fn install_bonds_with(
+        &mut self,
+        gap_min: f64,
+        gap_max: f64,
+        reset_linear: bool,
+        chosen: impl Fn(u32, u32) -> bool,
+        pick: impl Fn(DVec3) -> Option<MaterialId>,
     ) -> Result<usize, EngineError> {
         if !self.prepared {
             self.prepare()?;
@@ -205,6 +235,12 @@ impl World {
             if !(gap >= gap_min && gap <= gap_max) {
                 continue;
             }
+            // contact point: midway across the overlap (or gap) along the line of centres
+            let point = s.position[i] + d * ((s.radius[i] + 0.5 * gap) / dist);
+            let bond_model = pick(point)
+                .and_then(|m| self.materials.model_index(m, m))
+                .filter(|&x| self.materials.model(x).bond.is_some())
+                .unwrap_or(model);
             let existing = self.pairs.bond[k];
             if existing != crate::contact::NO_BOND {
                 let e = existing as usize;
@@ -213,9 +249,10 @@ impl World {
                 }
                 self.bonds.status[e] = BondStatus::Bonded;
                 self.bonds.load[e] = Default::default();
+                self.bonds.model[e] = bond_model;
             } else {
                 self.pairs.bond[k] = self.bonds.len() as u32;
-                self.bonds.push(i as u32, j as u32, model);
+                self.bonds.push(i as u32, j as u32, bond_model);
             }
             if reset_linear {
                 self.pairs.history[k].linear = Default::default();

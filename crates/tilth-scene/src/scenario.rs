@@ -566,7 +566,38 @@ pub struct LayerDef {
     pub material: String,
     #[serde(skip)]
     pub material_id: MaterialId,
+    /// Absolute layers: the height [m]; depth layers: −∞ (unused).
+    #[serde(skip_serializing_if = "is_unset_height")]
     pub above: f64,
+    /// Depth layers: [from, to] below the surface [m] (the trim height in force, else the
+    /// measured bed surface when the layers are laid).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth: Option<[f64; 2]>,
+}
+
+fn is_unset_height(a: &f64) -> bool {
+    a.is_infinite()
+}
+
+impl LayerDef {
+    /// The material of the layer holding height `z` among `layers` (all absolute or all
+    /// by depth below `surface`): absolute, the first whose `above` lies below z; by
+    /// depth, the first whose range reaches below z (the top layer takes anything above
+    /// the surface, the bottom one anything deeper).
+    pub fn material_at(layers: &[LayerDef], z: f64, surface: f64) -> Option<MaterialId> {
+        match layers.first()?.depth {
+            None => layers.iter().find(|l| z > l.above).map(|l| l.material_id),
+            Some(_) => {
+                let d = surface - z;
+                let last = layers.len() - 1;
+                layers
+                    .iter()
+                    .enumerate()
+                    .find(|(k, l)| *k == last || d < l.depth.map_or(f64::INFINITY, |r| r[1]))
+                    .map(|(_, l)| l.material_id)
+            }
+        }
+    }
 }
 
 /// The bin's plan area and floor for the soil-domain volume V_d.

@@ -516,7 +516,10 @@ pub struct RawStage {
 #[serde(deny_unknown_fields)]
 pub struct RawLayer {
     pub material: Spanned<String>,
-    pub above: Spanned<LengthQ>,
+    /// Absolute: spheres whose centre is above this height.
+    pub above: Option<Spanned<LengthQ>>,
+    /// By depth below the bed surface: `["0 mm", "50 mm"]` (from, to).
+    pub depth: Option<Spanned<Vec2Q<Length>>>,
 }
 
 /// `{ material = "soil", target = "1458 kg/m3" }` (Eq. 6.2).

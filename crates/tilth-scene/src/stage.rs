@@ -1,7 +1,7 @@
 //! Running the stages of a scenario on a world.
 
 use crate::error::SceneError;
-use crate::scenario::{BinAreaDef, Scenario, StageEnd};
+use crate::scenario::{BinAreaDef, LayerDef, Scenario, StageEnd};
 use serde::{Deserialize, Serialize};
 use tilth_engine::{DVec3, World};
 
@@ -428,10 +428,13 @@ fn stage_actions(
     };
     crate::residue::lay_out(world, s, index)?;
     crate::stalk::lay_out(world, s, index)?;
+    // the surface depth layers hang from: the trim height in force, else the bed's top
+    let surface = |world: &World| trim_height(s, index).or_else(|| bed_surface(world)).unwrap_or(0.0);
     if !st.layers.is_empty() {
+        let z_s = surface(world);
         for k in 0..world.spheres.len() {
             let z = world.spheres.position[k].z;
-            if let Some(id) = st.layers.iter().find(|l| z > l.above).map(|l| l.material_id) {
+            if let Some(id) = LayerDef::material_at(&st.layers, z, z_s) {
                 if world.spheres.material[k] != id {
                     world.set_sphere_material(k, id).map_err(engine)?;
                 }
@@ -467,11 +470,24 @@ fn stage_actions(
             Some(rho_p)
         }
     };
-    let bonds_installed = match st.install_bonds {
-        Some(b) => world
+    // in a layered bed each bond takes the layer of its contact point (studies.md §5.6)
+    let layers = s.stages[..=index].iter().rev().map(|x| &x.layers).find(|l| !l.is_empty());
+    let bonds_installed = match (st.install_bonds, layers) {
+        (Some(b), None) => world
             .install_bonds(b.gap_min.unwrap_or(f64::NEG_INFINITY), b.gap_max, st.reset_linear_force)
             .map_err(engine)?,
-        None => 0,
+        (Some(b), Some(layers)) => {
+            let z_s = surface(world);
+            world
+                .install_bonds_at(
+                    b.gap_min.unwrap_or(f64::NEG_INFINITY),
+                    b.gap_max,
+                    st.reset_linear_force,
+                    |p| LayerDef::material_at(layers, p.z, z_s),
+                )
+                .map_err(engine)?
+        }
+        (None, _) => 0,
     };
     for wv in &st.wall_velocity {
         if wv.wall_indices.is_empty() || wv.wall_indices.iter().any(|&k| k >= world.walls.len()) {

@@ -211,21 +211,83 @@ fn layers_by_height_and_cross_layer_bonds() {
         assert!((w.spheres.mass[k] - m).abs() < 1e-12 * m);
     }
     assert_eq!(w.spheres.material.iter().filter(|&&m| m == top).count(), 32);
-    // 3 × 16 × 3 = 144 lattice edges, 16 of them across the layer boundary
+    // 3 × 16 × 3 = 144 lattice edges, 16 of them across the layer boundary; a bond takes
+    // the layer of its contact point (studies.md §5.6): the 16 straddling pairs (centres at
+    // 15 and 25 mm) touch at z = 20 mm, below the boundary at 22 mm, so they take the
+    // subsoil's model (2e5 Pa), not the topsoil–subsoil pair's (3e5 Pa)
     assert_eq!(r.bonds_installed, 144);
-    let cross = w.materials.model_index(top, sub).unwrap();
+    check_layer_bonds(&w, top, sub, |z| z > 0.022);
+}
+
+/// Every bond has the self-model of the layer its contact point lies in (`upper(z)`: the
+/// topsoil), and 16 of them join spheres of the two layers.
+fn check_layer_bonds(
+    w: &tilth_engine::World,
+    top: tilth_engine::MaterialId,
+    sub: tilth_engine::MaterialId,
+    upper: impl Fn(f64) -> bool,
+) {
     let mut n_cross = 0;
     for b in 0..w.bonds.len() {
         let (i, j) = (w.bonds.end1[b] as usize, w.bonds.end2[b] as usize);
         let (mi, mj) = (w.spheres.material[i], w.spheres.material[j]);
-        assert_eq!(w.bonds.model[b], w.materials.model_index(mi, mj).unwrap());
+        let point = 0.5 * (w.spheres.position[i] + w.spheres.position[j]);
+        let layer = if upper(point.z) { top } else { sub };
+        assert_eq!(w.bonds.model[b], w.materials.model_index(layer, layer).unwrap(), "bond at {point}");
         if mi != mj {
-            assert_eq!(w.bonds.model[b], cross);
-            assert_eq!(w.materials.model(cross).bond.as_ref().unwrap().pb_ten, 3e5);
+            assert_eq!(layer, sub);
+            assert_eq!(w.materials.model(w.bonds.model[b]).bond.as_ref().unwrap().pb_ten, 2e5);
             n_cross += 1;
         }
     }
     assert_eq!(n_cross, 16);
+}
+
+/// Layers by depth below the surface (the trim height, 40 mm): topsoil 0–18 mm, subsoil
+/// 18–40 mm: centres at 25 and 35 mm (depths 15 and 5 mm) are topsoil; the straddling
+/// pairs touch at depth 20 mm and take the subsoil.
+#[test]
+fn layers_by_depth_below_the_surface() {
+    let text = cubic(
+        "delete_above = \"40 mm\"\nlayers = [{ material = \"topsoil\", depth = [\"0 mm\", \"18 mm\"] }, \
+         { material = \"subsoil\", depth = [\"18 mm\", \"40 mm\"] }]\ninstall_bonds = { gap = \"0.5 mm\" }",
+    );
+    let s = parse(&text, "cubic.toml").unwrap();
+    let mut w = build_world(&s).unwrap();
+    let r = run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    let (top, sub) = (w.materials.id("topsoil").unwrap(), w.materials.id("subsoil").unwrap());
+    for k in 0..w.spheres.len() {
+        let z = w.spheres.position[k].z;
+        assert_eq!(w.spheres.material[k], if 0.040 - z < 0.018 { top } else { sub }, "z = {z}");
+    }
+    assert_eq!(w.spheres.material.iter().filter(|&&m| m == top).count(), 32);
+    assert_eq!(r.bonds_installed, 144);
+    check_layer_bonds(&w, top, sub, |z| 0.040 - z < 0.018);
+}
+
+#[test]
+fn a_depth_layer_table_with_gaps_or_overlaps_is_refused() {
+    let e = |layers: &str| match parse(
+        &cubic(&format!("delete_above = \"40 mm\"\nlayers = [{layers}]")),
+        "cubic.toml",
+    ) {
+        Ok(_) => panic!("accepted: {layers}"),
+        Err(e) => e.to_string(),
+    };
+    let m = e("{ material = \"topsoil\", depth = [\"0 mm\", \"18 mm\"] }, { material = \"subsoil\", depth = [\"20 mm\", \"40 mm\"] }");
+    assert!(
+        m.contains("stage[0].layers[1].depth")
+            && m.contains("a gap: this layer starts at 20.000 mm but the one above ends at 18.000 mm"),
+        "{m}"
+    );
+    let m = e("{ material = \"topsoil\", depth = [\"0 mm\", \"18 mm\"] }, { material = \"subsoil\", depth = [\"15 mm\", \"40 mm\"] }");
+    assert!(m.contains("stage[0].layers[1].depth") && m.contains("an overlap"), "{m}");
+    let m = e("{ material = \"topsoil\", depth = [\"5 mm\", \"18 mm\"] }");
+    assert!(m.contains("stage[0].layers[0].depth") && m.contains("must start at the surface"), "{m}");
+    let m = e("{ material = \"topsoil\", depth = [\"18 mm\", \"10 mm\"] }");
+    assert!(m.contains("stage[0].layers[0].depth") && m.contains("to > from"), "{m}");
+    let m = e("{ material = \"topsoil\", depth = [\"0 mm\", \"18 mm\"] }, { material = \"subsoil\", above = \"10 mm\" }");
+    assert!(m.contains("stage[0].layers[1].above") && m.contains("every layer by depth"), "{m}");
 }
 
 #[test]

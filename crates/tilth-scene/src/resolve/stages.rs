@@ -277,27 +277,63 @@ impl Ctx<'_> {
             ));
         }
         let mut out: Vec<LayerDef> = Vec::new();
+        let by_depth = raw.get_ref()[0].depth.is_some();
         for (k, l) in raw.get_ref().iter().enumerate() {
-            let material = self.material_with_density(
-                &l.material,
-                format!("stage[{i}].layers[{k}].material"),
-                names,
-                materials,
-            )?;
-            let above = l.above.get_ref().si;
-            if let Some(prev) = out.last() {
-                if !(above < prev.above) {
-                    return Err(self.at(
-                        l.above.span(),
-                        format!("stage[{i}].layers[{k}].above"),
-                        format!(
-                            "layer heights must be strictly descending (highest first): {} m follows {} m",
-                            above, prev.above
-                        ),
-                    ));
+            let key = |f: &str| format!("stage[{i}].layers[{k}].{f}");
+            let material = self.material_with_density(&l.material, key("material"), names, materials)?;
+            let id = material_id(names, &material);
+            match (&l.above, &l.depth) {
+                (Some(a), Some(_)) => {
+                    return Err(self.at(a.span(), key("above"), "give either above (a height) or depth (a range below the surface), not both"))
+                }
+                (None, None) => {
+                    return Err(self.near(
+                        l.material.span(),
+                        format!("stage[{i}].layers[{k}]"),
+                        "a layer needs above = \"100 mm\" (a height) or depth = [\"0 mm\", \"50 mm\"] (below the surface)",
+                    ))
+                }
+                (Some(a), None) if by_depth => {
+                    return Err(self.at(a.span(), key("above"), "the first layer is given by depth: give every layer by depth (or every one by above)"))
+                }
+                (None, Some(d)) if !by_depth => {
+                    return Err(self.at(d.span(), key("depth"), "the first layer is given by above: give every layer by above (or every one by depth)"))
+                }
+                (Some(a), None) => {
+                    let above = a.get_ref().si;
+                    if let Some(prev) = out.last() {
+                        if !(above < prev.above) {
+                            return Err(self.at(
+                                a.span(),
+                                key("above"),
+                                format!(
+                                    "layer heights must be strictly descending (highest first): {} m follows {} m",
+                                    above, prev.above
+                                ),
+                            ));
+                        }
+                    }
+                    out.push(LayerDef { material_id: id, material, above, depth: None });
+                }
+                (None, Some(d)) => {
+                    let [from, to] = d.get_ref().si;
+                    if !(to > from) {
+                        return Err(self.at(d.span(), key("depth"), format!("a depth range runs downward: [from, to] with to > from, got [{from} m, {to} m]")));
+                    }
+                    let expected = out.last().and_then(|p| p.depth).map_or(0.0, |r| r[1]);
+                    if (from - expected).abs() > 1e-9 {
+                        let what = if k == 0 {
+                            "the first layer must start at the surface (depth 0)".to_string()
+                        } else if from > expected {
+                            format!("a gap: this layer starts at {:.3} mm but the one above ends at {:.3} mm", 1e3 * from, 1e3 * expected)
+                        } else {
+                            format!("an overlap: this layer starts at {:.3} mm but the one above reaches down to {:.3} mm", 1e3 * from, 1e3 * expected)
+                        };
+                        return Err(self.at(d.span(), key("depth"), format!("layers must tile the depth without gaps or overlaps, top first: {what}")));
+                    }
+                    out.push(LayerDef { material_id: id, material, above: f64::NEG_INFINITY, depth: Some([from, to]) });
                 }
             }
-            out.push(LayerDef { material_id: material_id(names, &material), material, above });
         }
         Ok(out)
     }

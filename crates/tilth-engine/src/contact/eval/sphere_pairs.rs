@@ -34,6 +34,8 @@ struct Ctx<'a> {
     end2: &'a [u32],
     model: &'a [u16],
     bond: &'a [u32],
+    /// The model each bond was installed with (its strength may differ from the pair's).
+    bond_model: &'a [u16],
     status: DisjointSlice<'a, BondStatus>,
     loads: DisjointSlice<'a, BondLoad>,
     fresh: DisjointSlice<'a, Option<Failure>>,
@@ -58,6 +60,7 @@ pub fn evaluate(
         end2: &p.end2,
         model: &p.model,
         bond: &p.bond,
+        bond_model: &b.model,
         status: DisjointSlice::new(&mut b.status),
         loads: DisjointSlice::new(&mut b.load),
         fresh: DisjointSlice::new(&mut b.fresh),
@@ -145,7 +148,7 @@ fn pair(
             load.shear = carry_with_plane(load.shear, r.normal_prev, g.normal, r.spin_angle);
             load.bend = carry_with_plane(load.bend, r.normal_prev, g.normal, r.spin_angle);
         }
-        let bp = m.bond.as_ref().expect("bonds only on bonded models");
+        let bp = cx.materials.model(cx.bond_model[bk]).bond.as_ref().expect("bonds only on bonded models");
         let (kbn, kbs) = bp.stiffness_for(one.r, rb);
         let sec = bp.section(one.r, rb);
         match parallel_bond::update(bp, kbn, kbs, &sec, g.normal, r.dn, r.ds, (wb - one.w) * dt, load) {
