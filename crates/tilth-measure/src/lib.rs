@@ -54,6 +54,7 @@ pub mod frames;
 pub mod fsutil;
 pub mod image;
 pub mod plot;
+pub mod section;
 pub mod stalks;
 pub mod stats;
 pub mod tool_forces;
