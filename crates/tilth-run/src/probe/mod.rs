@@ -15,6 +15,7 @@ pub mod checkpoint;
 pub mod frames;
 pub mod history;
 pub mod residue;
+pub mod sections;
 pub mod stalks;
 pub mod tool_forces;
 pub mod vane;
@@ -111,6 +112,9 @@ pub fn standard(s: &Setup) -> Result<Vec<Box<dyn Probe>>> {
         probes.push(Box::new(p));
     }
     if let Some(p) = vane::Vane::new(s)? {
+        probes.push(Box::new(p));
+    }
+    if let Some(p) = sections::Sections::new(s)? {
         probes.push(Box::new(p));
     }
     probes.push(Box::new(bond_breaks::BondBreaks::new(s)));

@@ -1,0 +1,204 @@
+//! Lateral cross-sections in front of a subsoiler (studies.md §5.8): once the shank's
+//! front face passes the middle of the bin (steady state [A]), vertical slices one
+//! particle diameter thick, perpendicular to travel, at d = 0, 50, …, 400 mm in front of
+//! it. Each gives the elevated surface profile and its heights h at d₀ = 50 mm, F
+//! (population and sample SD), W, A (Eq. 6.1), A_D (particles faster than 0.01 m/s below
+//! the original surface), A_U (the rest of the bin's section), A_T = A + A_D, and q, y, w
+//! (Eqs. 6.6–6.8). Files: `sections.csv` (one row per d), `sections/d<mm>_particles.csv`
+//! (y, z, radius, speed, material of every slice particle: the layer tag),
+//! `sections/d<mm>_profile.csv` (the top every 1 mm) and `sections/d<mm>_heights.csv`;
+//! the `sections` key of `summary.json` holds the d = 0 row.
+
+use super::{At, Finished, Probe, Section, Setup};
+use crate::error::{io, Result};
+use std::path::PathBuf;
+use tilth_engine::{WallShape, World};
+use tilth_measure::section::*;
+use tilth_measure::CsvWriter;
+use tilth_scene::{BinAreaDef, ToolShapeDef};
+
+/// Distances in front of the shank [m] and the station spacing d₀.
+pub const DISTANCES_MM: [u32; 9] = [0, 50, 100, 150, 200, 250, 300, 350, 400];
+pub const D0: f64 = 0.05;
+/// The disturbance rule: faster than this is disturbed [m/s].
+pub const THRESHOLD: f64 = 0.01;
+
+pub struct Sections {
+    wall: usize,
+    /// Shank front face x relative to the tool's translation.
+    front: f64,
+    z_s: f64,
+    floor: f64,
+    lateral: (f64, f64),
+    at_x: f64,
+    dir: PathBuf,
+    rows: Vec<Vec<f64>>,
+    taken: bool,
+}
+
+impl Sections {
+    /// `None` without a subsoiler in a box bin.
+    pub fn new(s: &Setup) -> Result<Option<Self>> {
+        let Some(t) = s.sc.tools.iter().find(|t| matches!(t.shape, ToolShapeDef::Subsoiler { .. })) else {
+            return Ok(None);
+        };
+        let ToolShapeDef::Subsoiler { share_length, share_angle, share_thickness, soil_surface, .. } =
+            t.shape
+        else {
+            unreachable!()
+        };
+        let BinAreaDef::Box { min, max, .. } = &s.sc.bin else { return Ok(None) };
+        Ok(Some(Self {
+            wall: t.wall_index,
+            front: -share_length * share_angle.cos() + share_thickness * share_angle.sin(),
+            z_s: soil_surface,
+            floor: min[2],
+            lateral: (min[1], max[1]),
+            at_x: 0.5 * (min[0] + max[0]),
+            dir: s.dir.to_path_buf(),
+            rows: Vec::new(),
+            taken: s.resumed.is_some_and(|_| s.dir.join("sections.csv").exists()),
+        }))
+    }
+
+    fn front_x(&self, w: &World) -> f64 {
+        match &w.walls[self.wall].shape {
+            WallShape::Mesh(m) => m.translation.x + self.front,
+            _ => f64::NAN,
+        }
+    }
+
+    fn take(&mut self, w: &World) -> Result<()> {
+        let folder = self.dir.join("sections");
+        std::fs::create_dir_all(&folder).map_err(io(&folder))?;
+        let s = &w.spheres;
+        let thick = 2.0 * s.radius.iter().copied().fold(0.0, f64::max);
+        let x0 = self.front_x(w);
+        let mut table = CsvWriter::create(
+            self.dir.join("sections.csv"),
+            &[
+                "d_m",
+                "time_s",
+                "x_m",
+                "F_pop_m",
+                "F_sample_m",
+                "W_m",
+                "A_m2",
+                "A_D_m2",
+                "A_U_m2",
+                "A_T_m2",
+                "q_pct",
+                "y_pct",
+                "w_pct",
+                "particles",
+            ],
+        )?;
+        for d_mm in DISTANCES_MM {
+            let d = d_mm as f64 * 1e-3;
+            let x = x0 + d;
+            let mut slice = Vec::new();
+            let mut tags = Vec::new();
+            for k in 0..s.len() {
+                if (s.position[k].x - x).abs() <= 0.5 * thick {
+                    let p = s.position[k];
+                    slice.push(SliceParticle {
+                        y: p.y,
+                        z: p.z,
+                        r: s.radius[k],
+                        speed: s.velocity[k].length(),
+                    });
+                    tags.push(s.material[k] as f64);
+                }
+            }
+            let mut pc = CsvWriter::create(
+                folder.join(format!("d{d_mm}_particles.csv")),
+                &["y_m", "z_m", "radius_m", "speed_m_s", "material"],
+            )?;
+            for (p, tag) in slice.iter().zip(&tags) {
+                pc.row(&[p.y, p.z, p.r, p.speed, *tag])?;
+            }
+            pc.finish()?;
+            let mut prof = CsvWriter::create(folder.join(format!("d{d_mm}_profile.csv")), &["y_m", "top_m"])?;
+            let n = ((self.lateral.1 - self.lateral.0) / 0.001).round() as usize;
+            for k in 0..=n {
+                let y = self.lateral.0 + k as f64 * 0.001;
+                prof.row(&[y, top_at(&slice, y)])?;
+            }
+            prof.finish()?;
+            let tol = 0.5 * thick;
+            let extent = mound_extent(&slice, self.z_s, tol, self.lateral, 0.001);
+            let h = extent.map_or(Vec::new(), |e| station_heights(&slice, self.z_s, e, D0));
+            let mut hc = CsvWriter::create(folder.join(format!("d{d_mm}_heights.csv")), &["y_m", "h_m"])?;
+            if let Some((left, _)) = extent {
+                for (k, hk) in h.iter().enumerate() {
+                    hc.row(&[left + k as f64 * D0, *hk])?;
+                }
+            }
+            hc.finish()?;
+            let (f_pop, f_sample) = flatness(&h);
+            let width = extent.map_or(0.0, |e| e.1 - e.0);
+            let a = elevated_area(&h, D0);
+            let (a_d, a_u) = disturbed_areas(&slice, self.z_s, self.floor, self.lateral, thick, THRESHOLD);
+            let (q, y, wr) = ratios(a, a_d, a_u);
+            let row = vec![
+                d,
+                w.time,
+                x,
+                f_pop,
+                f_sample,
+                width,
+                a,
+                a_d,
+                a_u,
+                a + a_d,
+                q,
+                y,
+                wr,
+                slice.len() as f64,
+            ];
+            table.row(&row)?;
+            self.rows.push(row);
+        }
+        table.finish()?;
+        self.taken = true;
+        Ok(())
+    }
+}
+
+impl Probe for Sections {
+    fn sample(&mut self, at: &At) -> Result<()> {
+        if !self.taken && self.front_x(at.world) >= self.at_x {
+            self.take(at.world)?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self, _: &World) -> Result<Finished> {
+        let Some(r) = self.rows.first() else {
+            return Ok(Finished {
+                section: None,
+                lines: vec!["sections: the shank never reached mid-bin, no cross-sections".into()],
+            });
+        };
+        let line = format!(
+            "sections at d = 0 (t = {:.4} s): F = {:.2} mm (sample {:.2} mm), W = {:.1} mm, A = {:.0} mm², \
+             A_D = {:.0} mm², A_T = {:.0} mm², q = {:.2} %, y = {:.2} %, w = {:.2} %",
+            r[1],
+            1e3 * r[3],
+            1e3 * r[4],
+            1e3 * r[5],
+            1e6 * r[6],
+            1e6 * r[7],
+            1e6 * r[9],
+            r[10],
+            r[11],
+            r[12]
+        );
+        let value = serde_json::json!({
+            "time_s": r[1], "F_pop_m": r[3], "F_sample_m": r[4], "W_m": r[5], "A_m2": r[6],
+            "A_D_m2": r[7], "A_U_m2": r[8], "A_T_m2": r[9], "q_pct": r[10], "y_pct": r[11], "w_pct": r[12],
+            "A_T_against_d": self.rows.iter().map(|r| [r[0], r[9]]).collect::<Vec<_>>(),
+        });
+        Ok(Finished { section: Some(Section::Other { name: "sections".into(), value }), lines: vec![line] })
+    }
+}
