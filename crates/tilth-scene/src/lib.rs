@@ -24,8 +24,8 @@ pub use error::{Located, SceneError};
 pub use resolve::parse;
 pub use scenario::*;
 pub use stage::{
-    bin_report, domain_volume, frame_interval, run_stage, run_stage_with, sample_interval, BinReport,
-    StageProgress, StageReport, StageResume,
+    bed_surface, bin_report, domain_volume, frame_interval, run_stage, run_stage_with, sample_interval,
+    BinReport, StageProgress, StageReport, StageResume,
 };
 
 /// Reads, parses and validates a scenario file.

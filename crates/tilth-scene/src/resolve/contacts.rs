@@ -75,9 +75,10 @@ impl Ctx<'_> {
                 ));
             }
             let keys = ["kn", "ks", "emod", "kratio"].map(|k| key(k));
+            let eq63 = self.deformability_form(c, i)?;
             let stiffness = match self.spring_pair(&keys, &c.kn, &c.ks, &c.emod, &c.kratio)? {
                 Some(Springs::Fixed(kn, ks)) => LinearStiffnessDef::Fixed { kn, ks },
-                Some(Springs::Modulus(emod, kratio)) => match self.deformability_form(c, i)? {
+                Some(Springs::Modulus(emod, kratio)) => match eq63 {
                     false => LinearStiffnessDef::Deformability { emod, kratio },
                     true => LinearStiffnessDef::DeformabilityEq63 { emod, kratio },
                 },

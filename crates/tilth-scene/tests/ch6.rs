@@ -1,0 +1,119 @@
+//! Chapter 6 scenario features: the printed Eq. 6.3 form, the subsoiler's depth check,
+//! the vane with translate-then-spin motion phases and its bed-depth check.
+
+mod common;
+use common::{edit, error_of, BASE};
+use tilth_engine::{DVec3, LinearStiffness};
+use tilth_scene::{build_world, parse, run_stage};
+
+#[test]
+fn the_printed_eq_6_3_form_is_selected_per_contact() {
+    let text = edit(
+        "kn = \"1e4 N/m\"\nks = \"1e4 N/m\"",
+        "emod = \"5.692e7 Pa\"\nkratio = 2.0\ndeformability = \"eq6.3\"",
+    );
+    let s = parse(&text, "test.toml").unwrap();
+    let w = build_world(&s).unwrap();
+    let soil = w.materials.id("soil").unwrap();
+    let m = w.materials.model(w.materials.model_index(soil, soil).unwrap());
+    assert_eq!(
+        m.linear().unwrap().stiffness,
+        LinearStiffness::DeformabilityEq63 { emod: 5.692e7, kratio: 2.0 }
+    );
+    // 10 mm spheres: K_n = 2 · 0.01 m · 5.692e7 Pa = 1.1384e6 N/m, K_s = K_n / 2
+    let (kn, ks) = m.linear().unwrap().stiffness_for(0.005, 0.005);
+    assert!((kn - 1.1384e6).abs() < 1e-6 && (ks - 5.692e5).abs() < 1e-6, "{kn} {ks}");
+    let pfc = edit("kn = \"1e4 N/m\"\nks = \"1e4 N/m\"", "emod = \"5.692e7 Pa\"\ndeformability = \"pfc\"");
+    let w = build_world(&parse(&pfc, "test.toml").unwrap()).unwrap();
+    let m = w.materials.model(w.materials.model_index(soil, soil).unwrap());
+    assert!((m.linear().unwrap().stiffness_for(0.005, 0.005).0 - 4.4705e5).abs() < 5.0);
+
+    let e = error_of(&edit(
+        "kn = \"1e4 N/m\"\nks = \"1e4 N/m\"",
+        "emod = \"5.692e7 Pa\"\ndeformability = \"printed\"",
+    ));
+    assert!(
+        e.starts_with("test.toml:") && e.contains("contact[0].deformability") && e.contains("\"eq6.3\""),
+        "{e}"
+    );
+    let e = error_of(&edit(
+        "kn = \"1e4 N/m\"\nks = \"1e4 N/m\"",
+        "kn = \"1e4 N/m\"\nks = \"1e4 N/m\"\ndeformability = \"eq6.3\"",
+    ));
+    assert!(e.contains("contact[0].deformability") && e.contains("only with emod"), "{e}");
+}
+
+fn subsoiler(depth: &str) -> String {
+    edit(
+        "[[spheres]]",
+        &format!(
+            "[[tool]]\nname = \"sub\"\nmaterial = \"steel\"\ntype = \"subsoiler\"\nsoil_surface = \"100 mm\"\n\
+             depth = \"{depth}\"\nstart = [\"0.05 m\", \"0.05 m\"]\nspeed = \"2 km/h\"\n\n[[spheres]]"
+        ),
+    )
+}
+
+#[test]
+fn a_subsoiler_deeper_than_the_bin_is_refused() {
+    let s = parse(&subsoiler("60 mm"), "test.toml").unwrap();
+    let t = &s.tools[0];
+    // the tip (origin) at surface − depth, travelling at 2 km/h along +x
+    assert!((t.translation[2] - 0.04).abs() < 1e-12 && (t.velocity[0] - 2.0 / 3.6).abs() < 1e-12);
+    let e = error_of(&subsoiler("120 mm"));
+    assert!(
+        e.starts_with("test.toml:") && e.contains("tool[0].depth") && e.contains("deeper than the bin"),
+        "{e}"
+    );
+    let e = error_of(&subsoiler("0 mm"));
+    assert!(e.contains("tool[0].depth") && e.contains("positive"), "{e}");
+}
+
+/// A vane over the 50-sphere bed: pushed down at 1 m/s until its top is at the measured
+/// surface, then spun at 60 rpm about +z without translating.
+fn vane(height: &str) -> String {
+    let t = BASE.replace("timestep = \"1e-4 s\"", "timestep = \"2e-5 s\"").replace(
+        "[[spheres]]",
+        &format!(
+            "[[tool]]\nname = \"vane\"\nmaterial = \"steel\"\ntype = \"vane\"\nblade_height = \"{height}\"\n\
+             position = [\"0.05 m\", \"0.05 m\", \"0.04 m\"]\nmotion = [\n\
+             {{ stage = \"insert\", velocity = [\"0 m/s\", \"0 m/s\", \"-1 m/s\"], until = \"top_at_surface\" }},\n\
+             {{ stage = \"turn\", spin = \"60 rpm\" }},\n]\n\n[[spheres]]"
+        ),
+    );
+    format!("{t}\n[[stage]]\nname = \"insert\"\nduration = \"0.04 s\"\n\n[[stage]]\nname = \"turn\"\nsteps = 10\n")
+}
+
+#[test]
+fn a_vane_is_pushed_to_the_surface_then_turned() {
+    let s = parse(&vane("4 mm"), "test.toml").unwrap();
+    let t = &s.tools[0];
+    assert_eq!((t.stage.as_str(), t.motion.len()), ("insert", 2));
+    let mut w = build_world(&s).unwrap();
+    run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    let surface = tilth_scene::bed_surface(&w).unwrap();
+    run_stage(&mut w, &s, 1, &mut |_, _| {}).unwrap();
+    let k = t.wall_index;
+    // stopped with the top (the origin) at the surface, within one step of 1 m/s travel
+    let top = w.walls[k].center_of_rotation.z;
+    assert!(top <= surface && top > surface - 1.0 * 2e-5 - 1e-12, "top {top} vs surface {surface}");
+    assert_eq!(w.walls[k].velocity, DVec3::ZERO);
+    run_stage(&mut w, &s, 2, &mut |_, _| {}).unwrap();
+    assert_eq!(w.walls[k].velocity, DVec3::ZERO);
+    assert!((w.walls[k].spin - DVec3::Z * std::f64::consts::TAU).length() < 1e-12, "{}", w.walls[k].spin);
+    // a spin without an axis, speed with motion, and an unknown stop are refused
+    let e = error_of(
+        &vane("4 mm").replace("{ stage = \"turn\", spin", "{ stage = \"turn\", until = \"floor\", spin"),
+    );
+    assert!(e.contains("tool[0].motion[1].until") && e.contains("top_at_surface"), "{e}");
+    let e = error_of(&vane("4 mm").replace("type = \"vane\"", "type = \"vane\"\nspeed = \"1 m/s\""));
+    assert!(e.contains("tool[0].speed") && e.contains("motion"), "{e}");
+}
+
+#[test]
+fn a_vane_longer_than_the_bed_is_deep_is_refused() {
+    let s = parse(&vane("29 mm"), "test.toml").unwrap();
+    let mut w = build_world(&s).unwrap();
+    run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    let e = run_stage(&mut w, &s, 1, &mut |_, _| {}).unwrap_err().to_string();
+    assert!(e.contains("tool[0].blade_height") && e.contains("29.0 mm tall but the bed is only"), "{e}");
+}
