@@ -34,6 +34,74 @@ pub struct Sections {
     dir: PathBuf,
     rows: Vec<Vec<f64>>,
     taken: bool,
+    /// Material (layer) names by id, for the legend.
+    names: Vec<String>,
+    /// Warnings of the pictures (no font, …), for the log.
+    warnings: Vec<String>,
+}
+
+/// The two pictures of one section through tilth_measure::render, seen from ahead (+x):
+/// particles coloured by layer and by speed, with the profile (black), the original
+/// surface (blue) and the trapezium heights at the stations (red).
+#[allow(clippy::too_many_arguments)]
+fn pictures(
+    folder: &std::path::Path,
+    d_mm: u32,
+    x: f64,
+    slice: &[SliceParticle],
+    tags: &[f64],
+    names: &[String],
+    z_s: f64,
+    lateral: (f64, f64),
+    stations: Option<(f64, &[f64])>,
+) -> Result<Vec<String>> {
+    use tilth_measure::render::{category, ColourMap, Picture, Scale, View};
+    let overlay = |pic: &mut Picture| {
+        let n = ((lateral.1 - lateral.0) / 0.002).round() as usize;
+        let profile: Vec<[f64; 3]> = (0..=n)
+            .map(|k| {
+                let y = lateral.0 + k as f64 * 0.002;
+                let t = top_at(slice, y);
+                // NaN breaks the line where no particle is
+                [x, y, if t.is_finite() { t } else { f64::NAN }]
+            })
+            .collect();
+        pic.polyline(profile, [0, 0, 0]);
+        pic.polyline(vec![[x, lateral.0, z_s], [x, lateral.1, z_s]], [40, 90, 200]);
+        if let Some((left, h)) = stations {
+            let mut bars = Vec::new();
+            for (k, hk) in h.iter().enumerate() {
+                let y = left + k as f64 * D0;
+                bars.extend([[x, y, z_s], [x, y, z_s + hk], [f64::NAN; 3]]);
+            }
+            pic.polyline(bars, [220, 30, 40]);
+        }
+        pic.category("surface profile", [0, 0, 0]);
+        pic.category("original surface", [40, 90, 200]);
+        pic.category("trapezium heights h", [220, 30, 40]);
+    };
+    let mut warnings = Vec::new();
+    let mut by_layer = Picture::new(View::Front).title(format!("section d = {d_mm} mm: layers"));
+    let mut used: Vec<usize> = tags.iter().map(|t| *t as usize).collect();
+    used.sort_unstable();
+    used.dedup();
+    for (p, t) in slice.iter().zip(tags) {
+        by_layer.sphere([x, p.y, p.z], p.r, category(*t as usize));
+    }
+    for k in used {
+        by_layer.category(names.get(k).cloned().unwrap_or_else(|| format!("material {k}")), category(k));
+    }
+    overlay(&mut by_layer);
+    warnings.extend(by_layer.write_png(folder.join(format!("d{d_mm}_layers.png")))?);
+    let scale = Scale::fit(ColourMap::Viridis, slice.iter().map(|p| p.speed), "speed", "m/s");
+    let mut by_speed = Picture::new(View::Front).title(format!("section d = {d_mm} mm: particle speed"));
+    for p in slice {
+        by_speed.sphere([x, p.y, p.z], p.r, scale.colour(p.speed));
+    }
+    by_speed.colour_bar = Some(scale);
+    overlay(&mut by_speed);
+    warnings.extend(by_speed.write_png(folder.join(format!("d{d_mm}_speed.png")))?);
+    Ok(warnings)
 }
 
 impl Sections {
@@ -58,6 +126,8 @@ impl Sections {
             dir: s.dir.to_path_buf(),
             rows: Vec::new(),
             taken: s.resumed.is_some_and(|_| s.dir.join("sections.csv").exists()),
+            names: s.sc.materials.iter().map(|m| m.name.clone()).collect(),
+            warnings: Vec::new(),
         }))
     }
 
@@ -140,6 +210,10 @@ impl Sections {
             let a = elevated_area(&h, D0);
             let (a_d, a_u) = disturbed_areas(&slice, self.z_s, self.floor, self.lateral, thick, THRESHOLD);
             let (q, y, wr) = ratios(a, a_d, a_u);
+            let stations = extent.map(|e| (e.0, h.as_slice()));
+            let pw =
+                pictures(&folder, d_mm, x, &slice, &tags, &self.names, self.z_s, self.lateral, stations)?;
+            self.warnings.extend(pw);
             let row = vec![
                 d,
                 w.time,
@@ -199,6 +273,9 @@ impl Probe for Sections {
             "A_D_m2": r[7], "A_U_m2": r[8], "A_T_m2": r[9], "q_pct": r[10], "y_pct": r[11], "w_pct": r[12],
             "A_T_against_d": self.rows.iter().map(|r| [r[0], r[9]]).collect::<Vec<_>>(),
         });
-        Ok(Finished { section: Some(Section::Other { name: "sections".into(), value }), lines: vec![line] })
+        let mut lines = vec![line];
+        self.warnings.dedup();
+        lines.extend(self.warnings.iter().map(|w| format!("warning: section pictures: {w}")));
+        Ok(Finished { section: Some(Section::Other { name: "sections".into(), value }), lines })
     }
 }
