@@ -141,7 +141,7 @@ fn bond_keys_on_a_linear_model() {
 #[test]
 fn unknown_choice_lists_the_allowed_values() {
     let e = error_of(&edit("type = \"box\"", "type = \"cube\""));
-    assert_eq!(e, "test.toml:30: wall[0].type = \"cube\": unknown value \"cube\"; allowed: \"box\", \"plane\", \"rect\"");
+    assert_eq!(e, "test.toml:30: wall[0].type = \"cube\": unknown value \"cube\"; allowed: \"box\", \"plane\", \"rect\", \"cylinder\"");
 }
 
 #[test]

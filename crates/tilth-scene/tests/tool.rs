@@ -335,7 +335,7 @@ fn tool_errors_name_the_key_and_the_allowed_values() {
     assert_eq!(
         e,
         "test.toml:38: tool[0].type = \"disk\": unknown value \"disk\"; allowed: \"concave_disc\", \
-         \"notched_disc\", \"mesh\", \"plate\", \"notched_blade\""
+         \"notched_disc\", \"mesh\", \"plate\", \"notched_blade\", \"vane\", \"subsoiler\""
     );
     let e = error_of(&with_tool(
         "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"mesh\"\nfile = \"b.stl\"\n\
@@ -478,7 +478,7 @@ fn disc_ramps_in_to_its_working_depth() {
 #[test]
 fn keys_on_the_wrong_kind_of_tool_are_refused() {
     let every_tool =
-        "(and, as every tool: name, material, type, speed, rolling, enter, ramp_length, stage, mesh_cell)";
+        "(and, as every tool: name, material, type, speed, rolling, enter, ramp_length, stage, mesh_cell, motion)";
     let e = error_of(&angles(20.0, 17.0, "notches = 8"));
     assert_eq!(
         e,
@@ -518,7 +518,7 @@ fn keys_on_the_wrong_kind_of_tool_are_refused() {
 fn unknown_tool_keys_and_bad_values_name_the_key() {
     let e = error_of(&angles(20.0, 17.0, "diametr = \"508 mm\""));
     assert!(
-        e.starts_with("test.toml:45: tool[0]: unknown key 'diametr'; allowed keys: name, material, type, speed, rolling, enter, ramp_length, stage, mesh_cell, diameter,"),
+        e.starts_with("test.toml:45: tool[0]: unknown key 'diametr'; allowed keys: name, material, type, speed, rolling, enter, ramp_length, stage, mesh_cell, motion, diameter,"),
         "{e}"
     );
     assert!(e.ends_with("tilt_sign, disc_angle_sign"), "{e}");
