@@ -59,11 +59,13 @@ pub mod harrow;
 pub mod image;
 pub mod plot;
 pub mod render;
+pub mod section;
 pub mod stalks;
 pub mod stats;
 pub mod tool_forces;
 pub mod topview;
 pub mod tracers;
+pub mod vane;
 pub mod vtk;
 
 pub use csv::CsvWriter;

@@ -128,6 +128,9 @@ fn serialize_linear<S: serde::Serializer>(k: &LinearStiffnessDef, s: S) -> Resul
         LinearStiffnessDef::Deformability { emod, kratio } => {
             serialize_springs("deformability", [("emod", emod), ("kratio", kratio)], s)
         }
+        LinearStiffnessDef::DeformabilityEq63 { emod, kratio } => {
+            serialize_springs("deformability_eq6.3", [("emod", emod), ("kratio", kratio)], s)
+        }
     }
 }
 
@@ -193,6 +196,9 @@ pub enum WallShapeDef {
     Plane { point: [f64; 3], normal: [f64; 3] },
     /// Finite two-sided rectangle; `u`, `v` orthonormal, `size` the full lengths along them.
     Rect { center: [f64; 3], u: [f64; 3], v: [f64; 3], size: [f64; 2] },
+    /// A rigid cylindrical container (studies.md §5.4): a vertical side of `segments` flat
+    /// facets and a floor disc, open at the top, two-sided; `center` is the floor's centre.
+    Cylinder { center: [f64; 3], radius: f64, height: f64, segments: u32 },
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -231,6 +237,27 @@ impl WallDef {
 pub enum ToolShapeDef {
     ConcaveDisc(DiscGeometryDef),
     /// The Chapter 4 calibration blade (tool/blade.rs) [m].
+    /// The Chapter 6 vane (tool/vane.rs): `blades` plates from the axis out [m].
+    Vane {
+        blades: u32,
+        blade_width: f64,
+        blade_height: f64,
+        blade_thickness: f64,
+        /// T_M [N·m] for the RE of T_S (Eq. 6.5).
+        target_torque: Option<f64>,
+    },
+    /// The Chapter 6 subsoiler (tool/subsoiler.rs) [m, rad]; `depth` to its lowest point.
+    Subsoiler {
+        share_length: f64,
+        share_angle: f64,
+        share_width: f64,
+        share_thickness: f64,
+        shank_chord: f64,
+        shank_height: f64,
+        shank_width: f64,
+        depth: f64,
+        soil_surface: f64,
+    },
     NotchedBlade {
         width: f64,
         height: f64,
@@ -337,6 +364,23 @@ pub enum RollingDef {
     },
 }
 
+/// One phase of a tool's prescribed motion: from the start of stage `stage_index` until
+/// the next phase's stage, the tool translates with `velocity` and spins with `spin` about
+/// its centre of rotation; with `until_top_at_surface` it stops (velocity and spin zero)
+/// once its highest point is at the bed surface measured when the phase began.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MotionPhaseDef {
+    pub stage: String,
+    pub stage_index: usize,
+    /// [m/s].
+    pub velocity: [f64; 3],
+    /// [rad/s], a vector along the tool's axis.
+    pub spin: [f64; 3],
+    pub until_top_at_surface: bool,
+    #[serde(skip)]
+    pub line: usize,
+}
+
 /// A resolved `[[tool]]`: one engine wall `WallShape::Mesh`, named `name`, at index
 /// `wall_index` of `World::walls`. It rests at its start pose until stage `stage_index`
 /// begins, then moves with `velocity` and `spin` (about `center`, which moves with it).
@@ -382,6 +426,10 @@ pub struct ToolDef {
     /// The stage at whose start the tool begins to move (index into `stages`).
     pub stage: String,
     pub stage_index: usize,
+    /// Prescribed motion phases (`motion = [...]`), in stage order; empty: the tool moves
+    /// with `velocity` and `spin` from `stage` on.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub motion: Vec<MotionPhaseDef>,
     /// Triangle-grid cell for contact detection [m].
     pub mesh_cell: f64,
     pub vertices: usize,
@@ -489,6 +537,9 @@ pub struct SphereGen {
     pub max: [f64; 3],
     /// [m/s].
     pub velocity: [f64; 3],
+    /// Spheres only inside the vertical cylinder inscribed in the region box.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub cylinder: bool,
     #[serde(skip)]
     pub line: usize,
 }
@@ -535,7 +586,38 @@ pub struct LayerDef {
     pub material: String,
     #[serde(skip)]
     pub material_id: MaterialId,
+    /// Absolute layers: the height [m]; depth layers: −∞ (unused).
+    #[serde(skip_serializing_if = "is_unset_height")]
     pub above: f64,
+    /// Depth layers: [from, to] below the surface [m] (the trim height in force, else the
+    /// measured bed surface when the layers are laid).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth: Option<[f64; 2]>,
+}
+
+fn is_unset_height(a: &f64) -> bool {
+    a.is_infinite()
+}
+
+impl LayerDef {
+    /// The material of the layer holding height `z` among `layers` (all absolute or all
+    /// by depth below `surface`): absolute, the first whose `above` lies below z; by
+    /// depth, the first whose range reaches below z (the top layer takes anything above
+    /// the surface, the bottom one anything deeper).
+    pub fn material_at(layers: &[LayerDef], z: f64, surface: f64) -> Option<MaterialId> {
+        match layers.first()?.depth {
+            None => layers.iter().find(|l| z > l.above).map(|l| l.material_id),
+            Some(_) => {
+                let d = surface - z;
+                let last = layers.len() - 1;
+                layers
+                    .iter()
+                    .enumerate()
+                    .find(|(k, l)| *k == last || d < l.depth.map_or(f64::INFINITY, |r| r[1]))
+                    .map(|(_, l)| l.material_id)
+            }
+        }
+    }
 }
 
 /// The bin's plan area and floor for the soil-domain volume V_d.
@@ -546,6 +628,8 @@ pub enum BinAreaDef {
     Box { wall: String, min: [f64; 3], max: [f64; 3] },
     /// The spheres' own x–y extent (centres ± radius) and lowest point.
     Spheres,
+    /// The inside of a `cylinder` wall: plan area πR², floor at its centre's z.
+    Cylinder { wall: String, center: [f64; 3], radius: f64 },
 }
 
 /// Eq. 6.2: set the particle density of `materials` so that their spheres' mass over the
@@ -558,8 +642,9 @@ pub struct BulkDensityDef {
     /// Target dry bulk density [kg/m³].
     pub target: f64,
     pub area: BinAreaDef,
-    /// The trim height (top of V_d) [m]: this stage's or the latest earlier `delete_above`.
-    pub height: f64,
+    /// The trim height (top of V_d) [m]: this stage's or the latest earlier `delete_above`;
+    /// `None` (a cylinder bin without trim): the settled bed surface measured then.
+    pub height: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]

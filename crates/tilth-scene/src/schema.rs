@@ -240,6 +240,8 @@ pub struct RawContact {
     pub ks: Option<Spanned<NonNegativeStiffness>>,
     pub emod: Option<Spanned<PositivePressure>>,
     pub kratio: Option<Spanned<PositiveNum>>,
+    /// Which modulus-to-stiffness form `emod` goes through: "pfc" (default) or "eq6.3".
+    pub deformability: Option<Spanned<String>>,
     pub fric: Option<NonNegativeNum>,
     pub rgap: Option<LengthQ>,
     pub lin_mode: Option<IntIn<0, 1>>,
@@ -268,6 +270,8 @@ pub enum RawWallType {
     Plane,
     #[serde(rename = "rect")]
     Rect,
+    #[serde(rename = "cylinder")]
+    Cylinder,
 }
 
 #[derive(Debug, Deserialize)]
@@ -286,6 +290,9 @@ pub struct RawWall {
     pub u: Option<Spanned<Direction>>,
     pub v: Option<Spanned<Direction>>,
     pub size: Option<Spanned<Size2>>,
+    pub radius: Option<Spanned<PositiveLength>>,
+    pub height: Option<Spanned<PositiveLength>>,
+    pub segments: Option<Spanned<u32>>,
     pub velocity: Option<Vec3Q<Speed>>,
 }
 
@@ -304,6 +311,10 @@ pub enum RawToolType {
     /// A tandem disc harrow (one or two gangs of discs on one carriage; tool/harrow.rs).
     #[serde(rename = "harrow")]
     Harrow,
+    #[serde(rename = "vane")]
+    Vane,
+    #[serde(rename = "subsoiler")]
+    Subsoiler,
 }
 
 /// The edge of a harrow disc: plain or notched (studies.md §4.6).
@@ -435,13 +446,28 @@ pub struct RawTool {
     pub ramp_length: Option<Spanned<PositiveLength>>,
     pub stage: Option<Spanned<String>>,
     pub mesh_cell: Option<Spanned<PositiveLength>>,
+    /// Motion phases (instead of `speed`/`stage`/`rolling`): each from its stage on.
+    pub motion: Option<Spanned<Vec<RawMotionPhase>>>,
     /// The kind-specific keys as written, in file order.
     pub entries: Vec<crate::tool::kinds::Entry>,
 }
 
 /// Keys every tool takes, whatever its kind.
 pub const TOOL_COMMON_KEYS: &[&str] =
-    &["name", "material", "type", "speed", "rolling", "enter", "ramp_length", "stage", "mesh_cell"];
+    &["name", "material", "type", "speed", "rolling", "enter", "ramp_length", "stage", "mesh_cell", "motion"];
+
+/// `{ stage = "insert", velocity = [..], spin = "0.5 rpm", until = "top_at_surface" }`: one
+/// phase of a tool's prescribed motion, from the start of `stage` to the next phase.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMotionPhase {
+    pub stage: Spanned<String>,
+    pub velocity: Option<Vec3Q<Speed>>,
+    /// Angular velocity about the tool's `axis` (through its centre of rotation).
+    pub spin: Option<Spanned<AngularVelocityQ>>,
+    /// `"top_at_surface"`: the tool stops when its highest point reaches the bed surface.
+    pub until: Option<Spanned<String>>,
+}
 
 struct ToolVisitor;
 
@@ -464,6 +490,7 @@ impl<'de> Visitor<'de> for ToolVisitor {
             ramp_length: None,
             stage: None,
             mesh_cell: None,
+            motion: None,
             entries: Vec::new(),
         };
         while let Some(key) = map.next_key::<String>()? {
@@ -477,6 +504,7 @@ impl<'de> Visitor<'de> for ToolVisitor {
                 "ramp_length" => t.ramp_length = Some(map.next_value()?),
                 "stage" => t.stage = Some(map.next_value()?),
                 "mesh_cell" => t.mesh_cell = Some(map.next_value()?),
+                "motion" => t.motion = Some(map.next_value()?),
                 _ => {
                     let value = map.next_value()?;
                     t.entries.push((key, value));
@@ -518,6 +546,9 @@ pub struct RawSpheres {
     pub spacing: Option<Spanned<PositiveLength>>,
     pub jitter: Option<Spanned<Fraction>>,
     pub velocity: Option<Vec3Q<Speed>>,
+    /// `"box"` (default) or `"cylinder"`: centres also inside the vertical cylinder
+    /// inscribed in the box (axis at its x–y centre, radius the smaller half-side).
+    pub region: Option<Spanned<String>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -544,7 +575,10 @@ pub struct RawStage {
 #[serde(deny_unknown_fields)]
 pub struct RawLayer {
     pub material: Spanned<String>,
-    pub above: Spanned<LengthQ>,
+    /// Absolute: spheres whose centre is above this height.
+    pub above: Option<Spanned<LengthQ>>,
+    /// By depth below the bed surface: `["0 mm", "50 mm"]` (from, to).
+    pub depth: Option<Spanned<Vec2Q<Length>>>,
 }
 
 /// `{ material = "soil", target = "1458 kg/m3" }` (Eq. 6.2).

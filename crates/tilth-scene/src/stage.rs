@@ -1,7 +1,7 @@
 //! Running the stages of a scenario on a world.
 
 use crate::error::SceneError;
-use crate::scenario::{BinAreaDef, Scenario, StageEnd};
+use crate::scenario::{BinAreaDef, LayerDef, Scenario, StageEnd};
 use serde::{Deserialize, Serialize};
 use tilth_engine::{DVec3, World};
 
@@ -75,6 +75,7 @@ pub fn domain_volume(world: &World, area: &BinAreaDef, top: Option<f64>) -> Opti
     }
     let (plan, floor) = match area {
         BinAreaDef::Box { min, max, .. } => ((max[0] - min[0]) * (max[1] - min[1]), min[2]),
+        BinAreaDef::Cylinder { center, radius, .. } => (std::f64::consts::PI * radius * radius, center[2]),
         BinAreaDef::Spheres => {
             let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
             for k in 0..s.len() {
@@ -94,6 +95,11 @@ pub fn domain_volume(world: &World, area: &BinAreaDef, top: Option<f64>) -> Opti
 /// The bin report of `world` over V_d (see `domain_volume`). Coordination counts the
 /// sphere–sphere contacts active in the last step.
 pub fn bin_report(world: &World, area: &BinAreaDef, top: Option<f64>) -> Option<BinReport> {
+    // an untrimmed cylinder bin reaches the measured surface, as its Eq. 6.2 does
+    let top = match (top, area) {
+        (None, BinAreaDef::Cylinder { .. }) => bed_surface(world),
+        _ => top,
+    };
     let v = domain_volume(world, area, top)?;
     let s = &world.spheres;
     let n = s.len();
@@ -208,6 +214,7 @@ pub fn run_stage_with(
     let report_every = (planned_steps / 200).clamp(1, 200);
     let interval = callback_interval(s);
     let mut next_sample = next_sample_after(world.time, interval);
+    let stops = stop_heights(world, s, index)?;
     let mut ratio_average = None;
     let mut stopped_by_ratio = false;
     let mut interrupted = false;
@@ -238,6 +245,9 @@ pub fn run_stage_with(
         world.track_equilibrium = false;
         result.map_err(engine)?;
         end_ramps(world, s, index);
+        if !stops.is_empty() {
+            end_descents(world, s, &stops);
+        }
         if check {
             let r = world.equilibrium_ratios().average;
             ratio_average = Some(r);
@@ -282,6 +292,102 @@ pub fn run_stage_with(
     })
 }
 
+/// The motion phase of tool `t` in force during stage `index` (the last one begun).
+fn active_phase(t: &crate::scenario::ToolDef, index: usize) -> Option<&crate::scenario::MotionPhaseDef> {
+    t.motion.iter().rev().find(|p| p.stage_index <= index)
+}
+
+/// The bed surface height [m]: the mean over columns of side two largest diameters of the
+/// highest sphere top in each column (a level read of a rough top, not its highest grain).
+/// `None` without spheres.
+pub fn bed_surface(world: &World) -> Option<f64> {
+    let s = &world.spheres;
+    if s.is_empty() {
+        return None;
+    }
+    let cell = 4.0 * s.radius.iter().copied().fold(0.0, f64::max);
+    let mut tops: std::collections::BTreeMap<(i64, i64), f64> = Default::default();
+    for k in 0..s.len() {
+        let p = s.position[k];
+        let key = ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
+        let top = p.z + s.radius[k];
+        let e = tops.entry(key).or_insert(f64::NEG_INFINITY);
+        *e = e.max(top);
+    }
+    Some(tops.values().sum::<f64>() / tops.len() as f64)
+}
+
+/// The highest point of wall `k` (a tool's mesh at its current pose) [m].
+fn tool_top(world: &World, t: &crate::scenario::ToolDef) -> f64 {
+    match &world.walls[t.wall_index].shape {
+        tilth_engine::WallShape::Mesh(m) => t
+            .mesh
+            .vertices
+            .iter()
+            .map(|v| (m.rotation * *v + m.translation).z)
+            .fold(f64::NEG_INFINITY, f64::max),
+        _ => world.walls[t.wall_index].center_of_rotation.z,
+    }
+}
+
+/// For each tool, the height its top stops at in stage `index` (a phase with
+/// `until_top_at_surface`): the bed surface now. Empty when no tool needs one. A tool
+/// taller than the bed is deep (surface − lowest sphere bottom) is refused: it would
+/// reach the floor before its top reached the surface.
+fn stop_heights(world: &World, s: &Scenario, index: usize) -> Result<Vec<Option<f64>>, SceneError> {
+    let need = s.tools.iter().any(|t| active_phase(t, index).is_some_and(|p| p.until_top_at_surface));
+    if !need {
+        return Ok(Vec::new());
+    }
+    let surface = bed_surface(world);
+    let sp = &world.spheres;
+    let floor = (0..sp.len()).map(|k| sp.position[k].z - sp.radius[k]).fold(f64::INFINITY, f64::min);
+    let mut out = Vec::with_capacity(s.tools.len());
+    for (i, t) in s.tools.iter().enumerate() {
+        let stop = active_phase(t, index).filter(|p| p.until_top_at_surface).and(surface);
+        if let Some(z) = stop {
+            let (lo, hi) = t.mesh.aabb();
+            let tall = hi.z - lo.z;
+            let depth = z - floor;
+            if tall >= depth {
+                let key = match t.shape {
+                    crate::scenario::ToolShapeDef::Vane { .. } => format!("tool[{i}].blade_height"),
+                    _ => format!("tool[{i}].motion"),
+                };
+                return Err(s.error_at(
+                    t.line,
+                    key,
+                    format!(
+                        "tool '{}' is {:.1} mm tall but the bed is only {:.1} mm deep (surface at {:.4} m, floor \
+                         at {:.4} m): pushed until its top is level with the surface it would hit the floor; \
+                         use a shorter vane or more spheres",
+                        t.name,
+                        1e3 * tall,
+                        1e3 * depth,
+                        z,
+                        floor
+                    ),
+                ));
+            }
+        }
+        out.push(stop);
+    }
+    Ok(out)
+}
+
+/// Stops every tool whose top has come down to its stop height (the overshoot is at most
+/// the descent speed × Δt).
+fn end_descents(world: &mut World, s: &Scenario, stops: &[Option<f64>]) {
+    for (t, stop) in s.tools.iter().zip(stops) {
+        let Some(z) = *stop else { continue };
+        let k = t.wall_index;
+        if world.walls[k].velocity.z < 0.0 && tool_top(world, t) <= z {
+            world.set_wall_velocity(k, DVec3::ZERO);
+            world.walls[k].spin = DVec3::ZERO;
+        }
+    }
+}
+
 /// While a ramping tool is above its working depth: its velocity, descending by the drop
 /// over the ramp length of travel. `None` once it is down (or for tools that do not ramp).
 fn ramp_velocity(world: &World, t: &crate::scenario::ToolDef) -> Option<[f64; 3]> {
@@ -322,10 +428,13 @@ fn stage_actions(
     };
     crate::residue::lay_out(world, s, index)?;
     crate::stalk::lay_out(world, s, index)?;
+    // the surface depth layers hang from: the trim height in force, else the bed's top
+    let surface = |world: &World| trim_height(s, index).or_else(|| bed_surface(world)).unwrap_or(0.0);
     if !st.layers.is_empty() {
+        let z_s = surface(world);
         for k in 0..world.spheres.len() {
             let z = world.spheres.position[k].z;
-            if let Some(id) = st.layers.iter().find(|l| z > l.above).map(|l| l.material_id) {
+            if let Some(id) = LayerDef::material_at(&st.layers, z, z_s) {
                 if world.spheres.material[k] != id {
                     world.set_sphere_material(k, id).map_err(engine)?;
                 }
@@ -337,7 +446,8 @@ fn stage_actions(
         Some(b) => {
             let key = format!("stage[{index}].bulk_density");
             let ids = &b.material_ids;
-            let v_d = domain_volume(world, &b.area, Some(b.height)).ok_or_else(|| {
+            let top = b.height.or_else(|| bed_surface(world));
+            let v_d = domain_volume(world, &b.area, top).ok_or_else(|| {
                 s.error_at(st.line, key.clone(), "the soil domain is empty (no spheres, or V_d ≤ 0)")
             })?;
             let sp = &world.spheres;
@@ -360,11 +470,24 @@ fn stage_actions(
             Some(rho_p)
         }
     };
-    let bonds_installed = match st.install_bonds {
-        Some(b) => world
+    // in a layered bed each bond takes the layer of its contact point (studies.md §5.6)
+    let layers = s.stages[..=index].iter().rev().map(|x| &x.layers).find(|l| !l.is_empty());
+    let bonds_installed = match (st.install_bonds, layers) {
+        (Some(b), None) => world
             .install_bonds(b.gap_min.unwrap_or(f64::NEG_INFINITY), b.gap_max, st.reset_linear_force)
             .map_err(engine)?,
-        None => 0,
+        (Some(b), Some(layers)) => {
+            let z_s = surface(world);
+            world
+                .install_bonds_at(
+                    b.gap_min.unwrap_or(f64::NEG_INFINITY),
+                    b.gap_max,
+                    st.reset_linear_force,
+                    |p| LayerDef::material_at(layers, p.z, z_s),
+                )
+                .map_err(engine)?
+        }
+        (None, _) => 0,
     };
     for wv in &st.wall_velocity {
         if wv.wall_indices.is_empty() || wv.wall_indices.iter().any(|&k| k >= world.walls.len()) {
@@ -389,7 +512,11 @@ fn stage_actions(
             ));
         }
         let moving = index >= t.stage_index;
-        let (v, w) = if moving {
+        let (v, w) = if let Some(p) = active_phase(t, index) {
+            (p.velocity, p.spin)
+        } else if !t.motion.is_empty() {
+            ([0.0; 3], [0.0; 3])
+        } else if moving {
             (ramp_velocity(world, t).unwrap_or(t.velocity), t.spin)
         } else {
             ([0.0; 3], [0.0; 3])

@@ -17,8 +17,10 @@ pub mod harrow;
 pub mod history;
 pub mod pictures;
 pub mod residue;
+pub mod sections;
 pub mod stalks;
 pub mod tool_forces;
+pub mod vane;
 
 use crate::checkpoint::Header;
 use crate::error::Result;
@@ -113,6 +115,12 @@ pub fn standard(s: &Setup) -> Result<Vec<Box<dyn Probe>>> {
         probes.push(Box::new(p));
     }
     if let Some(p) = stalks::Stalks::new(s)? {
+        probes.push(Box::new(p));
+    }
+    if let Some(p) = vane::Vane::new(s)? {
+        probes.push(Box::new(p));
+    }
+    if let Some(p) = sections::Sections::new(s)? {
         probes.push(Box::new(p));
     }
     if let Some(p) = pictures::Pictures::new(s)? {

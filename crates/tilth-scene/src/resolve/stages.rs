@@ -282,27 +282,63 @@ impl Ctx<'_> {
             ));
         }
         let mut out: Vec<LayerDef> = Vec::new();
+        let by_depth = raw.get_ref()[0].depth.is_some();
         for (k, l) in raw.get_ref().iter().enumerate() {
-            let material = self.material_with_density(
-                &l.material,
-                format!("stage[{i}].layers[{k}].material"),
-                names,
-                materials,
-            )?;
-            let above = l.above.get_ref().si;
-            if let Some(prev) = out.last() {
-                if !(above < prev.above) {
-                    return Err(self.at(
-                        l.above.span(),
-                        format!("stage[{i}].layers[{k}].above"),
-                        format!(
-                            "layer heights must be strictly descending (highest first): {} m follows {} m",
-                            above, prev.above
-                        ),
-                    ));
+            let key = |f: &str| format!("stage[{i}].layers[{k}].{f}");
+            let material = self.material_with_density(&l.material, key("material"), names, materials)?;
+            let id = material_id(names, &material);
+            match (&l.above, &l.depth) {
+                (Some(a), Some(_)) => {
+                    return Err(self.at(a.span(), key("above"), "give either above (a height) or depth (a range below the surface), not both"))
+                }
+                (None, None) => {
+                    return Err(self.near(
+                        l.material.span(),
+                        format!("stage[{i}].layers[{k}]"),
+                        "a layer needs above = \"100 mm\" (a height) or depth = [\"0 mm\", \"50 mm\"] (below the surface)",
+                    ))
+                }
+                (Some(a), None) if by_depth => {
+                    return Err(self.at(a.span(), key("above"), "the first layer is given by depth: give every layer by depth (or every one by above)"))
+                }
+                (None, Some(d)) if !by_depth => {
+                    return Err(self.at(d.span(), key("depth"), "the first layer is given by above: give every layer by above (or every one by depth)"))
+                }
+                (Some(a), None) => {
+                    let above = a.get_ref().si;
+                    if let Some(prev) = out.last() {
+                        if !(above < prev.above) {
+                            return Err(self.at(
+                                a.span(),
+                                key("above"),
+                                format!(
+                                    "layer heights must be strictly descending (highest first): {} m follows {} m",
+                                    above, prev.above
+                                ),
+                            ));
+                        }
+                    }
+                    out.push(LayerDef { material_id: id, material, above, depth: None });
+                }
+                (None, Some(d)) => {
+                    let [from, to] = d.get_ref().si;
+                    if !(to > from) {
+                        return Err(self.at(d.span(), key("depth"), format!("a depth range runs downward: [from, to] with to > from, got [{from} m, {to} m]")));
+                    }
+                    let expected = out.last().and_then(|p| p.depth).map_or(0.0, |r| r[1]);
+                    if (from - expected).abs() > 1e-9 {
+                        let what = if k == 0 {
+                            "the first layer must start at the surface (depth 0)".to_string()
+                        } else if from > expected {
+                            format!("a gap: this layer starts at {:.3} mm but the one above ends at {:.3} mm", 1e3 * from, 1e3 * expected)
+                        } else {
+                            format!("an overlap: this layer starts at {:.3} mm but the one above reaches down to {:.3} mm", 1e3 * from, 1e3 * expected)
+                        };
+                        return Err(self.at(d.span(), key("depth"), format!("layers must tile the depth without gaps or overlaps, top first: {what}")));
+                    }
+                    out.push(LayerDef { material_id: id, material, above: f64::NEG_INFINITY, depth: Some([from, to]) });
                 }
             }
-            out.push(LayerDef { material_id: material_id(names, &material), material, above });
         }
         Ok(out)
     }
@@ -352,12 +388,16 @@ impl Ctx<'_> {
                 Some(WallDef { name, shape: WallShapeDef::Box { min, max, .. }, .. }) => {
                     BinAreaDef::Box { wall: name.clone(), min: *min, max: *max }
                 }
+                Some(WallDef { name, shape: WallShapeDef::Cylinder { center, radius, .. }, .. }) => {
+                    BinAreaDef::Cylinder { wall: name.clone(), center: *center, radius: *radius }
+                }
                 Some(x) => {
                     return Err(self.at(
                         w.span(),
                         key("wall"),
                         format!(
-                            "wall '{}' (line {}) is not a box; V_d needs a box's plan area and floor",
+                            "wall '{}' (line {}) is neither a box nor a cylinder; V_d needs a bin's plan \
+                             area and floor",
                             x.name, x.line
                         ),
                     ))
@@ -380,14 +420,19 @@ impl Ctx<'_> {
                 }
             },
         };
-        let Some(height) = last_trim else {
-            return Err(self.near(
-                raw.span(),
-                format!("stage[{i}].bulk_density"),
-                "V_d needs the trim height: give delete_above in this stage or an earlier one",
-            ));
+        let height = match (last_trim, &area) {
+            (Some(h), _) => Some(h),
+            (None, BinAreaDef::Cylinder { .. }) => None,
+            (None, _) => {
+                return Err(self.near(
+                    raw.span(),
+                    format!("stage[{i}].bulk_density"),
+                    "V_d needs the trim height: give delete_above in this stage or an earlier one (only a \
+                 cylinder bin may go without: its V_d then reaches the measured bed surface)",
+                ));
+            }
         };
-        if let BinAreaDef::Box { wall, min, .. } = &area {
+        if let (BinAreaDef::Box { wall, min, .. }, Some(height)) = (&area, height) {
             if !(height > min[2]) {
                 return Err(self.near(
                     raw.span(),

@@ -33,6 +33,8 @@ struct Ctx<'a> {
     end2: &'a [u32],
     model: &'a [u16],
     bond: &'a [u32],
+    /// The model each bond was installed with (its strength may differ from the pair's).
+    bond_model: &'a [u16],
     status: DisjointSlice<'a, BondStatus>,
     loads: DisjointSlice<'a, BondLoad>,
     fresh: DisjointSlice<'a, Option<Failure>>,
@@ -57,6 +59,7 @@ pub fn evaluate(
         end2: &p.end2,
         model: &p.model,
         bond: &p.bond,
+        bond_model: &b.model,
         status: DisjointSlice::new(&mut b.status),
         loads: DisjointSlice::new(&mut b.load),
         fresh: DisjointSlice::new(&mut b.fresh),
@@ -155,7 +158,7 @@ fn pair(
             load.shear = carry.apply(load.shear);
             load.bend = carry.apply(load.bend);
         }
-        let bp = m.bond.as_ref().expect("bonds only on bonded models");
+        let bp = cx.materials.model(cx.bond_model[bk]).bond.as_ref().expect("bonds only on bonded models");
         let (kbn, kbs) = bp.stiffness_for(one.r, rb);
         let sec = bp.section(one.r, rb);
         match parallel_bond::update(bp, kbn, kbs, &sec, g.normal, r.dn, r.ds, (wb - one.w) * dt, load) {
