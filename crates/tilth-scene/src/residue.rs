@@ -599,11 +599,9 @@ struct Laid {
 }
 
 /// Whether a piece overlaps one laid before, in plan (`in_3d` false: the pieces of one
-/// layer lie at one height) or in space (stacked layers).
+/// layer lie at one height, so only the horizontal distance of the axes counts) or in
+/// space (stacked layers).
 fn overlaps_in(laid: &[Laid], c: DVec3, axis: DVec3, half: f64, radius: f64, in_3d: bool) -> bool {
-    if !in_3d {
-        return overlaps(laid, c, axis, half, radius);
-    }
     laid.iter().any(|o| {
         let (_, _, x, y) = closest_segments(
             c - axis * half,
@@ -611,19 +609,7 @@ fn overlaps_in(laid: &[Laid], c: DVec3, axis: DVec3, half: f64, radius: f64, in_
             o.centre - o.axis * o.half,
             o.centre + o.axis * o.half,
         );
-        (y - x).length() < radius + o.radius + CLEARANCE
-    })
-}
-
-fn overlaps(laid: &[Laid], c: DVec3, axis: DVec3, half: f64, radius: f64) -> bool {
-    laid.iter().any(|o| {
-        let (_, _, x, y) = closest_segments(
-            c - axis * half,
-            c + axis * half,
-            o.centre - o.axis * o.half,
-            o.centre + o.axis * o.half,
-        );
-        let d = DVec3::new(y.x - x.x, y.y - x.y, 0.0).length();
+        let d = if in_3d { (y - x).length() } else { DVec3::new(y.x - x.x, y.y - x.y, 0.0).length() };
         d < radius + o.radius + CLEARANCE
     })
 }

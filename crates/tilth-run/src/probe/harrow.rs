@@ -117,6 +117,9 @@ impl HarrowProbe {
             .collect();
         let area_x = match &s.sc.bin {
             tilth_scene::BinAreaDef::Box { min, max, .. } => (min[0], max[0]),
+            tilth_scene::BinAreaDef::Cylinder { center, radius, .. } => {
+                (center[0] - radius, center[0] + radius)
+            }
             tilth_scene::BinAreaDef::Spheres => (f64::NEG_INFINITY, f64::INFINITY),
         };
         let mut p = Self {
