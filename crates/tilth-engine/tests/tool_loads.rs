@@ -213,10 +213,11 @@ fn a_sphere_under_a_256_segment_rim_has_one_contact() {
 }
 
 /// Found while writing the rolling test: with rim segments (0.61 mm) much shorter than
-/// the contact's footprint, the sphere gets three contacts and 88 N instead of 50 N
-/// (PHYSICS.md §6.4 wants one per smooth surface). Left to the mesh-contact work.
+/// the contact's footprint, the sphere got three contacts and 88 N instead of 50 N
+/// (PHYSICS.md §6.4 wants one per smooth surface): the vertices beside the lowest one were
+/// each the closest point of their own triangle. Now a triangle that comes closer beats
+/// the vertices and edges it contains.
 #[test]
-#[ignore = "mesh contact (§6.4): a convex rim of short segments gives several contacts"]
 fn a_sphere_under_a_1024_segment_rim_has_one_contact() {
     let (f, n) = under_a_rim(1024);
     assert_eq!(n, 1, "{f:?}");

@@ -117,9 +117,10 @@ pub struct MeshHit {
 /// Most candidate hits kept per sphere and mesh in one step (nearest first beyond that).
 pub const MAX_HITS: usize = 16;
 
-/// Merges hits with the same feature and drops lower-order features covered by a face or
-/// edge hit (an edge of a hit face, a vertex of a hit face or edge), so a sphere has one
-/// contact on flat or convex regions and 2–3 only in concave valleys and corners
+/// Merges hits with the same feature, drops lower-order features covered by a face or
+/// edge hit (an edge of a hit face, a vertex of a hit face or edge) and edges and vertices
+/// that a triangle containing them beats (a closer hit on that triangle), so a sphere has
+/// one contact on flat or convex regions and 2–3 only in concave valleys and corners
 /// (PHYSICS.md §6.4). Compacts `hits` in place, keeping the order; returns the new count.
 pub fn suppress_duplicates(hits: &mut [MeshHit], triangles: &[[u32; 3]]) -> usize {
     let face = |t: u32| triangles[t as usize];
@@ -139,6 +140,15 @@ pub fn suppress_duplicates(hits: &mut [MeshHit], triangles: &[[u32; 3]]) -> usiz
             let (oids, om) = o.key.vertex_ids(face);
             om > m && ids[..m].iter().all(|v| oids[..om].contains(v))
         });
+        // an edge or vertex is a contact only where the distance has a local minimum: not
+        // when a triangle that contains it comes closer elsewhere (on a convex rim of
+        // segments shorter than the sphere's footprint the vertices beside the nearest
+        // one are each the closest point of their own triangle, but not of the surface)
+        keep[k] = keep[k]
+            && !hits[..n].iter().any(|o| {
+                let t = face(o.triangle);
+                o.distance < hits[k].distance && ids[..m].iter().all(|v| t.contains(v))
+            });
     }
     let mut out = 0;
     for k in 0..n {
