@@ -18,11 +18,13 @@ use crate::contact::{PairHistory, PairList, NO_BOND, SPHERES_PER_TASK};
 use crate::law::linear::LinearState;
 use crate::law::parallel_bond::{self, BondLoad, Failure};
 use crate::law::PlaneCarry;
-use crate::material::{ContactLaw, LinMode, LinearParams, LinearStiffness, MaterialTable};
+use crate::material::{
+    BondParams, BondStiffness, ContactLaw, LinMode, LinearParams, LinearStiffness, MaterialTable,
+};
 use crate::par::DisjointSlice;
 use glam::DVec3;
 use rayon::prelude::*;
-use wide::{f64x4, CmpGt, CmpLe, CmpLt, CmpNe};
+use wide::{f64x4, CmpGe, CmpGt, CmpLe, CmpLt, CmpNe};
 
 /// The sphere state pairs read (force and torque, which they write, are in `Ctx`).
 struct State<'a> {
@@ -128,6 +130,52 @@ struct Batch {
     f2: [Lanes; 3],
     t1: [Lanes; 3],
     t2: [Lanes; 3],
+    // the parallel bond in lanes (`Batch::linear` with a bond): per bonded lane its slot,
+    // 1.0 (0.0 for an unbonded lane), its stored load (normal, shear, twist, bend), which
+    // the bond replaces with the updated one, and which lanes failed in tension or shear
+    bk: [u32; BATCH],
+    is_bonded: Lanes,
+    b_normal: Lanes,
+    b_shear: [Lanes; 3],
+    b_twist: Lanes,
+    b_bend: [Lanes; 3],
+    failed_tension: u32,
+    failed_shear: u32,
+}
+
+/// The parallel bond of a batch's bonded lanes, when all have the same bond model.
+struct BondLanes {
+    p: BondParams,
+    /// tan φ̄, once per batch instead of once per bond (`parallel_bond::stresses`).
+    tan_fa: f64,
+}
+
+/// A carry of the contact plane in lanes (the parts of `PlaneCarry`).
+struct CarryLanes {
+    c: [V; 3],
+    cd: V,
+    ck: V,
+    cos: V,
+    sin: V,
+    angle: V,
+    n: [V; 3],
+}
+
+impl CarryLanes {
+    /// `PlaneCarry::apply` lane by lane, with its operations in its order.
+    #[inline(always)]
+    fn apply(&self, v: [V; 3]) -> [V; 3] {
+        let (c, n) = (self.c, self.n);
+        let flipped = self.cd.cmp_le(V::from(-0.999_999));
+        let cv = cross(c, v);
+        let q = dot(c, v) * self.ck;
+        let r = [0, 1, 2].map(|k| flipped.blend(neg(v[k]), v[k] * self.cd + cv[k] + c[k] * q));
+        let nr = cross(n, r);
+        let spins = self.angle.cmp_ne(V::from(0.0));
+        let r = [0, 1, 2].map(|k| spins.blend(r[k] * self.cos + nr[k] * self.sin, r[k]));
+        let rn = dot(r, n);
+        [0, 1, 2].map(|k| r[k] - n[k] * rn)
+    }
 }
 
 /// Four lanes of f64: exact IEEE operations, so each lane gives what the scalar code gives.
@@ -218,6 +266,14 @@ impl Batch {
             f2: [z; 3],
             t1: [z; 3],
             t2: [z; 3],
+            bk: [0; BATCH],
+            is_bonded: z,
+            b_normal: z,
+            b_shear: [z; 3],
+            b_twist: z,
+            b_bend: [z; 3],
+            failed_tension: 0,
+            failed_shear: 0,
         }
     }
 
@@ -274,16 +330,8 @@ impl Batch {
             let sin = angle * (one - x2 * V::from(1.0 / 6.0) * (one - x2 * V::from(1.0 / 20.0)));
             let cos = one - x2 * half * (one - x2 * V::from(1.0 / 12.0));
             // `PlaneCarry::apply` to the stored shear
-            let sh = load3(&self.shear, i);
-            let flipped = cd.cmp_le(V::from(-0.999_999));
-            let cv = cross(c, sh);
-            let q = dot(c, sh) * ck;
-            let r = [0, 1, 2].map(|k| flipped.blend(neg(sh[k]), sh[k] * cd + cv[k] + c[k] * q));
-            let nr = cross(n, r);
-            let spins = angle.cmp_ne(zero);
-            let r = [0, 1, 2].map(|k| spins.blend(r[k] * cos + nr[k] * sin, r[k]));
-            let rn = dot(r, n);
-            store3(&mut self.carried, i, [0, 1, 2].map(|k| r[k] - n[k] * rn));
+            let carry = CarryLanes { c, cd, ck, cos, sin, angle, n };
+            store3(&mut self.carried, i, carry.apply(load3(&self.shear, i)));
             store3(&mut self.n, i, n);
             store3(&mut self.n_prev, i, np);
             store3(&mut self.c, i, c);
@@ -303,19 +351,36 @@ impl Batch {
         DVec3::new(v[0][i], v[1][i], v[2][i])
     }
 
-    /// The linear law (`law::linear::update` through `resolve_split`) and the pair's loads
-    /// in lanes, when every batched pair has the same linear model of fixed stiffness:
-    /// marks in `done` the lanes that touch, are not bonded and were carried in lanes; the
-    /// others run pair by pair. The same IEEE operations in the same order as the scalar
-    /// code, so the results are those of one pair at a time, bit for bit.
+    /// The carry of lane group `i` (from `lanes`).
     #[inline(always)]
-    fn linear(&mut self, lp: &LinearParams, dt: f64) {
+    fn carry(&self, i: usize) -> CarryLanes {
+        CarryLanes {
+            c: load3(&self.c, i),
+            cd: load(&self.cd, i),
+            ck: load(&self.ck, i),
+            cos: load(&self.cos, i),
+            sin: load(&self.sin, i),
+            angle: load(&self.spin_angle, i),
+            n: load3(&self.n, i),
+        }
+    }
+
+    /// The linear law (`law::linear::update` through `resolve_split`) and the pair's loads
+    /// in lanes, when every batched pair has the same linear model of fixed stiffness;
+    /// with `bond`, the parallel bond of the bonded lanes too (`parallel_bond::update`,
+    /// after the stored bond load is carried as in `pair`). Marks in `done` the lanes that
+    /// touch or (with `bond`) are bonded and were carried in lanes; the others run pair by
+    /// pair. The same IEEE operations in the same order as the scalar code, so the results
+    /// are those of one pair at a time, bit for bit.
+    #[inline(always)]
+    fn linear(&mut self, lp: &LinearParams, bond: Option<&BondLanes>, dt: f64) {
         let LinearStiffness::Fixed { kn, ks } = lp.stiffness else { return };
         let (zero, one, half) = (V::from(0.0), V::from(1.0), V::from(0.5));
         let (kn, ks, dt, rgap, fric) =
             (V::from(kn), V::from(ks), V::from(dt), V::from(lp.rgap), V::from(lp.fric));
         let mut touching = 0u32;
         let mut slips = 0u32;
+        let (mut tension, mut sheared) = (0u32, 0u32);
         for i in (0..BATCH).step_by(4) {
             let gap = load(&self.gap, i);
             touching |= ((gap - rgap).cmp_le(zero).move_mask() as u32 & 0xf) << i;
@@ -349,13 +414,15 @@ impl Batch {
             let shear = trial.map(|x| scaled.blend(x * scale, x));
             slips |= (slip.move_mask() as u32 & 0xf) << i;
             let m = load(&self.m_eff, i);
+            let is_bonded = load(&self.is_bonded, i).cmp_ne(zero);
             let mut dash_n = zero;
             if lp.dp_nratio > 0.0 {
                 let cn = V::from(2.0 * lp.dp_nratio) * (m * kn).sqrt();
                 dash_n = neg(cn) * vn;
                 if lp.dp_mode == 1 || lp.dp_mode == 3 {
-                    // unbonded lanes only are kept (`done`)
-                    dash_n = (fnorm + dash_n).cmp_lt(zero).blend(neg(fnorm), dash_n);
+                    // no tension cut-off where a bond holds the pair
+                    let cut = (fnorm + dash_n).cmp_lt(zero) & !is_bonded;
+                    dash_n = cut.blend(neg(fnorm), dash_n);
                 }
             }
             let mut dash_s = [zero; 3];
@@ -366,20 +433,107 @@ impl Batch {
             }
             let total = fnorm + dash_n;
             let n = load3(&self.n, i);
-            let f2 = [0, 1, 2].map(|c| n[c] * total + (shear[c] + dash_s[c]));
-            // torques of f2 at the contact point (see `pair`), no bond moment
+            let mut f2 = [0, 1, 2].map(|c| n[c] * total + (shear[c] + dash_s[c]));
+            let (r1, r2) = (load(&self.r1, i), load(&self.r2, i));
+            let mut moment2 = [zero; 3];
+            if let Some(bond) = bond {
+                let (bf, bm, failed) = self.bond(i, bond, active, dn, ds, dt, r1, r2);
+                let intact = is_bonded & !(failed[0] | failed[1]);
+                tension |= ((failed[0] & is_bonded).move_mask() as u32 & 0xf) << i;
+                sheared |= ((failed[1] & is_bonded).move_mask() as u32 & 0xf) << i;
+                f2 = [0, 1, 2].map(|c| intact.blend(f2[c] + bf[c], f2[c]));
+                moment2 = bm.map(|x| intact.blend(x, zero));
+            }
+            // torques of f2 at the contact point and the bond's moment (see `pair`)
             let half_gap = half * gap;
-            let (l1, l2) = (load(&self.r1, i) + half_gap, load(&self.r2, i) + half_gap);
+            let (l1, l2) = (r1 + half_gap, r2 + half_gap);
             let nf = cross(n, f2);
             store(&mut self.fnorm, i, fnorm);
             store3(&mut self.new_shear, i, shear);
             store3(&mut self.f2, i, f2);
-            store3(&mut self.t1, i, nf.map(|x| neg(x * l1) - zero));
-            store3(&mut self.t2, i, nf.map(|x| zero - x * l2));
+            store3(&mut self.t1, i, [0, 1, 2].map(|c| neg(nf[c] * l1) - moment2[c]));
+            store3(&mut self.t2, i, [0, 1, 2].map(|c| moment2[c] - nf[c] * l2));
         }
         let lanes = if self.len == BATCH { u32::MAX >> (32 - BATCH) } else { (1u32 << self.len) - 1 };
-        self.done = touching & !self.wide & !self.bonded & lanes;
+        let held = if bond.is_some() { self.bonded } else { 0 };
+        self.done = (touching & !self.bonded | held) & !self.wide & lanes;
         self.slip = slips;
+        self.failed_tension = tension;
+        self.failed_shear = sheared;
+    }
+
+    /// `parallel_bond::update` of lane group `i` (meaningful in its bonded lanes): carries
+    /// the stored load as `pair` does (when the contact was `active`), adds this step's
+    /// increments (`dn`, `ds` of the law), stores the new load and returns the bond's force
+    /// and moment on end 2 and the masks of tensile and shear failure.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn bond(
+        &mut self,
+        i: usize,
+        bond: &BondLanes,
+        active: V,
+        dn: V,
+        ds: [V; 3],
+        dt: V,
+        r1: V,
+        r2: V,
+    ) -> ([V; 3], [V; 3], [V; 2]) {
+        use std::f64::consts::{FRAC_1_PI, PI};
+        let (zero, one) = (V::from(0.0), V::from(1.0));
+        let p = &bond.p;
+        let carry = self.carry(i);
+        let n = carry.n;
+        let (shear0, bend0) = (load3(&self.b_shear, i), load3(&self.b_bend, i));
+        let (cs, cb) = (carry.apply(shear0), carry.apply(bend0));
+        let shear = [0, 1, 2].map(|c| active.blend(cs[c], shear0[c]));
+        let bend = [0, 1, 2].map(|c| active.blend(cb[c], bend0[c]));
+        // the relative rotation and its twist and bending parts
+        let (w1, w2) = (load3(&self.w1, i), load3(&self.w2, i));
+        let dtheta = [0, 1, 2].map(|c| (w2[c] - w1[c]) * dt);
+        let dtt = dot(dtheta, n);
+        let dtb = [0, 1, 2].map(|c| dtheta[c] - n[c] * dtt);
+        // `BondParams::section` and `stiffness_for`
+        let r = V::from(p.pb_rmul) * r1.cmp_lt(r2).blend(r1, r2);
+        let area = V::from(PI) * r * r;
+        let inertia = V::from(0.25) * area * r * r;
+        let polar = V::from(2.0) * inertia;
+        let inv_r = one / r;
+        let inv_area = inv_r * inv_r * V::from(FRAC_1_PI);
+        let r_over_inertia = V::from(4.0) * inv_area * inv_r;
+        let r_over_polar = V::from(0.5) * r_over_inertia;
+        let (kbn, kbs) = match p.stiffness {
+            BondStiffness::Fixed { pb_kn, pb_ks } => (V::from(pb_kn), V::from(pb_ks)),
+            BondStiffness::Deformability { pb_emod, pb_kratio } => {
+                let kn = V::from(pb_emod) / (r1 + r2);
+                (kn, if pb_kratio > 0.0 { kn / V::from(pb_kratio) } else { zero })
+            }
+        };
+        // the increments
+        let normal = load(&self.b_normal, i) - kbn * area * dn;
+        let shear = [0, 1, 2].map(|c| shear[c] - ds[c] * (kbs * area));
+        let twist = load(&self.b_twist, i) - kbs * polar * dtt;
+        let bend = [0, 1, 2].map(|c| bend[c] - dtb[c] * (kbn * inertia));
+        // `parallel_bond::stresses` and the failure tests, tension first
+        let mcf = V::from(p.pb_mcf);
+        let ten = V::from(p.pb_ten);
+        let sn = neg(normal) * inv_area;
+        let sigma = sn + mcf * dot(bend, bend).sqrt() * r_over_inertia;
+        let tau = dot(shear, shear).sqrt() * inv_area + mcf * twist.abs() * r_over_polar;
+        let strength = if p.pb_fa == 0.0 {
+            V::from(p.pb_coh)
+        } else {
+            V::from(p.pb_coh) - sn.cmp_lt(ten).blend(sn, ten) * V::from(bond.tan_fa)
+        };
+        let tension = sigma.cmp_ge(ten);
+        let sheared = !tension & tau.cmp_ge(strength);
+        store(&mut self.b_normal, i, normal);
+        store3(&mut self.b_shear, i, shear);
+        store(&mut self.b_twist, i, twist);
+        store3(&mut self.b_bend, i, bend);
+        let force = [0, 1, 2].map(|c| n[c] * normal + shear[c]);
+        let moment = [0, 1, 2].map(|c| n[c] * twist + bend[c]);
+        (force, moment, [tension, sheared])
     }
 }
 
@@ -514,6 +668,9 @@ fn finish(
     }
     let s = &cx.s;
     let at = |v: &[DVec3], i: usize| unsafe { *v.get_unchecked(i) };
+    // the bond model of the bonded lanes, if they all have the same one (`u16::MAX`: none
+    // yet, `u16::MAX - 1`: several)
+    let mut bond_model = u16::MAX;
     for i in 0..batch.len {
         let (k, a, j) = (batch.k[i] as usize, batch.a[i] as usize, batch.j[i] as usize);
         // SAFETY: `a` and `j` are slots and `k` a pair of this list (see `screen`); the
@@ -528,6 +685,20 @@ fn finish(
         batch.model[i] = model;
         let bonded = bond != NO_BOND && unsafe { *cx.status.get(bond as usize) } == BondStatus::Bonded;
         batch.bonded = (batch.bonded & !(1 << i)) | (bonded as u32) << i;
+        batch.is_bonded[i] = if bonded { 1.0 } else { 0.0 };
+        if bonded {
+            let bk = bond as usize;
+            // SAFETY: as in `evaluate` (the bond is this pair's)
+            let (bm, load) = unsafe { (*cx.bond_model.get_unchecked(bk), *cx.loads.get(bk)) };
+            bond_model = if bond_model == u16::MAX || bond_model == bm { bm } else { u16::MAX - 1 };
+            batch.bk[i] = bond;
+            batch.b_normal[i] = load.normal;
+            batch.b_twist[i] = load.twist;
+            for c in 0..3 {
+                batch.b_shear[c][i] = load.shear[c];
+                batch.b_bend[c][i] = load.bend[c];
+            }
+        }
         for c in 0..3 {
             batch.dv[c][i] = dv[c];
             batch.w1[c][i] = w1[c];
@@ -546,7 +717,12 @@ fn finish(
     let model = batch.model[0];
     if batch.model[..batch.len].iter().all(|&m| m == model) {
         if let ContactLaw::Linear(lp) = &cx.materials.model(model).law {
-            batch.linear(lp, cx.dt);
+            // the bonded lanes' bond in lanes too when they share one bond model
+            let bond = (bond_model < u16::MAX - 1)
+                .then(|| cx.materials.model(bond_model).bond)
+                .flatten()
+                .map(|p| BondLanes { p, tan_fa: p.pb_fa.tan() });
+            batch.linear(lp, bond.as_ref(), cx.dt);
         }
     }
     for i in 0..batch.len {
@@ -557,6 +733,9 @@ fn finish(
             let shear = Batch::vec(&batch.new_shear, i);
             let slip = batch.slip >> i & 1 == 1;
             *hist = PairHistory { linear: LinearState { normal: batch.fnorm[i], shear, slip }, active: true };
+            if batch.bonded >> i & 1 == 1 {
+                bond_done(cx, batch, i, broke);
+            }
             let f2 = Batch::vec(&batch.f2, i);
             *out = f2;
             (f2, Batch::vec(&batch.t1, i), Batch::vec(&batch.t2, i))
@@ -577,6 +756,37 @@ fn finish(
         }
     }
     batch.len = 0;
+}
+
+/// Stores the load of bonded lane `i` whose bond ran in lanes, or breaks the bond.
+#[inline(always)]
+fn bond_done(cx: &Ctx<'_>, batch: &Batch, i: usize, broke: &mut usize) {
+    let bk = batch.bk[i] as usize;
+    // SAFETY: as in `evaluate`
+    let load = unsafe { cx.loads.get_mut(bk) };
+    let failure = if batch.failed_tension >> i & 1 == 1 {
+        Failure::Tension
+    } else if batch.failed_shear >> i & 1 == 1 {
+        Failure::Shear
+    } else {
+        *load = BondLoad {
+            normal: batch.b_normal[i],
+            shear: Batch::vec(&batch.b_shear, i),
+            twist: batch.b_twist[i],
+            bend: Batch::vec(&batch.b_bend, i),
+        };
+        return;
+    };
+    *load = BondLoad::default();
+    // SAFETY: as in `evaluate`
+    unsafe {
+        *cx.status.get_mut(bk) = match failure {
+            Failure::Tension => BondStatus::BrokenTension,
+            Failure::Shear => BondStatus::BrokenShear,
+        };
+        *cx.fresh.get_mut(bk) = Some(failure);
+    }
+    *broke += 1;
 }
 
 /// Batched pair `i`: writes the force on end 2 to `out` and returns it with the torques on
@@ -734,7 +944,8 @@ mod tests {
             }
             b.wide = 0b0100;
             b.bonded = 0b1000;
-            b.linear(&lp, dt);
+            b.is_bonded[3] = 1.0;
+            b.linear(&lp, None, dt);
             let law = ContactLaw::Linear(lp);
             for i in 0..BATCH {
                 let done = b.done >> i & 1 == 1;
@@ -784,5 +995,186 @@ mod tests {
         }
         // both kinds of contact were compared, in numbers
         assert!(checked[0] > 50 && checked[1] > 100, "{checked:?}");
+    }
+
+    /// Batches built from raw pairs by `Batch::lanes`, then `Batch::linear` with a
+    /// parallel bond, give lane for lane and bit for bit what the scalar path of `pair`
+    /// gives: `PlaneCarry::new` for the carries, `resolve_split` for the law, the bond's
+    /// load carried and `parallel_bond::update`, the torques with the bond's moment; and
+    /// the same failures (tension, shear, none) for bonds near their strengths, with
+    /// fixed and deformability bond stiffness and φ̄ zero or not.
+    #[test]
+    fn the_parallel_bond_in_lanes_is_the_scalar_bond_bit_for_bit() {
+        fn v3(rnd: &mut impl FnMut() -> f64, s: f64) -> DVec3 {
+            DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * s
+        }
+        let mut seed = 29u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let dt = 1e-5;
+        let mut outcomes = [0usize; 4]; // unbonded, intact, tension, shear
+        for case in 0..48 {
+            let mut lp = LinearParams::stiff(1e5 * (0.5 + rnd()), 1e5 * (0.5 + rnd()));
+            lp.fric = rnd();
+            lp.rgap = if case % 3 == 0 { 1e-4 * rnd() } else { 0.0 };
+            lp.lin_mode = if case % 2 == 0 { LinMode::Absolute } else { LinMode::Incremental };
+            lp.dp_mode = (case / 2 % 4) as u8;
+            lp.dp_nratio = if case / 8 % 2 == 0 { 0.3 * rnd() } else { 0.0 };
+            lp.dp_sratio = if case / 16 % 2 == 0 { 0.3 * rnd() } else { 0.0 };
+            let bp = BondParams {
+                stiffness: if case % 4 < 2 {
+                    BondStiffness::Fixed { pb_kn: 1e9 * (0.5 + rnd()), pb_ks: 1e9 * (0.5 + rnd()) }
+                } else {
+                    BondStiffness::Deformability { pb_emod: 1e7 * (0.5 + rnd()), pb_kratio: 1.0 + rnd() }
+                },
+                pb_rmul: 0.5 + 0.5 * rnd(),
+                pb_mcf: rnd(),
+                pb_ten: 5e4,
+                pb_coh: 5e4,
+                pb_fa: if case % 5 == 0 { 0.0 } else { 0.6 * rnd() },
+            };
+            let mut b = Batch::new();
+            b.len = BATCH - (case % 3);
+            let mut stored = [BondLoad::default(); BATCH];
+            for i in 0..BATCH {
+                let n = DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalize();
+                let (r1, r2) = (5e-3 * (0.5 + rnd()), 5e-3 * (0.5 + rnd()));
+                let d = n * (r1 + r2 + 2e-4 * (rnd() - 0.8));
+                let dv = DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.2;
+                let (mut w1, mut w2) = (v3(&mut rnd, 100.0), v3(&mut rnd, 100.0));
+                if i == 5 {
+                    // spins about the normal too fast for the series (pair by pair)
+                    (w1, w2) = (w1 + n * 300.0, w2 + n * 300.0);
+                }
+                let active = rnd() < 0.8;
+                let shear = if active { (DVec3::new(rnd(), rnd(), rnd()) - 0.5) * 4.0 } else { DVec3::ZERO };
+                for c in 0..3 {
+                    b.d[c][i] = d[c];
+                    b.dv[c][i] = dv[c];
+                    b.w1[c][i] = w1[c];
+                    b.w2[c][i] = w2[c];
+                    b.shear[c][i] = shear[c];
+                }
+                b.d2[i] = d.length_squared();
+                (b.r1[i], b.r2[i]) = (r1, r2);
+                (b.m1[i], b.m2[i]) = (1e-3 * (0.5 + rnd()), 1e-3 * (0.5 + rnd()));
+                b.active[i] = if active { 1.0 } else { 0.0 };
+                b.normal[i] = if active { rnd() } else { 0.0 };
+                let bonded = i % 4 != 1;
+                b.bonded |= (bonded as u32) << i;
+                b.is_bonded[i] = if bonded { 1.0 } else { 0.0 };
+                // bond stresses up to about twice the strengths
+                let area = std::f64::consts::PI * (bp.pb_rmul * r1.min(r2)).powi(2);
+                let load = if bonded {
+                    let nf = 5e4 * area;
+                    BondLoad {
+                        normal: nf * 2.0 * (rnd() - 0.7),
+                        shear: v3(&mut rnd, nf * 2.0),
+                        twist: nf * 1e-3 * (rnd() - 0.5),
+                        bend: v3(&mut rnd, nf * 1e-3),
+                    }
+                } else {
+                    BondLoad { normal: 7.0, ..Default::default() }
+                };
+                stored[i] = load;
+                b.b_normal[i] = load.normal;
+                b.b_twist[i] = load.twist;
+                for c in 0..3 {
+                    b.b_shear[c][i] = load.shear[c];
+                    b.b_bend[c][i] = load.bend[c];
+                }
+            }
+            b.lanes(dt);
+            assert_eq!(b.wide & (1 << 5), 1 << 5, "case {case}: lane 5 is wide");
+            b.linear(&lp, Some(&BondLanes { p: bp, tan_fa: bp.pb_fa.tan() }), dt);
+            let law = ContactLaw::Linear(lp);
+            for i in 0..b.len {
+                let bonded = b.bonded >> i & 1 == 1;
+                let touching = b.gap[i] - lp.rgap <= 0.0;
+                let done = b.done >> i & 1 == 1;
+                assert_eq!(done, (touching || bonded) && i != 5, "case {case} lane {i}");
+                if !done {
+                    continue;
+                }
+                // the scalar path of `pair`
+                let normal = Batch::vec(&b.n, i);
+                let active = b.active[i] == 1.0;
+                let linear = LinearState { normal: b.normal[i], shear: Batch::vec(&b.shear, i), slip: false };
+                let mut h = PairHistory { linear, active };
+                let mut carry = None;
+                if active {
+                    let c = PlaneCarry::new(Batch::vec(&b.n_prev, i), normal, b.spin_angle[i]);
+                    h.linear.shear = c.apply(h.linear.shear);
+                    carry = Some(c);
+                }
+                let t = Touch { normal, gap: b.gap[i], point: DVec3::ZERO };
+                let (r1, r2) = (b.r1[i], b.r2[i]);
+                let pieces = Pieces { r1, r2, inertial_mass: b.m_eff[i] };
+                let (vn, vs) = (b.vn[i], Batch::vec(&b.vs, i));
+                let r = resolve_split(&law, pieces, &t, carry, vn, vs, dt, bonded, &mut h);
+                let mut f2 = r.force2;
+                let mut moment2 = DVec3::ZERO;
+                let mut load = stored[i];
+                let mut failure = None;
+                if bonded {
+                    if let Some(c) = &r.carry {
+                        load.shear = c.apply(load.shear);
+                        load.bend = c.apply(load.bend);
+                    }
+                    let (kbn, kbs) = bp.stiffness_for(r1, r2);
+                    let sec = bp.section(r1, r2);
+                    let (w1, w2) = (Batch::vec(&b.w1, i), Batch::vec(&b.w2, i));
+                    failure = parallel_bond::update(
+                        &bp,
+                        kbn,
+                        kbs,
+                        &sec,
+                        normal,
+                        r.dn,
+                        r.ds,
+                        (w2 - w1) * dt,
+                        &mut load,
+                    );
+                    if failure.is_none() {
+                        f2 += normal * load.normal + load.shear;
+                        moment2 = normal * load.twist + load.bend;
+                    }
+                }
+                let half_gap = 0.5 * b.gap[i];
+                let (l1, l2) = (r1 + half_gap, r2 + half_gap);
+                let nf = normal.cross(f2);
+                let bits = |v: DVec3| v.to_array().map(f64::to_bits);
+                let at = format!("case {case} lane {i}");
+                assert_eq!(h.linear.normal.to_bits(), b.fnorm[i].to_bits(), "{at}: normal");
+                assert_eq!(bits(h.linear.shear), bits(Batch::vec(&b.new_shear, i)), "{at}: shear");
+                assert_eq!(h.linear.slip, b.slip >> i & 1 == 1, "{at}: slip");
+                assert_eq!(bits(f2), bits(Batch::vec(&b.f2, i)), "{at}: force");
+                assert_eq!(bits(-(nf * l1) - moment2), bits(Batch::vec(&b.t1, i)), "{at}: t1");
+                assert_eq!(bits(moment2 - nf * l2), bits(Batch::vec(&b.t2, i)), "{at}: t2");
+                let lanes_failure = match (b.failed_tension >> i & 1, b.failed_shear >> i & 1) {
+                    (0, 0) => None,
+                    (1, 0) => Some(Failure::Tension),
+                    (0, 1) => Some(Failure::Shear),
+                    _ => panic!("{at}: failed twice"),
+                };
+                assert_eq!(failure, lanes_failure, "{at}: failure");
+                outcomes[match (bonded, failure) {
+                    (false, _) => 0,
+                    (true, None) => 1,
+                    (true, Some(Failure::Tension)) => 2,
+                    (true, Some(Failure::Shear)) => 3,
+                }] += 1;
+                if bonded && failure.is_none() {
+                    assert_eq!(load.normal.to_bits(), b.b_normal[i].to_bits(), "{at}: bond normal");
+                    assert_eq!(bits(load.shear), bits(Batch::vec(&b.b_shear, i)), "{at}: bond shear");
+                    assert_eq!(load.twist.to_bits(), b.b_twist[i].to_bits(), "{at}: bond twist");
+                    assert_eq!(bits(load.bend), bits(Batch::vec(&b.b_bend, i)), "{at}: bond bend");
+                }
+            }
+        }
+        // every outcome was compared, in numbers
+        assert!(outcomes.iter().all(|&c| c > 30), "{outcomes:?}");
     }
 }
