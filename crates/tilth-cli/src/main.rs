@@ -124,6 +124,15 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 /// Ordinary errors are printed as one message chain (no backtrace, whatever
 /// `RUST_BACKTRACE` says) with exit status 1.
 fn main() -> std::process::ExitCode {
+    if let Some(missing) = missing_cpu_features() {
+        eprintln!(
+            "error: this tilth was built for x86-64-v3 processors (.cargo/config.toml) and this \
+             processor lacks {missing}; rebuild for it with \
+             CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUSTFLAGS=\"\" cargo build --release \
+             (results are the same, the pair kernel is slower)"
+        );
+        return std::process::ExitCode::FAILURE;
+    }
     match run_command(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
@@ -131,6 +140,22 @@ fn main() -> std::process::ExitCode {
             std::process::ExitCode::FAILURE
         }
     }
+}
+
+/// The instruction-set extensions this build was compiled to use that the processor
+/// lacks (checked first thing, before any of them can run), or `None`.
+fn missing_cpu_features() -> Option<&'static str> {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return Some("AVX2");
+        }
+        #[cfg(target_feature = "fma")]
+        if !std::arch::is_x86_feature_detected!("fma") {
+            return Some("FMA");
+        }
+    }
+    None
 }
 
 /// The error and those causes its own message does not already spell out (tilth's typed
