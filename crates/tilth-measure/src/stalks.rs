@@ -108,7 +108,10 @@ pub fn worst_section(bonds: &[(f64, f64, bool)], step: f64) -> (f64, f64) {
     let lo = bonds.iter().map(|b| b.0.min(b.1)).fold(f64::INFINITY, f64::min);
     let hi = bonds.iter().map(|b| b.0.max(b.1)).fold(f64::NEG_INFINITY, f64::max);
     let mut best = (f64::NAN, 0.0);
-    if !(hi > lo) || !(step > 0.0) {
+    // NaN or an empty range / step: nothing to section
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater)
+        || step.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+    {
         return best;
     }
     let sections = ((hi - lo) / step).ceil() as usize;
@@ -164,6 +167,130 @@ pub fn sinkage_below_surface(surface: f64, lowest_bottom: f64) -> f64 {
 /// Sinkage (b): downward displacement of the lowest particle bottom from its first value.
 pub fn downward_displacement(first_lowest: f64, lowest_bottom: f64) -> f64 {
     first_lowest - lowest_bottom
+}
+
+/// One sample of a stalk for [`EventSinkage`].
+#[derive(Clone, Copy, Debug)]
+pub struct EventSample {
+    pub time: f64,
+    /// Sinkage (a) now, z_s − lowest particle bottom [m] (NaN without a surface).
+    pub sinkage: f64,
+    /// Sinkage (b) now, the drop of the lowest particle bottom from its first sample [m].
+    pub drop: f64,
+    /// A tool touches one of the stalk's particles.
+    pub touched: bool,
+    /// The stalk is first fully cut at this sample.
+    pub cut: bool,
+}
+
+/// Sinkage during the cutting event (studies.md §3.8), both definitions, over a window of
+/// samples: it opens at the first sample at which a tool touches the stalk and closes at
+/// the sample at which the stalk is first fully cut (that sample included). A stalk never
+/// cut closes it at the last sample a tool touched it; one cut without a tool contact
+/// seen (between samples) has the window from its first sample to the cut. No window
+/// (never touched, never cut): NaN. Samples after the window do not count, so the disc
+/// carrying the pieces down its furrow after the cut is not in it.
+#[derive(Clone, Copy, Debug)]
+pub struct EventSinkage {
+    first_time: Option<f64>,
+    start: Option<f64>,
+    end: Option<f64>,
+    closed: bool,
+    /// Maxima (sinkage, drop) over the window up to `end`.
+    done: (f64, f64),
+    /// Maxima since `end` (still open: inside the window if touched again or cut).
+    pending: (f64, f64),
+    /// Maxima since the first sample (for a cut with no contact seen).
+    all: (f64, f64),
+    at_cut: f64,
+}
+
+impl Default for EventSinkage {
+    fn default() -> Self {
+        let none = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+        Self {
+            first_time: None,
+            start: None,
+            end: None,
+            closed: false,
+            done: none,
+            pending: none,
+            all: none,
+            at_cut: f64::NAN,
+        }
+    }
+}
+
+fn max2(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0.max(b.0), a.1.max(b.1))
+}
+
+fn finite_or_nan(x: f64) -> f64 {
+    if x.is_finite() {
+        x
+    } else {
+        f64::NAN
+    }
+}
+
+impl EventSinkage {
+    pub fn add(&mut self, s: EventSample) {
+        if self.closed {
+            return;
+        }
+        let now = (s.sinkage, s.drop);
+        self.first_time.get_or_insert(s.time);
+        self.all = max2(self.all, now);
+        if self.start.is_none() && s.touched {
+            self.start = Some(s.time);
+        }
+        if self.start.is_some() {
+            self.pending = max2(self.pending, now);
+            if s.touched || s.cut {
+                self.done = max2(self.done, self.pending);
+                self.pending = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+                self.end = Some(s.time);
+            }
+        }
+        if s.cut {
+            if self.start.is_none() {
+                self.start = self.first_time;
+                self.end = Some(s.time);
+                self.done = self.all;
+            }
+            self.at_cut = s.sinkage;
+            self.closed = true;
+        }
+    }
+
+    /// The window [start, end] [s], `None` when there is none.
+    pub fn window(&self) -> Option<(f64, f64)> {
+        self.start.zip(self.end)
+    }
+
+    /// Sinkage (a) over the window: max of z_s − lowest particle bottom [m].
+    pub fn sinkage(&self) -> f64 {
+        if self.window().is_some() {
+            finite_or_nan(self.done.0)
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Sinkage (b) over the window: max drop of the lowest particle bottom from its first
+    /// sample [m].
+    pub fn drop(&self) -> f64 {
+        if self.window().is_some() {
+            finite_or_nan(self.done.1)
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Sinkage (a) at the sample of the cut [m] (NaN when not cut).
+    pub fn at_cut(&self) -> f64 {
+        self.at_cut
+    }
 }
 
 /// One contact's force: particle `a`, the other particle (`None`: a wall) and the force on
@@ -287,6 +414,73 @@ mod tests {
     fn sinkage_by_both_definitions() {
         assert!((sinkage_below_surface(0.2, 0.192) - 0.008).abs() < 1e-15);
         assert!((downward_displacement(0.2005, 0.192) - 0.0085).abs() < 1e-15);
+    }
+
+    fn sample(time: f64, sinkage: f64, touched: bool, cut: bool) -> EventSample {
+        EventSample { time, sinkage, drop: sinkage + 0.001, touched, cut }
+    }
+
+    /// Resting at 3 mm, the tool arrives at t = 2 (4 mm), leaves it untouched at t = 3
+    /// (7 mm), touches again at t = 4 (5 mm), cuts at t = 5 (6 mm); afterwards the pieces
+    /// go down to 100 mm. The window is [2, 5]: 7 mm (the untouched sample inside it
+    /// counts), drop 8 mm, 6 mm at the cut; the run maximum (100 mm) is not in it.
+    #[test]
+    fn event_sinkage_ends_at_the_cut() {
+        let mut e = EventSinkage::default();
+        let data = [
+            (0.0, 0.003, false, false),
+            (1.0, 0.003, false, false),
+            (2.0, 0.004, true, false),
+            (3.0, 0.007, false, false),
+            (4.0, 0.005, true, false),
+            (5.0, 0.006, true, true),
+            (6.0, 0.100, true, false),
+            (7.0, 0.100, false, false),
+        ];
+        for (t, z, touch, cut) in data {
+            e.add(sample(t, z, touch, cut));
+        }
+        assert_eq!(e.window(), Some((2.0, 5.0)));
+        assert!((e.sinkage() - 0.007).abs() < 1e-15, "{}", e.sinkage());
+        assert!((e.drop() - 0.008).abs() < 1e-15, "{}", e.drop());
+        assert!((e.at_cut() - 0.006).abs() < 1e-15);
+    }
+
+    /// Never cut: the window ends at the last contact (t = 3, 9 mm); the 50 mm after the
+    /// tool has left (t = 4) is outside it.
+    #[test]
+    fn event_sinkage_of_an_uncut_stalk_ends_at_the_last_contact() {
+        let mut e = EventSinkage::default();
+        for (t, z, touch) in [
+            (0.0, 0.002, false),
+            (1.0, 0.004, true),
+            (2.0, 0.006, false),
+            (3.0, 0.009, true),
+            (4.0, 0.050, false),
+        ] {
+            e.add(sample(t, z, touch, false));
+        }
+        assert_eq!(e.window(), Some((1.0, 3.0)));
+        assert!((e.sinkage() - 0.009).abs() < 1e-15);
+        assert!(e.at_cut().is_nan());
+    }
+
+    /// Cut with no contact seen: the window is every sample up to the cut; never touched
+    /// and never cut: no window (NaN); without a surface sinkage (a) is NaN, (b) is kept.
+    #[test]
+    fn event_sinkage_without_contact_or_surface() {
+        let mut e = EventSinkage::default();
+        for (t, z, cut) in [(0.0, 0.008, false), (1.0, 0.005, true), (2.0, 0.090, false)] {
+            e.add(sample(t, z, false, cut));
+        }
+        assert_eq!(e.window(), Some((0.0, 1.0)));
+        assert!((e.sinkage() - 0.008).abs() < 1e-15);
+        let mut never = EventSinkage::default();
+        never.add(sample(0.0, 0.004, false, false));
+        assert!(never.window().is_none() && never.sinkage().is_nan() && never.drop().is_nan());
+        let mut bare = EventSinkage::default();
+        bare.add(EventSample { time: 0.0, sinkage: f64::NAN, drop: 0.002, touched: true, cut: true });
+        assert!(bare.sinkage().is_nan() && (bare.drop() - 0.002).abs() < 1e-15);
     }
 
     /// Three particles: 0 and 1 soil, 2 stalk. Contacts: 0–1 pushes 1 by (0, 0, 3) N,

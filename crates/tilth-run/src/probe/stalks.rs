@@ -4,7 +4,8 @@
 //! RE against 395.9 N (calibration_targets.md §2.1).
 //!
 //! Sampled on the tool-force grid (`[output] force_interval`): the maximum particle speed
-//! and both sinkages per stalk, and — whenever bonds have broken since the last sample —
+//! and both sinkages per stalk (over the whole run, and over the cutting event: from the
+//! first tool contact to the cut, `EventSinkage`), and — whenever bonds have broken since the last sample —
 //! the bond graph of each stalk not yet cut; at the first sample where a stalk is fully
 //! cut the soil supporting and stalk intrusion forces are taken in all variants. The
 //! outcome (fully / partially / uncut) is decided on the final state. A resumed run starts
@@ -17,7 +18,8 @@ use std::path::PathBuf;
 use tilth_engine::{BondStatus, DVec3, World};
 use tilth_measure::stalks::{
     component_sizes, downward_displacement, effectiveness, force_maxima, is_fully_cut, principal_axis,
-    sinkage_below_surface, verdict, worst_section, ContactForce, ForceMaxima, Verdict,
+    sinkage_below_surface, verdict, worst_section, ContactForce, EventSample, EventSinkage, ForceMaxima,
+    Verdict,
 };
 use tilth_scene::stalk::{stalk_id_ranges, StalkSpheres};
 use tilth_scene::{Scenario, ToolShapeDef};
@@ -55,12 +57,28 @@ pub struct StalkResult {
     pub max_speed_m_s: f64,
     /// Max speed above the thesis's indicator (2 m/s).
     pub speed_indicator: bool,
-    /// Sinkage (a): max of z_s − lowest particle bottom [m] (NaN without a surface).
-    pub sinkage_m: f64,
-    /// Sinkage (b): max downward displacement of the lowest particle bottom [m].
-    pub lowest_drop_m: f64,
+    /// Sinkage (a) during the cutting event (§3.8): max of z_s − lowest particle bottom
+    /// from the first tool contact to the cut (to the last contact if never cut) [m] (NaN
+    /// without a surface or without a window).
+    pub sinkage_cut_m: f64,
+    /// Sinkage (b) over the same window: max downward displacement of the lowest particle
+    /// bottom from its first sample [m].
+    pub lowest_drop_cut_m: f64,
+    /// Sinkage (a) at the sample of the cut [m] (NaN when never cut).
+    pub sinkage_at_cut_m: f64,
+    /// The window of the two above: first tool contact and its end [s] (NaN: none).
+    pub event_start_s: f64,
+    pub event_end_s: f64,
+    /// Sinkage (a), max over the whole run [m] (reached after the cut where the disc
+    /// carries the pieces down its furrow).
+    pub sinkage_run_max_m: f64,
+    /// Sinkage (b), max over the whole run [m].
+    pub lowest_drop_run_max_m: f64,
     pub cut: Option<CutForces>,
 }
+
+/// A bond as (slot, slot, intact).
+type SlotBond = (usize, usize, bool);
 
 #[derive(Clone, Debug)]
 struct Track {
@@ -68,7 +86,21 @@ struct Track {
     max_speed: f64,
     sinkage: f64,
     drop: f64,
+    event: EventSinkage,
     cut: Option<CutForces>,
+}
+
+impl Default for Track {
+    fn default() -> Self {
+        Track {
+            first_lowest: None,
+            max_speed: 0.0,
+            sinkage: f64::NEG_INFINITY,
+            drop: 0.0,
+            event: EventSinkage::default(),
+            cut: None,
+        }
+    }
 }
 
 pub struct Stalks {
@@ -174,7 +206,7 @@ impl Stalks {
     }
 
     /// Intact bonds among `slots` as local index pairs, and every bond (slot pairs, intact).
-    fn bonds_of(w: &World, slots: &[usize]) -> (Vec<(usize, usize)>, Vec<(usize, usize, bool)>) {
+    fn bonds_of(w: &World, slots: &[usize]) -> (Vec<(usize, usize)>, Vec<SlotBond>) {
         let mut local = vec![usize::MAX; w.spheres.len()];
         for (i, &k) in slots.iter().enumerate() {
             local[k] = i;
@@ -235,10 +267,16 @@ impl Stalks {
             return;
         }
         let slots = Self::slots(w, &stalks);
-        self.tracks.resize(
-            stalks.len(),
-            Track { first_lowest: None, max_speed: 0.0, sinkage: f64::NEG_INFINITY, drop: 0.0, cut: None },
-        );
+        self.tracks.resize(stalks.len(), Track::default());
+        let newly = self.cuts.newly_cut(w, &self.sc, &stalks, &slots);
+        // particles a tool touches now
+        let tools: Vec<usize> = self.sc.tools.iter().map(|t| t.wall_index).collect();
+        let mut touched = vec![false; w.spheres.len()];
+        w.for_each_wall_force(|a, wall, _| {
+            if tools.contains(&wall) {
+                touched[a] = true;
+            }
+        });
         for (i, st) in stalks.iter().enumerate() {
             let s = &w.spheres;
             let own = &slots[i];
@@ -248,12 +286,19 @@ impl Stalks {
             let t = &mut self.tracks[i];
             t.max_speed = t.max_speed.max(speed);
             let first = *t.first_lowest.get_or_insert(lowest);
-            t.drop = t.drop.max(downward_displacement(first, lowest));
-            if let Some(zs) = surface {
-                t.sinkage = t.sinkage.max(sinkage_below_surface(zs, lowest));
-            }
+            let drop = downward_displacement(first, lowest);
+            let sinkage = surface.map_or(f64::NAN, |zs| sinkage_below_surface(zs, lowest));
+            t.drop = t.drop.max(drop);
+            t.sinkage = t.sinkage.max(sinkage);
+            t.event.add(EventSample {
+                time: w.time,
+                sinkage,
+                drop,
+                touched: own.iter().any(|&k| touched[k]),
+                cut: newly.contains(&i),
+            });
         }
-        for i in self.cuts.newly_cut(w, &self.sc, &stalks, &slots) {
+        for i in newly {
             let f = self.cut_forces(w, &slots[i], w.time);
             self.tracks[i].cut = Some(f);
         }
@@ -275,13 +320,8 @@ impl Stalks {
                 .map(|&(a, b, ok)| (w.spheres.position[a].dot(axis), w.spheres.position[b].dot(axis), ok))
                 .collect();
             let (_, worst) = worst_section(&axial, d.sphere_radius);
-            let t = self.tracks.get(i).cloned().unwrap_or(Track {
-                first_lowest: None,
-                max_speed: 0.0,
-                sinkage: f64::NAN,
-                drop: 0.0,
-                cut: None,
-            });
+            let t = self.tracks.get(i).cloned().unwrap_or_default();
+            let (start, end) = t.event.window().unwrap_or((f64::NAN, f64::NAN));
             out.push(StalkResult {
                 row: d.name.clone(),
                 index: st.index,
@@ -293,8 +333,13 @@ impl Stalks {
                 worst_section_broken: worst,
                 max_speed_m_s: t.max_speed,
                 speed_indicator: t.max_speed > d.cut_speed,
-                sinkage_m: if t.sinkage.is_finite() { t.sinkage } else { f64::NAN },
-                lowest_drop_m: t.drop,
+                sinkage_cut_m: t.event.sinkage(),
+                lowest_drop_cut_m: t.event.drop(),
+                sinkage_at_cut_m: t.event.at_cut(),
+                event_start_s: start,
+                event_end_s: end,
+                sinkage_run_max_m: if t.sinkage.is_finite() { t.sinkage } else { f64::NAN },
+                lowest_drop_run_max_m: t.drop,
                 cut: t.cut,
             });
         }
@@ -311,7 +356,8 @@ impl Stalks {
         writeln!(
             f,
             "row,index,particles,bonds,broken_bonds,outcome,piece1,piece2,worst_section_broken,max_speed_m_s,\
-             speed_indicator,sinkage_m,lowest_drop_m,cut_time_s,soil_single_N,soil_resultant_N,\
+             speed_indicator,sinkage_cut_m,lowest_drop_cut_m,sinkage_at_cut_m,event_start_s,event_end_s,\
+             sinkage_run_max_m,lowest_drop_run_max_m,cut_time_s,soil_single_N,soil_resultant_N,\
              soil_under_single_N,soil_under_resultant_N,stalk_single_N,stalk_resultant_N,\
              stalk_own_single_N,stalk_own_resultant_N"
         )?;
@@ -319,7 +365,7 @@ impl Stalks {
             let c = r.cut;
             writeln!(
                 f,
-                "{},{},{},{},{},{},{},{},{:.4},{:.6e},{},{:.6e},{:.6e},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{:.4},{:.6e},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{},{},{},{},{},{},{}",
                 r.row,
                 r.index,
                 r.particles,
@@ -331,8 +377,13 @@ impl Stalks {
                 r.worst_section_broken,
                 r.max_speed_m_s,
                 r.speed_indicator,
-                r.sinkage_m,
-                r.lowest_drop_m,
+                r.sinkage_cut_m,
+                r.lowest_drop_cut_m,
+                r.sinkage_at_cut_m,
+                r.event_start_s,
+                r.event_end_s,
+                r.sinkage_run_max_m,
+                r.lowest_drop_run_max_m,
                 c.map_or("NaN".to_string(), |c| format!("{:.6e}", c.time_s)),
                 fm(c.map(|c| c.soil), true),
                 fm(c.map(|c| c.soil), false),
