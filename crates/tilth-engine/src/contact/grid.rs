@@ -56,6 +56,12 @@ impl CellGrid {
         }
     }
 
+    /// The cell edge [m] (at least the `cell` asked for, larger where the budget of cells
+    /// per member made it grow).
+    pub fn cell_size(&self) -> f64 {
+        1.0 / self.inv_cell
+    }
+
     #[inline]
     fn coords(&self, p: DVec3) -> [i64; 3] {
         let r = (p - self.origin) * self.inv_cell;
@@ -109,7 +115,11 @@ pub struct Level {
 
 impl SizeLevels {
     /// Rebuilds levels and grids for the current positions. `margin` is the distance
-    /// beyond touching at which pairs are listed (skin + reference gap).
+    /// beyond touching at which pairs are listed (skin + reference gap). Each level's grid
+    /// spans its own members' box, so a few small spheres in a corner of a large bin (stalks
+    /// on soil) get cells near their own size instead of cells grown to fit the budget over
+    /// the whole bin. A query from outside a grid's box clamps to its edge cells, which hold
+    /// every member within reach.
     pub fn build(&mut self, pos: &[DVec3], radius: &[f64], margin: f64) {
         let n = pos.len();
         self.of_slot.clear();
@@ -121,21 +131,21 @@ impl SizeLevels {
             return;
         }
         let r_min = radius.iter().cloned().fold(f64::INFINITY, f64::min).max(1e-300);
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        let empty = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        let mut boxes = vec![empty; self.levels.len()];
         for s in 0..n {
             let k = ((radius[s] / r_min).log2().floor().max(0.0) as usize).min(15);
             if self.levels.len() <= k {
                 self.levels.resize_with(k + 1, Level::default);
+                boxes.resize(k + 1, empty);
             }
             self.of_slot.push(k as u8);
             let l = &mut self.levels[k];
             l.members.push(s as u32);
             l.r_max = l.r_max.max(radius[s]);
-            lo = lo.min(pos[s]);
-            hi = hi.max(pos[s]);
+            boxes[k] = (boxes[k].0.min(pos[s]), boxes[k].1.max(pos[s]));
         }
-        for l in &mut self.levels {
+        for (l, &(lo, hi)) in self.levels.iter_mut().zip(&boxes) {
             if !l.members.is_empty() {
                 let cell = 2.0 * l.r_max + margin;
                 l.grid.build(&l.members, pos, lo, hi, cell);
@@ -163,5 +173,69 @@ impl SizeLevels {
                 l.grid.visit(p, reach, &mut f);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 1,000 large spheres (r 5 mm) on a 1 m × 1 m lattice, 2 layers, and 60 small ones
+    /// (r 1 mm) in a 30 mm cluster, partly among the large ones and partly above them
+    /// (outside the large level's box). The small level's cells fit its own box (budget 480
+    /// cells over 30 × 30 × 36 mm: < 10 mm, against > 10× that over the whole bin), and every
+    /// pair within r_i + r_j + margin is offered exactly once, as brute force finds.
+    #[test]
+    fn small_level_gets_cells_of_its_own_box_and_finds_every_pair() {
+        let (mut pos, mut rad) = (Vec::new(), Vec::new());
+        for z in 0..2 {
+            for y in 0..25 {
+                for x in 0..20 {
+                    pos.push(DVec3::new(0.05 * x as f64, 0.04 * y as f64, 0.0101 * z as f64 + 0.005));
+                    rad.push(0.005);
+                }
+            }
+        }
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..60 {
+            let p = DVec3::new(0.49 + 0.03 * rnd(), 0.39 + 0.03 * rnd(), 0.0 + 0.036 * rnd());
+            pos.push(p);
+            rad.push(0.001);
+        }
+        let margin = 0.0004;
+        let mut lv = SizeLevels::default();
+        lv.build(&pos, &rad, margin);
+        assert_eq!(lv.levels.len(), 3);
+        assert_eq!(lv.levels[0].members.len(), 60);
+        let small = lv.levels[0].grid.cell_size();
+        assert!(small >= 2.0 * 0.001 + margin && small < 0.010, "small level's cell {small}");
+        // the same members over the box of all spheres (as before): cells of ≈ 0.1 m
+        let (lo, hi) = pos.iter().fold((pos[0], pos[0]), |(a, b), &p| (a.min(p), b.max(p)));
+        let mut whole = CellGrid::default();
+        whole.build(&lv.levels[0].members, &pos, lo, hi, 2.0 * 0.001 + margin);
+        assert!(whole.cell_size() > 10.0 * small, "{} against {small}", whole.cell_size());
+        let n = pos.len();
+        let mut offered = vec![0u32; n * n];
+        for i in 0..n {
+            lv.candidates(i, pos[i], rad[i], margin, |j| offered[i * n + j as usize] += 1);
+        }
+        let mut pairs = [0; 3]; // small–small, small–large, large–large
+        for i in 0..n {
+            for j in (i + 1)..n {
+                let cut = rad[i] + rad[j] + margin;
+                let times = offered[i * n + j] + offered[j * n + i];
+                if (pos[i] - pos[j]).length() < cut {
+                    assert_eq!(times, 1, "pair {i} {j} offered {times} times");
+                    pairs[(rad[i] > 0.002) as usize + (rad[j] > 0.002) as usize] += 1;
+                } else {
+                    assert!(times <= 1, "pair {i} {j} offered {times} times");
+                }
+            }
+        }
+        assert!(pairs.iter().all(|&k| k > 0), "{pairs:?}: every kind of pair should occur");
     }
 }
