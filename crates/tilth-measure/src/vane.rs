@@ -97,6 +97,91 @@ impl VaneLog {
     }
 }
 
+/// A broken bond for the break pictures: where it broke (the contact point) and the group
+/// (index into the legend, e.g. the stage it broke in) that colours it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BreakPoint {
+    pub at: [f64; 3],
+    pub group: usize,
+}
+
+/// The broken bonds in a section through the vane axis: the plane y = `axis_at[1]` seen from
+/// the side (x–z), `thickness` thick. The spheres whose centre lies in it are drawn grey, the
+/// vane's triangles that lie wholly in it (the blade in the plane) dark, and each break in
+/// it a marker coloured by its group (`groups` names the legend entries, `category(k)`).
+pub fn breaks_section_picture(
+    spheres: &[([f64; 3], f64)],
+    breaks: &[BreakPoint],
+    groups: &[String],
+    vane: &[[[f64; 3]; 3]],
+    axis_at: [f64; 2],
+    thickness: f64,
+    title: &str,
+) -> crate::render::Picture {
+    use crate::render::{category, Axis, Picture, Slab, View};
+    let slab = Slab::new(Axis::Y, axis_at[1], thickness);
+    let mut pic = Picture::new(View::Side).title(title);
+    pic.slab = Some(slab);
+    for &(c, r) in spheres {
+        pic.sphere(c, r, [190, 190, 190]);
+    }
+    for t in vane.iter().filter(|t| t.iter().all(|&c| slab.contains(c))) {
+        pic.triangle(*t, [60, 60, 70]);
+    }
+    for b in breaks.iter().filter(|b| slab.contains(b.at)) {
+        pic.marker(b.at, category(b.group));
+    }
+    for (k, g) in groups.iter().enumerate() {
+        pic.category(g.clone(), category(k));
+    }
+    pic
+}
+
+/// The frame of [`breaks_radial_picture`] [m].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadialFrame {
+    /// The vane axis (vertical) in plan.
+    pub axis_at: [f64; 2],
+    /// The blades' radial extent and their bottom and top heights.
+    pub vane_width: f64,
+    pub vane_z: (f64, f64),
+    /// The container's wall radius and the heights shown.
+    pub r_max: f64,
+    pub z_range: (f64, f64),
+}
+
+/// Every broken bond at its distance from the vane axis and its height: a radial section
+/// (r–z, drawn as x–z from the side) of the whole bed folded onto one half-plane, with the
+/// blade's outline and the container's wall.
+pub fn breaks_radial_picture(
+    breaks: &[BreakPoint],
+    groups: &[String],
+    frame: RadialFrame,
+    title: &str,
+) -> crate::render::Picture {
+    use crate::render::{category, Picture, View};
+    let RadialFrame { axis_at, vane_width, vane_z, r_max, z_range } = frame;
+    let mut pic = Picture::new(View::Side).title(title);
+    let pad = 0.03 * r_max;
+    pic.extent = Some([-pad, r_max + pad, z_range.0 - pad, z_range.1 + pad]);
+    for b in breaks {
+        let r = (b.at[0] - axis_at[0]).hypot(b.at[1] - axis_at[1]);
+        pic.marker([r, 0.0, b.at[2]], category(b.group));
+    }
+    let (lo, hi) = vane_z;
+    pic.outline(
+        vec![[0.0, 0.0, lo], [vane_width, 0.0, lo], [vane_width, 0.0, hi], [0.0, 0.0, hi]],
+        [40, 40, 50],
+    );
+    pic.polyline(vec![[r_max, 0.0, z_range.0], [r_max, 0.0, z_range.1]], [40, 90, 200]);
+    for (k, g) in groups.iter().enumerate() {
+        pic.category(g.clone(), category(k));
+    }
+    pic.category("vane blade (radius, height)", [40, 40, 50]);
+    pic.category("container wall", [40, 90, 200]);
+    pic
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -132,5 +217,40 @@ mod tests {
         let rows = [[0.0, 0.0, 9.0], [1.0, 2.0, 0.5], [2.0, 4.0, 0.9], [3.0, 6.0, 0.7]];
         assert_eq!(peak_torque(&rows), Some((0.9, 4.0)));
         assert_eq!(peak_torque(&rows[..1]), None);
+    }
+    /// The section keeps the spheres, breaks and blade triangles in its slab only; the
+    /// radial picture puts each break at its distance from the axis.
+    #[test]
+    fn break_pictures_keep_the_slab_and_fold_onto_the_radius() {
+        let spheres = [([0.002, 0.0005, 0.01], 0.00125), ([0.002, 0.004, 0.01], 0.00125)];
+        let breaks = [
+            BreakPoint { at: [0.003, 0.001, 0.02], group: 0 },
+            BreakPoint { at: [0.0, 0.006, 0.02], group: 1 },
+        ];
+        let groups = vec!["insert".to_string(), "shear".to_string()];
+        let vane = [
+            [[0.0, -0.0007, 0.0], [0.005, -0.0007, 0.0], [0.005, 0.0007, 0.01]],
+            [[0.0, 0.0, 0.0], [0.0, 0.005, 0.0], [0.0, 0.005, 0.01]],
+        ];
+        let pic = breaks_section_picture(&spheres, &breaks, &groups, &vane, [0.0, 0.0], 0.0025, "t");
+        assert_eq!(pic.markers.len(), 1);
+        assert_eq!(pic.markers[0].at, [0.003, 0.001, 0.02]);
+        assert_eq!(pic.triangles.len(), 1);
+        assert_eq!(pic.categories.len(), 2);
+        let r = pic.render().expect("renders");
+        assert_eq!(r.spheres_drawn, 1);
+        let frame = RadialFrame {
+            axis_at: [0.0, 0.0],
+            vane_width: 0.005,
+            vane_z: (0.02, 0.035),
+            r_max: 0.0125,
+            z_range: (0.0, 0.04),
+        };
+        let rad = breaks_radial_picture(&breaks, &groups, frame, "r");
+        assert_eq!(rad.markers.len(), 2);
+        let rs: Vec<f64> = rad.markers.iter().map(|m| m.at[0]).collect();
+        assert!((rs[0] - 0.003f64.hypot(0.001)).abs() < 1e-15 && (rs[1] - 0.006).abs() < 1e-15, "{rs:?}");
+        assert_eq!(rad.markers[1].colour, crate::render::category(1));
+        rad.render().expect("renders");
     }
 }

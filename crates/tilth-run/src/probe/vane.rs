@@ -1,7 +1,11 @@
 //! `vane.csv` (every `[output] force_interval`: time, rotation angle, resisting torque
 //! about the vane axis, each the average over the interval), `plots/vane_torque.png` and
 //! the `vane` section of `summary.json` with T_S, the maximum torque (studies.md §5.4),
-//! for scenarios with a `type = "vane"` tool.
+//! for scenarios with a `type = "vane"` tool; and two pictures of the broken bonds
+//! (`plots/vane_breaks_section.png`, a slab one sphere diameter thick through the axis and
+//! a blade, and `plots/vane_breaks_radius.png`, every break at its distance from the axis
+//! and its height), each break coloured by the stage it broke in, with the count per stage
+//! in the summary (`breaks_by_stage`).
 
 use super::{At, Finished, Probe, Section, Setup};
 use crate::error::{io, Result};
@@ -26,6 +30,9 @@ pub struct Vane {
     dir: PathBuf,
     /// T_M [N·m], if given.
     target: Option<f64>,
+    /// Start time and name of each stage begun in this run (for the break pictures).
+    stages: Vec<(f64, String)>,
+    stage_names: Vec<String>,
 }
 
 fn orientation(w: &World, wall: usize) -> DQuat {
@@ -72,6 +79,8 @@ impl Vane {
                 ToolShapeDef::Vane { target_torque, .. } => target_torque,
                 _ => None,
             },
+            stages: Vec::new(),
+            stage_names: s.sc.stages.iter().map(|st| st.name.clone()).collect(),
         }))
     }
 
@@ -91,7 +100,88 @@ impl Vane {
     }
 }
 
+impl Vane {
+    /// The break pictures and the count of breaks per stage (stages begun in this run;
+    /// breaks before the first of them are "earlier").
+    fn breaks(&self, w: &World, plots: &std::path::Path, lines: &mut Vec<String>) -> serde_json::Value {
+        use tilth_measure::vane::{breaks_radial_picture, breaks_section_picture, BreakPoint, RadialFrame};
+        let mut groups: Vec<String> = Vec::new();
+        let earlier = self.stages.first().is_none_or(|s| w.bond_breaks.iter().any(|b| b.time < s.0));
+        if earlier {
+            groups.push("earlier".into());
+        }
+        groups.extend(self.stages.iter().map(|s| s.1.clone()));
+        let group_of = |t: f64| {
+            let k = self.stages.iter().rposition(|s| s.0 <= t);
+            match k {
+                Some(k) => k + usize::from(earlier),
+                None => 0,
+            }
+        };
+        let pts: Vec<BreakPoint> = w
+            .bond_breaks
+            .iter()
+            .map(|b| BreakPoint { at: b.position.to_array(), group: group_of(b.time) })
+            .collect();
+        let mut counts = serde_json::Map::new();
+        for (k, g) in groups.iter().enumerate() {
+            counts.insert(g.clone(), pts.iter().filter(|p| p.group == k).count().into());
+        }
+        let s = &w.spheres;
+        let spheres: Vec<([f64; 3], f64)> =
+            (0..s.len()).map(|i| (s.position[i].to_array(), s.radius[i])).collect();
+        let tris: Vec<[[f64; 3]; 3]> = match w.wall_triangles(self.wall) {
+            Some((v, t)) => t.iter().map(|t| t.map(|i| v[i as usize].to_array())).collect(),
+            None => Vec::new(),
+        };
+        if spheres.is_empty() || tris.is_empty() {
+            return serde_json::Value::Object(counts);
+        }
+        let n = (3 * tris.len()) as f64;
+        let centre = tris.iter().flatten().fold([0.0, 0.0], |a, c| [a[0] + c[0] / n, a[1] + c[1] / n]);
+        let dist = |c: &[f64; 3]| (c[0] - centre[0]).hypot(c[1] - centre[1]);
+        let width = tris.iter().flatten().map(dist).fold(0.0, f64::max);
+        let vz = tris
+            .iter()
+            .flatten()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, c| (a.0.min(c[2]), a.1.max(c[2])));
+        let r_max = spheres.iter().map(|(c, r)| dist(c) + r).fold(0.0, f64::max);
+        let z_top = spheres.iter().map(|(c, r)| c[2] + r).fold(vz.1, f64::max);
+        let z_bottom = spheres.iter().map(|(c, r)| c[2] - r).fold(vz.0, f64::min);
+        let diameter = 2.0 * spheres.iter().map(|p| p.1).sum::<f64>() / spheres.len() as f64;
+        let section = breaks_section_picture(
+            &spheres,
+            &pts,
+            &groups,
+            &tris,
+            centre,
+            diameter,
+            &format!("vane '{}': broken bonds in the section through the axis (y = const)", self.name),
+        );
+        let radial = breaks_radial_picture(
+            &pts,
+            &groups,
+            RadialFrame { axis_at: centre, vane_width: width, vane_z: vz, r_max, z_range: (z_bottom, z_top) },
+            &format!("vane '{}': every broken bond at its distance from the axis", self.name),
+        );
+        for (pic, file) in [(section, "vane_breaks_section.png"), (radial, "vane_breaks_radius.png")] {
+            let png = plots.join(file);
+            lines.push(match pic.write_png(&png) {
+                Ok(_) => format!("vane break picture: {}", png.display()),
+                Err(e) => format!("warning: no vane break picture {file} ({e})"),
+            });
+        }
+        serde_json::Value::Object(counts)
+    }
+}
+
 impl Probe for Vane {
+    fn stage_begins(&mut self, w: &World, stage: usize) -> Result<()> {
+        let name = self.stage_names.get(stage).cloned().unwrap_or_else(|| format!("stage {stage}"));
+        self.stages.push((w.time, name));
+        Ok(())
+    }
+
     fn sample(&mut self, at: &At) -> Result<()> {
         if at.world.time + 1e-12 * self.interval < self.next {
             return Ok(());
@@ -104,7 +194,7 @@ impl Probe for Vane {
         Ok(self.log.flush()?)
     }
 
-    fn finish(&mut self, _: &World) -> Result<Finished> {
+    fn finish(&mut self, w: &World) -> Result<Finished> {
         self.log.flush()?;
         let plots = self.dir.join("plots");
         std::fs::create_dir_all(&plots).map_err(io(&plots))?;
@@ -127,7 +217,9 @@ impl Probe for Vane {
         if let (Some(re), Some(m)) = (re, self.target) {
             lines.push(format!("vane '{}': RE against T_M = {m} N·m: {re:.2} %", self.name));
         }
+        let breaks_by_stage = self.breaks(w, &plots, &mut lines);
         let value = serde_json::json!({
+            "breaks_by_stage": breaks_by_stage,
             "target_torque_nm": self.target,
             "relative_error_pct": re,
             "tool": self.name,
