@@ -674,7 +674,7 @@ fn stage_log(
     log.line(
         obs,
         &format!(
-            "stage '{}': {} steps to t = {:.5} s in {:.1} s ({:.3e} particle-steps/s, Δt {:.3e} s){}{}{}",
+            "stage '{}': {} steps to t = {:.5} s in {:.1} s ({:.3e} particle-steps/s, Δt {:.3e} s){}{}{}{}",
             report.name,
             report.steps,
             report.sim_time,
@@ -689,6 +689,11 @@ fn stage_log(
             },
             if report.spheres_deleted > 0 {
                 format!(", {} spheres trimmed", report.spheres_deleted)
+            } else {
+                String::new()
+            },
+            if report.spheres_held > 0 {
+                format!(", {} spheres held (fix_outside)", report.spheres_held)
             } else {
                 String::new()
             },

@@ -638,6 +638,19 @@ pub enum BinAreaDef {
     Cylinder { wall: String, center: [f64; 3], radius: f64 },
 }
 
+/// `fix_outside`: at the start of the stage the spheres of `material` whose centre lies
+/// farther than `radius` from the vertical axis through `center` are held (translation and
+/// rotation fixed, velocity and spin zeroed) for the rest of the run: a rough, rigid
+/// container wall of the bed's own spheres (the vane model's cup, docs/studies/ch6.md).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FixOutsideDef {
+    pub material: String,
+    #[serde(skip)]
+    pub material_id: MaterialId,
+    pub radius: f64,
+    pub center: [f64; 2],
+}
+
 /// Eq. 6.2: set the particle density of `materials` so that their spheres' mass over the
 /// soil domain V_d is `target`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -668,6 +681,9 @@ pub struct Stage {
     pub bulk_density: Option<BulkDensityDef>,
     pub install_bonds: Option<BondInstall>,
     pub reset_linear_force: bool,
+    /// `fix_outside`: spheres held from this stage on (see [`FixOutsideDef`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fix_outside: Option<FixOutsideDef>,
     pub wall_velocity: Vec<WallVelocity>,
     pub damp: Vec<DampChange>,
     /// Builds the soil bin: the world after the last such stage is saved and reused by any

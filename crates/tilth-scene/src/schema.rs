@@ -580,6 +580,7 @@ pub struct RawStage {
     pub bulk_density: Option<Spanned<RawBulkDensity>>,
     pub install_bonds: Option<Spanned<RawInstallBonds>>,
     pub reset_linear_force: Option<Spanned<bool>>,
+    pub fix_outside: Option<Spanned<RawFixOutside>>,
     pub wall_velocity: Option<Vec<RawWallVelocity>>,
     pub damp: Option<Vec<RawDamp>>,
     pub bin: Option<Spanned<bool>>,
@@ -594,6 +595,16 @@ pub struct RawLayer {
     pub above: Option<Spanned<LengthQ>>,
     /// By depth below the bed surface: `["0 mm", "50 mm"]` (from, to).
     pub depth: Option<Spanned<Vec2Q<Length>>>,
+}
+
+/// `{ material = "soil", radius = "10 mm", center = ["0 m", "0 m"] }`: hold the spheres
+/// whose centre lies farther than `radius` from the vertical axis through `center`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFixOutside {
+    pub material: Spanned<String>,
+    pub radius: Spanned<PositiveLength>,
+    pub center: Option<Spanned<Vec2Q<Length>>>,
 }
 
 /// `{ material = "soil", target = "1458 kg/m3" }` (Eq. 6.2).

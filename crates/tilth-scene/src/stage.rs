@@ -40,6 +40,9 @@ pub struct StageReport {
     pub ratio_average: Option<f64>,
     pub bonds_installed: usize,
     pub spheres_deleted: usize,
+    /// Spheres held by `fix_outside` at the stage's start.
+    #[serde(default)]
+    pub spheres_held: usize,
     /// Stopped early by the caller (Ctrl-C); a checkpoint lets it continue.
     pub interrupted: bool,
     /// Particle density set by `bulk_density` (Eq. 6.2) [kg/m³].
@@ -241,9 +244,9 @@ pub fn run_stage_with(
     let engine = |source| SceneError::Engine { context: context.clone(), source };
 
     let mut warnings = Vec::new();
-    let (spheres_deleted, bonds_installed, particle_density) = match resume {
+    let (spheres_deleted, bonds_installed, particle_density, spheres_held) = match resume {
         None => stage_actions(world, s, index, &engine, &mut warnings)?,
-        Some(_) => (0, 0, None),
+        Some(_) => (0, 0, None, 0),
     };
 
     let (t0, steps0) = match resume {
@@ -329,6 +332,7 @@ pub fn run_stage_with(
         ratio_average,
         bonds_installed,
         spheres_deleted,
+        spheres_held,
         interrupted,
         particle_density,
         bin,
@@ -456,16 +460,34 @@ fn end_ramps(world: &mut World, s: &Scenario, index: usize) {
     }
 }
 
+/// Holds the spheres of `f.material` whose centre lies farther than `f.radius` from the
+/// vertical axis through `f.center` (translation and rotation fixed, velocity and spin
+/// zeroed). Returns how many are held.
+pub fn fix_outside(world: &mut World, f: &crate::scenario::FixOutsideDef) -> usize {
+    let s = &mut world.spheres;
+    let mut held = 0;
+    for k in 0..s.len() {
+        let p = s.position[k];
+        if s.material[k] == f.material_id && (p.x - f.center[0]).hypot(p.y - f.center[1]) > f.radius {
+            s.set_fixity(k, tilth_engine::Fixity { translation: true, rotation: true });
+            s.velocity[k] = tilth_engine::DVec3::ZERO;
+            s.spin[k] = tilth_engine::DVec3::ZERO;
+            held += 1;
+        }
+    }
+    held
+}
+
 /// The start-of-stage actions (trim, layers, bulk density, bonds, wall and tool
 /// velocities, damping), then a fresh `prepare`. Returns (spheres deleted, bonds
-/// installed, particle density set).
+/// installed, particle density set, spheres held by `fix_outside`).
 fn stage_actions(
     world: &mut World,
     s: &Scenario,
     index: usize,
     engine: &dyn Fn(tilth_engine::EngineError) -> SceneError,
     warnings: &mut Vec<String>,
-) -> Result<(usize, usize, Option<f64>), SceneError> {
+) -> Result<(usize, usize, Option<f64>, usize), SceneError> {
     let st = &s.stages[index];
     let spheres_deleted = match st.delete_above {
         Some(h) => world.retain_spheres(|p, _, _| p.z <= h),
@@ -556,6 +578,7 @@ fn stage_actions(
         }
         (None, _) => 0,
     };
+    let spheres_held = st.fix_outside.as_ref().map_or(0, |f| fix_outside(world, f));
     for wv in &st.wall_velocity {
         if wv.wall_indices.is_empty() || wv.wall_indices.iter().any(|&k| k >= world.walls.len()) {
             return Err(s.error_at(
@@ -613,5 +636,5 @@ fn stage_actions(
         ));
     }
 
-    Ok((spheres_deleted, bonds_installed, particle_density))
+    Ok((spheres_deleted, bonds_installed, particle_density, spheres_held))
 }

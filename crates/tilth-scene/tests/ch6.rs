@@ -205,3 +205,40 @@ fn bond_strength_from_the_calibrated_parameters_file() {
     assert!(e.contains("needs depth = [from, to]"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `fix_outside` holds the soil spheres whose centre lies farther than the radius from the
+/// vertical axis through the centre: they stay put (velocity and spin zero) while the
+/// others fall; an unknown material is refused with the key.
+#[test]
+fn fix_outside_holds_the_spheres_beyond_the_radius() {
+    let text = edit(
+        "[[stage]]\nname = \"settle\"\nduration = \"0.01 s\"",
+        "[[stage]]\nname = \"settle\"\nduration = \"0.01 s\"\n\
+         fix_outside = { material = \"soil\", radius = \"30 mm\", center = [\"0.05 m\", \"0.05 m\"] }",
+    )
+    .replace("timestep = \"1e-4 s\"", "timestep = \"1e-4 s\"\ngravity = \"9.81 m/s2\"");
+    let s = parse(&text, "test.toml").unwrap();
+    let mut w = build_world(&s).unwrap();
+    let before: Vec<DVec3> = w.spheres.position.clone();
+    let outside: Vec<bool> = before.iter().map(|p| (p.x - 0.05).hypot(p.y - 0.05) > 0.03).collect();
+    let n_out = outside.iter().filter(|&&o| o).count();
+    assert!(n_out > 0 && n_out < before.len(), "{n_out} of {}", before.len());
+    let r = run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    assert_eq!(r.spheres_held, n_out);
+    let mut moved_inside = 0;
+    for k in 0..w.spheres.len() {
+        let id = w.spheres.id[k] as usize;
+        let d = (w.spheres.position[k] - before[id]).length();
+        if outside[id] {
+            assert_eq!(d, 0.0, "held sphere {id} moved {d} m");
+            assert_eq!(w.spheres.velocity[k], DVec3::ZERO);
+            assert!(w.spheres.fixity(k).translation && w.spheres.fixity(k).rotation);
+        } else if d > 1e-9 {
+            moved_inside += 1;
+        }
+    }
+    assert!(moved_inside > 0, "no free sphere moved under gravity");
+    let e =
+        error_of(&text.replace("fix_outside = { material = \"soil\"", "fix_outside = { material = \"clay\""));
+    assert!(e.contains("stage[0].fix_outside.material") && e.contains("clay"), "{e}");
+}

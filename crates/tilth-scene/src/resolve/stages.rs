@@ -42,6 +42,7 @@ impl Ctx<'_> {
                 st.until_ratio_average.as_ref().map(|s| s.span()),
                 st.install_bonds.as_ref().map(|s| s.span()),
                 st.reset_linear_force.as_ref().map(|s| s.span()),
+                st.fix_outside.as_ref().map(|s| s.span()),
             ]
             .into_iter()
             .flatten()
@@ -82,6 +83,21 @@ impl Ctx<'_> {
                 Some(r) => *r.get_ref(),
                 None => false,
             };
+            let fix_outside = match &st.fix_outside {
+                None => None,
+                Some(f) => {
+                    let f = f.get_ref();
+                    if !names.contains(&f.material.get_ref().as_str()) {
+                        return Err(self.unknown_material(&f.material, key("fix_outside.material"), names));
+                    }
+                    Some(FixOutsideDef {
+                        material: f.material.get_ref().clone(),
+                        material_id: material_id(names, f.material.get_ref()),
+                        radius: f.radius.get_ref().si,
+                        center: f.center.as_ref().map_or([0.0, 0.0], |c| c.get_ref().si),
+                    })
+                }
+            };
             let wall_velocity = self.wall_velocities(i, st, walls, tools, &wall_names)?;
             let mut damp = Vec::new();
             for (k, d) in st.damp.iter().flatten().enumerate() {
@@ -114,6 +130,7 @@ impl Ctx<'_> {
                 bulk_density,
                 install_bonds,
                 reset_linear_force,
+                fix_outside,
                 wall_velocity,
                 damp,
                 bin: st.bin.as_ref().is_some_and(|b| *b.get_ref()),
