@@ -146,6 +146,14 @@ fn vane_torque_against_angle_and_t_s() {
     assert!((re - 100.0 * (t_s - 1e-4).abs() / 1e-4).abs() < 1e-9 * re.max(1.0), "RE {re}");
     assert!((v["final_angle_deg"].as_f64().unwrap() - last[1]).abs() < 1e-6);
     assert_eq!(v["rows"].as_u64().unwrap() as usize, rows.len());
+    // the break pictures, and the breaks counted by stage add up to bond_breaks.csv's rows
+    for f in ["vane_breaks_section.png", "vane_breaks_radius.png"] {
+        assert!(out.join("plots").join(f).exists(), "{f}");
+    }
+    let by_stage = v["breaks_by_stage"].as_object().unwrap();
+    let counted: u64 = by_stage.values().map(|c| c.as_u64().unwrap()).sum();
+    let csv = std::fs::read_to_string(out.join("bond_breaks.csv")).unwrap();
+    assert_eq!(counted as usize, csv.lines().count() - 1, "{by_stage:?}");
 }
 
 /// A 600 × 200 mm bin of 20 mm spheres 100 mm deep in two depth layers (top 0–40 mm,
