@@ -130,15 +130,21 @@ struct Batch {
     f2: [Lanes; 3],
     t1: [Lanes; 3],
     t2: [Lanes; 3],
-    // the parallel bond in lanes (`Batch::linear` with a bond): per bonded lane its slot,
-    // 1.0 (0.0 for an unbonded lane), its stored load (normal, shear, twist, bend), which
-    // the bond replaces with the updated one, and which lanes failed in tension or shear
-    bk: [u32; BATCH],
+    /// The parallel bond in lanes (`Batch::linear` with a bond).
+    pb: BondBatch,
+}
+
+/// The bonded lanes of a batch: per lane the bond's slot, 1.0 where a bond holds the pair
+/// (0.0 elsewhere), its stored load (normal, shear, twist, bend), which the bond replaces
+/// with the updated one, and which lanes failed in tension or in shear.
+#[derive(Default)]
+struct BondBatch {
+    slot: [u32; BATCH],
     is_bonded: Lanes,
-    b_normal: Lanes,
-    b_shear: [Lanes; 3],
-    b_twist: Lanes,
-    b_bend: [Lanes; 3],
+    normal: Lanes,
+    shear: [Lanes; 3],
+    twist: Lanes,
+    bend: [Lanes; 3],
     failed_tension: u32,
     failed_shear: u32,
 }
@@ -266,14 +272,7 @@ impl Batch {
             f2: [z; 3],
             t1: [z; 3],
             t2: [z; 3],
-            bk: [0; BATCH],
-            is_bonded: z,
-            b_normal: z,
-            b_shear: [z; 3],
-            b_twist: z,
-            b_bend: [z; 3],
-            failed_tension: 0,
-            failed_shear: 0,
+            pb: BondBatch::default(),
         }
     }
 
@@ -414,7 +413,7 @@ impl Batch {
             let shear = trial.map(|x| scaled.blend(x * scale, x));
             slips |= (slip.move_mask() as u32 & 0xf) << i;
             let m = load(&self.m_eff, i);
-            let is_bonded = load(&self.is_bonded, i).cmp_ne(zero);
+            let is_bonded = load(&self.pb.is_bonded, i).cmp_ne(zero);
             let mut dash_n = zero;
             if lp.dp_nratio > 0.0 {
                 let cn = V::from(2.0 * lp.dp_nratio) * (m * kn).sqrt();
@@ -458,8 +457,8 @@ impl Batch {
         let held = if bond.is_some() { self.bonded } else { 0 };
         self.done = (touching & !self.bonded | held) & !self.wide & lanes;
         self.slip = slips;
-        self.failed_tension = tension;
-        self.failed_shear = sheared;
+        self.pb.failed_tension = tension;
+        self.pb.failed_shear = sheared;
     }
 
     /// `parallel_bond::update` of lane group `i` (meaningful in its bonded lanes): carries
@@ -484,7 +483,7 @@ impl Batch {
         let p = &bond.p;
         let carry = self.carry(i);
         let n = carry.n;
-        let (shear0, bend0) = (load3(&self.b_shear, i), load3(&self.b_bend, i));
+        let (shear0, bend0) = (load3(&self.pb.shear, i), load3(&self.pb.bend, i));
         let (cs, cb) = (carry.apply(shear0), carry.apply(bend0));
         let shear = [0, 1, 2].map(|c| active.blend(cs[c], shear0[c]));
         let bend = [0, 1, 2].map(|c| active.blend(cb[c], bend0[c]));
@@ -510,9 +509,9 @@ impl Batch {
             }
         };
         // the increments
-        let normal = load(&self.b_normal, i) - kbn * area * dn;
+        let normal = load(&self.pb.normal, i) - kbn * area * dn;
         let shear = [0, 1, 2].map(|c| shear[c] - ds[c] * (kbs * area));
-        let twist = load(&self.b_twist, i) - kbs * polar * dtt;
+        let twist = load(&self.pb.twist, i) - kbs * polar * dtt;
         let bend = [0, 1, 2].map(|c| bend[c] - dtb[c] * (kbn * inertia));
         // `parallel_bond::stresses` and the failure tests, tension first
         let mcf = V::from(p.pb_mcf);
@@ -527,10 +526,10 @@ impl Batch {
         };
         let tension = sigma.cmp_ge(ten);
         let sheared = !tension & tau.cmp_ge(strength);
-        store(&mut self.b_normal, i, normal);
-        store3(&mut self.b_shear, i, shear);
-        store(&mut self.b_twist, i, twist);
-        store3(&mut self.b_bend, i, bend);
+        store(&mut self.pb.normal, i, normal);
+        store3(&mut self.pb.shear, i, shear);
+        store(&mut self.pb.twist, i, twist);
+        store3(&mut self.pb.bend, i, bend);
         let force = [0, 1, 2].map(|c| n[c] * normal + shear[c]);
         let moment = [0, 1, 2].map(|c| n[c] * twist + bend[c]);
         (force, moment, [tension, sheared])
@@ -685,18 +684,18 @@ fn finish(
         batch.model[i] = model;
         let bonded = bond != NO_BOND && unsafe { *cx.status.get(bond as usize) } == BondStatus::Bonded;
         batch.bonded = (batch.bonded & !(1 << i)) | (bonded as u32) << i;
-        batch.is_bonded[i] = if bonded { 1.0 } else { 0.0 };
+        batch.pb.is_bonded[i] = if bonded { 1.0 } else { 0.0 };
         if bonded {
             let bk = bond as usize;
             // SAFETY: as in `evaluate` (the bond is this pair's)
             let (bm, load) = unsafe { (*cx.bond_model.get_unchecked(bk), *cx.loads.get(bk)) };
             bond_model = if bond_model == u16::MAX || bond_model == bm { bm } else { u16::MAX - 1 };
-            batch.bk[i] = bond;
-            batch.b_normal[i] = load.normal;
-            batch.b_twist[i] = load.twist;
+            batch.pb.slot[i] = bond;
+            batch.pb.normal[i] = load.normal;
+            batch.pb.twist[i] = load.twist;
             for c in 0..3 {
-                batch.b_shear[c][i] = load.shear[c];
-                batch.b_bend[c][i] = load.bend[c];
+                batch.pb.shear[c][i] = load.shear[c];
+                batch.pb.bend[c][i] = load.bend[c];
             }
         }
         for c in 0..3 {
@@ -761,19 +760,19 @@ fn finish(
 /// Stores the load of bonded lane `i` whose bond ran in lanes, or breaks the bond.
 #[inline(always)]
 fn bond_done(cx: &Ctx<'_>, batch: &Batch, i: usize, broke: &mut usize) {
-    let bk = batch.bk[i] as usize;
+    let bk = batch.pb.slot[i] as usize;
     // SAFETY: as in `evaluate`
     let load = unsafe { cx.loads.get_mut(bk) };
-    let failure = if batch.failed_tension >> i & 1 == 1 {
+    let failure = if batch.pb.failed_tension >> i & 1 == 1 {
         Failure::Tension
-    } else if batch.failed_shear >> i & 1 == 1 {
+    } else if batch.pb.failed_shear >> i & 1 == 1 {
         Failure::Shear
     } else {
         *load = BondLoad {
-            normal: batch.b_normal[i],
-            shear: Batch::vec(&batch.b_shear, i),
-            twist: batch.b_twist[i],
-            bend: Batch::vec(&batch.b_bend, i),
+            normal: batch.pb.normal[i],
+            shear: Batch::vec(&batch.pb.shear, i),
+            twist: batch.pb.twist[i],
+            bend: Batch::vec(&batch.pb.bend, i),
         };
         return;
     };
@@ -944,7 +943,7 @@ mod tests {
             }
             b.wide = 0b0100;
             b.bonded = 0b1000;
-            b.is_bonded[3] = 1.0;
+            b.pb.is_bonded[3] = 1.0;
             b.linear(&lp, None, dt);
             let law = ContactLaw::Linear(lp);
             for i in 0..BATCH {
@@ -1064,7 +1063,7 @@ mod tests {
                 b.normal[i] = if active { rnd() } else { 0.0 };
                 let bonded = i % 4 != 1;
                 b.bonded |= (bonded as u32) << i;
-                b.is_bonded[i] = if bonded { 1.0 } else { 0.0 };
+                b.pb.is_bonded[i] = if bonded { 1.0 } else { 0.0 };
                 // bond stresses up to about twice the strengths
                 let area = std::f64::consts::PI * (bp.pb_rmul * r1.min(r2)).powi(2);
                 let load = if bonded {
@@ -1079,11 +1078,11 @@ mod tests {
                     BondLoad { normal: 7.0, ..Default::default() }
                 };
                 stored[i] = load;
-                b.b_normal[i] = load.normal;
-                b.b_twist[i] = load.twist;
+                b.pb.normal[i] = load.normal;
+                b.pb.twist[i] = load.twist;
                 for c in 0..3 {
-                    b.b_shear[c][i] = load.shear[c];
-                    b.b_bend[c][i] = load.bend[c];
+                    b.pb.shear[c][i] = load.shear[c];
+                    b.pb.bend[c][i] = load.bend[c];
                 }
             }
             b.lanes(dt);
@@ -1153,7 +1152,7 @@ mod tests {
                 assert_eq!(bits(f2), bits(Batch::vec(&b.f2, i)), "{at}: force");
                 assert_eq!(bits(-(nf * l1) - moment2), bits(Batch::vec(&b.t1, i)), "{at}: t1");
                 assert_eq!(bits(moment2 - nf * l2), bits(Batch::vec(&b.t2, i)), "{at}: t2");
-                let lanes_failure = match (b.failed_tension >> i & 1, b.failed_shear >> i & 1) {
+                let lanes_failure = match (b.pb.failed_tension >> i & 1, b.pb.failed_shear >> i & 1) {
                     (0, 0) => None,
                     (1, 0) => Some(Failure::Tension),
                     (0, 1) => Some(Failure::Shear),
@@ -1167,10 +1166,10 @@ mod tests {
                     (true, Some(Failure::Shear)) => 3,
                 }] += 1;
                 if bonded && failure.is_none() {
-                    assert_eq!(load.normal.to_bits(), b.b_normal[i].to_bits(), "{at}: bond normal");
-                    assert_eq!(bits(load.shear), bits(Batch::vec(&b.b_shear, i)), "{at}: bond shear");
-                    assert_eq!(load.twist.to_bits(), b.b_twist[i].to_bits(), "{at}: bond twist");
-                    assert_eq!(bits(load.bend), bits(Batch::vec(&b.b_bend, i)), "{at}: bond bend");
+                    assert_eq!(load.normal.to_bits(), b.pb.normal[i].to_bits(), "{at}: bond normal");
+                    assert_eq!(bits(load.shear), bits(Batch::vec(&b.pb.shear, i)), "{at}: bond shear");
+                    assert_eq!(load.twist.to_bits(), b.pb.twist[i].to_bits(), "{at}: bond twist");
+                    assert_eq!(bits(load.bend), bits(Batch::vec(&b.pb.bend, i)), "{at}: bond bend");
                 }
             }
         }
