@@ -47,6 +47,19 @@ enum Command {
     },
     /// Validate a scenario (and build its world) without running it.
     Check { scenario: PathBuf },
+    /// Report of a finished disc-harrow run (studies.md §4.8–§4.9): per-disc forces over a
+    /// window in which every disc cuts soil, F_t, Σ F_L, I, I_b, the section measures, cover
+    /// and tracers, and the RE against calibration_targets.md §3; writes harrow_report.md and
+    /// harrow_report.json into the run folder and prints the Markdown.
+    Report {
+        /// The run folder (with summary.json, forces.csv, resolved_scenario.json).
+        run: PathBuf,
+        /// The force window in travel, e.g. `--window 1.35,1.65` [m] (default: from the last
+        /// disc's cut wholly inside the bin to the first disc's cut one radius short of the far
+        /// wall).
+        #[arg(long, value_name = "LO,HI")]
+        window: Option<String>,
+    },
     /// Soil bins: `tilth bin build SCENARIO` runs the scenario's `bin = true` stages and
     /// saves the bin under bins/ for every run that needs the same bin.
     Bin {
@@ -167,6 +180,22 @@ fn run_command(cli: Cli) -> Result<()> {
             pool.install(|| run::run(start, out, existing, n, quiet, stop_at))?;
         }
         Command::Check { scenario } => run::check(&scenario)?,
+        Command::Report { run, window } => {
+            let window = match window {
+                None => None,
+                Some(w) => {
+                    let v: Vec<f64> = w.split(',').filter_map(|x| x.trim().parse().ok()).collect();
+                    anyhow::ensure!(
+                        v.len() == 2 && v[0] < v[1],
+                        "--window {w}: give the travel from and to in metres, e.g. --window 1.35,1.65"
+                    );
+                    Some((v[0], v[1]))
+                }
+            };
+            let (_, md) =
+                tilth_run::report::harrow_report(&run, tilth_run::report::ReportOptions { window })?;
+            print!("{md}");
+        }
         Command::Study { action } => study::main(action)?,
         Command::Bin { action: BinAction::Build { scenario, threads, quiet } } => {
             let pool = thread_pool(threads)?;

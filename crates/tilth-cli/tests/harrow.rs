@@ -153,4 +153,58 @@ fn harrow_forces_section_and_cover() {
     {
         assert!(out.join(f).is_file(), "{f} missing");
     }
+    report_of_the_run(&out, &rows, &col, &totals, hs);
+}
+
+/// `tilth report` on the same run: the window's means recomputed from forces.csv, the
+/// run's section and cover carried over, RE of the cover before tillage against 45.7 %.
+fn report_of_the_run(
+    out: &std::path::Path,
+    rows: &[Vec<f64>],
+    col: &dyn Fn(&str) -> usize,
+    totals: &[Vec<f64>],
+    hs: &serde_json::Value,
+) {
+    let st = tilth().args(["report", out.to_str().unwrap()]).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let md = String::from_utf8_lossy(&st.stdout).to_string();
+    assert_eq!(md, std::fs::read_to_string(out.join("harrow_report.md")).unwrap());
+    for d in ["| D1 |", "| D2 |", "| D3 |", "| D4 |", "F_t = Σ F_D", "I (Eq. 5.1 per disc)", "45.7"] {
+        assert!(md.contains(d), "{d} not in the report:\n{md}");
+    }
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("harrow_report.json")).unwrap()).unwrap();
+    let f = &r["forces"];
+    let (lo, hi) = (f["window_travel_m"][0].as_f64().unwrap(), f["window_travel_m"][1].as_f64().unwrap());
+    // the window: from the last disc (D4, 250 + 50·tan β mm behind D1) wholly in the bin
+    assert!(lo > 0.25 && hi > lo, "window {lo} … {hi}");
+    let inside: Vec<usize> = (0..rows.len())
+        .filter(|&r| rows[r][col("D1_travel_m")] >= lo && rows[r][col("D1_travel_m")] <= hi)
+        .collect();
+    assert_eq!(f["samples"].as_u64().unwrap() as usize, inside.len());
+    assert!(inside.len() > 10, "{} intervals in the window", inside.len());
+    // F_t is the mean of harrow_forces.csv's Ft over the window, and the sum of the discs' means
+    let ft = inside.iter().map(|&r| totals[r][2]).sum::<f64>() / inside.len() as f64;
+    let got = f["total_draft_n"][0].as_f64().unwrap();
+    assert!((got - ft).abs() < 1e-9 * (1.0 + ft.abs()), "{got} vs {ft}");
+    let sum: f64 = f["discs"].as_array().unwrap().iter().map(|d| d["draft_n"][0].as_f64().unwrap()).sum();
+    assert!((sum - ft).abs() < 1e-9 * (1.0 + ft.abs()), "{sum} vs {ft}");
+    let d2 = inside.iter().map(|&r| rows[r][col("D2_lateral_N")]).sum::<f64>() / inside.len() as f64;
+    let got = f["discs"][1]["lateral_n"][0].as_f64().unwrap();
+    assert!((got - d2).abs() < 1e-9 * (1.0 + d2.abs()), "{got} vs {d2}");
+    for k in ["imbalance_per_disc", "imbalance_between_discs"] {
+        let v = f[k].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&v), "{k} {v}");
+    }
+    assert_eq!(&r["run_harrow"], hs);
+    // the comparison: the cover before tillage against 45.7 %, and no standing stubble here
+    let c = &r["comparisons"][0];
+    let before = c["model"].as_f64().unwrap();
+    let re = (before - 45.7).abs() / 45.7 * 100.0;
+    assert!((c["relative_error_pct"].as_f64().unwrap() - re).abs() < 1e-9, "{c}");
+    assert!(r["comparisons"][1]["note"].as_str().unwrap().contains("no standing residue"));
+    // a window that holds no interval is named
+    let st = tilth().args(["report", out.to_str().unwrap(), "--window", "5,4"]).output().unwrap();
+    assert!(!st.status.success());
+    assert!(String::from_utf8_lossy(&st.stderr).contains("--window"));
 }

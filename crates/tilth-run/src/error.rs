@@ -61,6 +61,9 @@ pub enum RunError {
     /// The run in `dir` failed (its `summary.json` says so, with the error).
     #[error("{}: the run failed: {error}", dir.display())]
     RunFailed { dir: PathBuf, error: String },
+    /// A report cannot be made from a run's folder (`tilth report`).
+    #[error("{0}")]
+    Report(String),
     /// The thread pool of a run could not start.
     #[error("could not start the thread pool: {0}")]
     Threads(String),

@@ -7,6 +7,7 @@
 //! - [`summary`]: the typed `summary.json` ([`Summary`]).
 //! - [`checkpoint`]: the checkpoint container; [`bin`]: saved soil bins.
 //! - [`estimate`]: `tilth check` and the expected-runtime estimate.
+//! - [`report`]: `tilth report`, a finished harrow run against calibration_targets.md §3.
 //!
 //! Progress and log lines reach the caller through an [`Observer`]; this crate prints
 //! nothing. Run it inside the rayon pool that should step it ([`with_threads`]).
@@ -17,6 +18,7 @@ pub mod error;
 pub mod estimate;
 mod log;
 pub mod probe;
+pub mod report;
 pub mod run;
 pub mod sanity;
 pub mod summary;

@@ -10,7 +10,10 @@
 //!   roughness values, A_h and η by each rule;
 //! * the residue cover after tillage from the top view (the `window` square centred on
 //!   the harrowed width in the middle of the tilled strip, and the whole strip), with
-//!   binary images `images/cover_{window,strip}.png`.
+//!   binary images `images/cover_{window,strip}.png`. The strip is the soil every rear disc
+//!   has wholly passed (from the leading rear disc's start + R to the trailing rear disc's
+//!   present position − R) within the residue zone; a window longer than the strip is cut
+//!   to it ([`cover_areas`]; the areas used are in the summary).
 //!
 //! Displacements are taken from the positions at the start of the harrow's stage, kept in
 //! `harrow_reference.bin` (id, x, y, z as little-endian f64) so a resumed run has them.
@@ -55,7 +58,8 @@ pub struct HarrowProbe {
     lateral: (f64, f64),
     /// Sphere positions by stable id at the start of the harrow's stage.
     reference: Vec<[f64; 3]>,
-    /// x range of the residue-bearing soil (the bin) for the cover views.
+    /// x range of the residue-bearing soil (the residue zones within the bin) for the cover
+    /// views.
     area_x: (f64, f64),
     /// Per sphere id, the highest speed sampled under the rear gang (NaN: never under it).
     pass_speed: Vec<f64>,
@@ -65,6 +69,9 @@ pub struct HarrowProbe {
     /// Scratch of a pass-speed sample (ids, x, speed), kept to avoid reallocating.
     scratch: (Vec<u32>, Vec<f64>, Vec<f64>),
 }
+
+/// forces.csv read back: times, carriage travel, and per disc (travel, [F_D, F_L, F_V], torque).
+type ForceRows = (Vec<f64>, Vec<f64>, Vec<Vec<(f64, Dlv, f64)>>);
 
 /// Steady-window mean of one disc.
 #[derive(Clone, Debug, Serialize)]
@@ -106,6 +113,33 @@ pub struct HarrowSummary {
     pub by_velocity: SectionResult,
     pub cover_window: Option<f64>,
     pub cover_strip: Option<f64>,
+    /// The areas of the two cover views, [x0, x1, y0, y1] [m].
+    pub cover_window_area_m: Option<[f64; 4]>,
+    pub cover_strip_area_m: Option<[f64; 4]>,
+}
+
+/// The two cover views after tillage: the strip that every rear disc has wholly passed
+/// (`rear`: each rear disc's centre x at the start, now, and its radius), from the
+/// leading disc's start + R to the trailing disc's present position − R, within the
+/// residue zone `zone_x` and across the working width (`yc` ± `width`/2); and the window,
+/// `window` square centred on the strip, cut to the strip where the strip is shorter.
+/// `None` when the rear gang has not yet wholly passed any residue-bearing soil.
+pub fn cover_areas(
+    rear: &[(f64, f64, f64)],
+    zone_x: (f64, f64),
+    yc: f64,
+    width: f64,
+    window: f64,
+) -> Option<(ViewArea, ViewArea)> {
+    let x0 = rear.iter().map(|d| d.0 + d.2).fold(zone_x.0, f64::max);
+    let x1 = rear.iter().map(|d| d.1 - d.2).fold(zone_x.1, f64::min);
+    if rear.is_empty() || x1.partial_cmp(&x0) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    let (xm, h) = (0.5 * (x0 + x1), 0.5 * window);
+    let strip = ViewArea::new(x0, x1, yc - 0.5 * width, yc + 0.5 * width);
+    let win = ViewArea::new((xm - h).max(x0), (xm + h).min(x1), yc - h, yc + h);
+    Some((win, strip))
 }
 
 impl HarrowProbe {
@@ -132,6 +166,14 @@ impl HarrowProbe {
                 (center[0] - radius, center[0] + radius)
             }
             tilth_scene::BinAreaDef::Spheres => (f64::NEG_INFINITY, f64::INFINITY),
+        };
+        // where residue was laid: the cover of soil that never carried any says nothing
+        let area_x = match (
+            s.sc.residue.iter().map(|r| r.min[0]).reduce(f64::min),
+            s.sc.residue.iter().map(|r| r.max[0]).reduce(f64::max),
+        ) {
+            (Some(lo), Some(hi)) => (area_x.0.max(lo), area_x.1.min(hi)),
+            _ => area_x,
         };
         let mut p = Self {
             dir: s.dir.to_path_buf(),
@@ -190,7 +232,7 @@ impl HarrowProbe {
     }
 
     /// Per-disc (travel, [F_D, F_L, F_V], torque) rows read back from forces.csv.
-    fn forces(&self) -> Result<(Vec<f64>, Vec<f64>, Vec<Vec<(f64, Dlv, f64)>>)> {
+    fn forces(&self) -> Result<ForceRows> {
         let path = self.dir.join("forces.csv");
         let text = std::fs::read_to_string(&path).map_err(io(&path))?;
         let mut lines = text.lines();
@@ -279,14 +321,14 @@ impl HarrowProbe {
         let scale = Scale::fit(ColourMap::Viridis, speeds.iter().copied(), "soil speed", "m/s");
         let mut pic = Picture::new(View::Top).title(format!("soil velocity, t = {:.3} s", w.time));
         pic.resolution = Resolution::Pixel(2e-3);
-        for k in 0..s.len() {
-            pic.sphere(s.position[k].to_array(), s.radius[k], scale.colour(speeds[k]));
+        for (k, &v) in speeds.iter().enumerate() {
+            pic.sphere(s.position[k].to_array(), s.radius[k], scale.colour(v));
         }
         pic.colour_bar = Some(scale);
         warnings.extend(pic.write_png(images.join("soil_velocity_top.png"))?);
         // residue displacement from where it was laid
         let c = &w.capsules;
-        if c.len() > 0 {
+        if !c.is_empty() {
             let moved: Vec<f64> =
                 (0..c.len()).map(|k| (c.position[k] - c.initial_position[k]).length()).collect();
             let scale = Scale::fit(ColourMap::Viridis, moved.iter().copied(), "residue displacement", "m");
@@ -295,9 +337,9 @@ impl HarrowProbe {
             for k in 0..s.len() {
                 pic.sphere(s.position[k].to_array(), s.radius[k], NO_VALUE);
             }
-            for k in 0..c.len() {
+            for (k, &m) in moved.iter().enumerate() {
                 let (p, q) = c.ends(k);
-                pic.capsule(p.to_array(), q.to_array(), c.radius[k], scale.colour(moved[k]));
+                pic.capsule(p.to_array(), q.to_array(), c.radius[k], scale.colour(m));
             }
             pic.colour_bar = Some(scale);
             warnings.extend(pic.write_png(images.join("residue_displacement_top.png"))?);
@@ -546,13 +588,11 @@ impl Probe for HarrowProbe {
 
         // residue cover after tillage (top view)
         let (mut cover_window, mut cover_strip) = (None, None);
-        if w.capsules.len() > 0 {
-            let rear_start =
-                rear_now - (w.walls[self.discs[0].wall].center_of_rotation.x - self.discs[0].start.x);
-            let x0 = rear_start.max(self.area_x.0);
-            // tilled: from where the rear gang started to just behind its discs now
-            let x1 = (rear_now - self.discs[0].radius).min(self.area_x.1);
-            if x1 > x0 {
+        let (mut window_area, mut strip_area) = (None, None);
+        let rear: Vec<(f64, f64, f64)> =
+            self.rear_discs().map(|d| (d.start.x, w.walls[d.wall].center_of_rotation.x, d.radius)).collect();
+        if !w.capsules.is_empty() {
+            if let Some((win, strip)) = cover_areas(&rear, self.area_x, yc, width, self.def.window) {
                 let spheres: Vec<TopSphere> = (0..s.len())
                     .map(|k| TopSphere {
                         centre: s.position[k].to_array(),
@@ -574,20 +614,15 @@ impl Probe for HarrowProbe {
                     .collect();
                 let images = self.dir.join("images");
                 std::fs::create_dir_all(&images).map_err(io(&images))?;
-                let xm = 0.5 * (x0 + x1);
-                let h = 0.5 * self.def.window;
-                let views = [
-                    ("window", ViewArea::new(xm - h, xm + h, yc - h, yc + h)),
-                    ("strip", ViewArea::new(x0, x1, yc - 0.5 * width, yc + 0.5 * width)),
-                ];
-                for (name, area) in views {
+                for (name, area) in [("window", win), ("strip", strip)] {
                     let v = TopView::render(area, self.def.pixel, &spheres, &capsules)?;
                     v.write_binary_png(images.join(format!("cover_{name}.png")))?;
-                    let c = v.cover();
+                    let c = Some(v.cover());
+                    let a = Some([area.x0, area.x1, area.y0, area.y1]);
                     if name == "window" {
-                        cover_window = Some(c);
+                        (cover_window, window_area) = (c, a);
                     } else {
-                        cover_strip = Some(c);
+                        (cover_strip, strip_area) = (c, a);
                     }
                 }
             }
@@ -615,6 +650,8 @@ impl Probe for HarrowProbe {
             by_velocity,
             cover_window,
             cover_strip,
+            cover_window_area_m: window_area,
+            cover_strip_area_m: strip_area,
         };
         let f = |x: Option<f64>| x.map_or("n/a".to_string(), |v| format!("{v:.4}"));
         for d in &summary.discs {
@@ -642,5 +679,33 @@ impl Probe for HarrowProbe {
         ));
         let value = serde_json::to_value(&summary).expect("the harrow summary serialises");
         Ok(Finished { section: Some(Section::Other { name: "harrow".into(), value }), lines })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::cover_areas;
+
+    #[test]
+    fn the_cover_views_lie_in_the_soil_every_rear_disc_has_passed() {
+        // the scaled Perp run's rear gang (R 0.23 m) after 1.78 m of travel, residue zone
+        // 0.15 … 1.65 m: strip 0.15 … 0.6125 − 0.23 m, the 0.6 m window cut to it
+        let rear: Vec<(f64, f64, f64)> =
+            [-0.96, -1.0292, -1.0983, -1.1675].iter().map(|&x| (x, x + 1.78, 0.23)).collect();
+        let (win, strip) = cover_areas(&rear, (0.15, 1.65), 0.5, 0.76, 0.6).unwrap();
+        assert_eq!((strip.x0, strip.y0, strip.y1), (0.15, 0.5 - 0.38, 0.5 + 0.38));
+        assert!((strip.x1 - (-1.1675 + 1.78 - 0.23)).abs() < 1e-12, "{strip:?}");
+        assert_eq!((win.x0, win.x1, win.y0, win.y1), (strip.x0, strip.x1, 0.2, 0.8));
+        // a long strip: the window is the square centred on it
+        let rear: Vec<(f64, f64, f64)> = rear.iter().map(|d| (d.0, d.1 + 1.0, d.2)).collect();
+        let (win, strip) = cover_areas(&rear, (-1.0, 3.0), 0.5, 0.76, 0.6).unwrap();
+        // from the leading rear disc's start + R (−0.96 + 0.23) to the trailing one's now − R
+        assert!((strip.x0 - (-0.73)).abs() < 1e-12 && (strip.x1 - 1.3825).abs() < 1e-12, "{strip:?}");
+        let xm = 0.5 * (strip.x0 + strip.x1);
+        assert!((win.x0 - (xm - 0.3)).abs() < 1e-12 && (win.x1 - (xm + 0.3)).abs() < 1e-12, "{win:?}");
+        // not yet past the residue zone's start: no view
+        let rear = [(-1.0, 0.3, 0.23)];
+        assert!(cover_areas(&rear, (0.15, 1.65), 0.5, 0.76, 0.6).is_none());
+        assert!(cover_areas(&[], (0.15, 1.65), 0.5, 0.76, 0.6).is_none());
     }
 }
