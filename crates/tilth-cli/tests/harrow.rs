@@ -203,6 +203,30 @@ fn report_of_the_run(
     let re = (before - 45.7).abs() / 45.7 * 100.0;
     assert!((c["relative_error_pct"].as_f64().unwrap() - re).abs() < 1e-9, "{c}");
     assert!(r["comparisons"][1]["note"].as_str().unwrap().contains("no standing residue"));
+    assert!(r["cover_from_frame"].is_null(), "the run's own cover views are used");
+    // a summary without the views' areas (an older run): the cover is measured from the last
+    // VTK frame over the same areas, and equals the run's own
+    let mut old: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let hm = old["harrow"].as_object_mut().unwrap();
+    hm.remove("cover_window_area_m");
+    hm.remove("cover_strip_area_m");
+    std::fs::write(out.join("summary.json"), serde_json::to_string(&old).unwrap()).unwrap();
+    let st = tilth().args(["report", out.to_str().unwrap()]).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("harrow_report.json")).unwrap()).unwrap();
+    let c = &r["cover_from_frame"];
+    for (k, a) in [("window", "cover_window_area_m"), ("strip", "cover_strip_area_m")] {
+        let got = c[k].as_f64().unwrap();
+        let want = hs[format!("cover_{k}")].as_f64().unwrap();
+        assert!((got - want).abs() < 1e-12, "{k}: {got} from the frame, {want} in the run");
+        for j in 0..4 {
+            let (g, w) = (c[format!("{k}_area_m")][j].as_f64().unwrap(), hs[a][j].as_f64().unwrap());
+            assert!((g - w).abs() < 1e-9, "{k} area {j}: {g} vs {w}");
+        }
+    }
+    assert!(out.join("images/cover_window_report.png").is_file());
     // a window that holds no interval is named
     let st = tilth().args(["report", out.to_str().unwrap(), "--window", "5,4"]).output().unwrap();
     assert!(!st.status.success());

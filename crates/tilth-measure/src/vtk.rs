@@ -646,6 +646,68 @@ impl<'a> Doc<'a> {
     }
 }
 
+/// Reads back the `Float64` arrays of a VTK XML file written here (appended raw data, UInt64
+/// block headers): array name → values (vectors flattened). Other types are skipped.
+pub fn read_f64_arrays(
+    path: impl AsRef<Path>,
+) -> Result<std::collections::BTreeMap<String, Vec<f64>>, MeasureError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|e| MeasureError::io(path, e))?;
+    let bad = |what: &str| MeasureError::Invalid(format!("{}: {what}", path.display()));
+    let mark = b"<AppendedData encoding=\"raw\">";
+    let at = bytes.windows(mark.len()).position(|w| w == mark).ok_or_else(|| bad("no raw appended data"))?;
+    let after = at + mark.len();
+    let start = after
+        + bytes[after..].iter().position(|&b| b == b'_').ok_or_else(|| bad("no '_' before the data"))?
+        + 1;
+    let head = String::from_utf8_lossy(&bytes[..at]);
+    let attr = |tag: &str, key: &str| -> Option<String> {
+        let k = tag.find(&format!(" {key}=\""))? + key.len() + 3;
+        Some(tag[k..k + tag[k..].find('"')?].to_string())
+    };
+    let mut out = std::collections::BTreeMap::new();
+    for tag in head.split("<DataArray").skip(1) {
+        let tag = &tag[..tag.find('>').unwrap_or(tag.len())];
+        if attr(tag, "type").as_deref() != Some("Float64") {
+            continue;
+        }
+        let (Some(name), Some(offset)) = (attr(tag, "Name"), attr(tag, "offset")) else { continue };
+        let o = start + offset.parse::<usize>().map_err(|_| bad("an offset that is not a number"))?;
+        let n = bytes.get(o..o + 8).ok_or_else(|| bad("data shorter than its offsets"))?;
+        let n = u64::from_le_bytes(n.try_into().expect("8 bytes")) as usize;
+        let data = bytes.get(o + 8..o + 8 + n).ok_or_else(|| bad("data shorter than its block"))?;
+        let v = data.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
+        out.insert(name, v);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod read_tests {
+    use super::*;
+
+    #[test]
+    fn float_arrays_read_back_from_a_capsule_file() {
+        let dir = std::env::temp_dir().join(format!("tilth-vtk-read-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("c.vtu");
+        let centres = [[0.1, 0.2, 0.3], [1.0, -2.0, 3.5]];
+        let axes = [[1.0, 0.0, 0.0], [0.0, 0.6, 0.8]];
+        let extra = [DataArray::ints("id", vec![4, 7]), DataArray::scalars("speed", vec![0.5, 2.5])];
+        write_capsules_vtu(&path, &centres, &axes, &[0.21, 0.3], &[0.0018, 0.01], &extra).unwrap();
+        let a = read_f64_arrays(&path).unwrap();
+        assert_eq!(a["Points"], [0.1, 0.2, 0.3, 1.0, -2.0, 3.5]);
+        assert_eq!(a["axis"], [1.0, 0.0, 0.0, 0.0, 0.6, 0.8]);
+        assert_eq!(a["length"], [0.21, 0.3]);
+        assert_eq!(a["radius"], [0.0018, 0.01]);
+        assert_eq!(a["speed"], [0.5, 2.5]);
+        assert!(!a.contains_key("id"), "Int32 arrays are skipped");
+        std::fs::write(&path, "<VTKFile/>").unwrap();
+        assert!(read_f64_arrays(&path).unwrap_err().to_string().contains("no raw appended data"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
 #[cfg(test)]
 mod pvd_load_tests {
     use super::*;

@@ -130,6 +130,7 @@ pub struct ForceStats {
 /// each disc's [F_D, F_L, F_V] and torque.
 pub struct DiscForces {
     pub names: Vec<String>,
+    pub times: Vec<f64>,
     pub travel: Vec<f64>,
     pub forces: Vec<Vec<(Dlv, f64)>>,
 }
@@ -157,18 +158,20 @@ impl DiscForces {
             ]);
         }
         let mut travel = Vec::new();
+        let mut times = Vec::new();
         let mut forces = vec![Vec::new(); names.len()];
         for line in lines {
             let v: Vec<f64> = line.split(',').map(|x| x.trim().parse().unwrap_or(f64::NAN)).collect();
             if v.len() != header.len() {
                 continue;
             }
+            times.push(v[0]);
             travel.push(cols.first().map_or(f64::NAN, |c| v[c[0]]));
             for (k, c) in cols.iter().enumerate() {
                 forces[k].push(([v[c[1]], v[c[2]], v[c[3]]], v[c[4]]));
             }
         }
-        Ok(Self { names: names.to_vec(), travel, forces })
+        Ok(Self { names: names.to_vec(), times, travel, forces })
     }
 
     /// The statistics over the rows whose travel lies in `lo ..= hi`.
@@ -251,7 +254,21 @@ pub struct HarrowReport {
     pub mean_forward_m: Option<f64>,
     /// `[output] harrow.window` [m].
     pub cover_window_size_m: f64,
+    /// The cover after tillage measured here from the last VTK frame, for a run whose
+    /// summary predates the views' areas (its window could reach soil without residue).
+    pub cover_from_frame: Option<FrameCover>,
     pub comparisons: Vec<Comparison>,
+}
+
+/// The cover views of [`crate::probe::harrow::cover_areas`] rendered from a VTK frame.
+#[derive(Clone, Debug, Serialize)]
+pub struct FrameCover {
+    pub frame_time_s: f64,
+    pub travel_m: f64,
+    pub window: f64,
+    pub window_area_m: [f64; 4],
+    pub strip: f64,
+    pub strip_area_m: [f64; 4],
 }
 
 /// Options of [`harrow_report`].
@@ -406,7 +423,6 @@ pub fn harrow_report(dir: &Path, opts: ReportOptions) -> Result<(HarrowReport, S
             "",
         ));
     }
-    let h = &run_harrow;
     comparisons.push(Comparison::new(
         "stubble forward displacement, mm (mean of the tracers)",
         mean_forward_m.map(|m| m * 1e3),
@@ -414,11 +430,25 @@ pub fn harrow_report(dir: &Path, opts: ReportOptions) -> Result<(HarrowReport, S
         "calibration_targets.md §3 has no field value (studies.md §4.9 asks for one)",
     ));
     let size = f(&sc["output"]["harrow"]["window"]);
+    let cover_from_frame = if run_harrow.get("cover_window_area_m").is_some() {
+        None
+    } else {
+        frame_cover(dir, &sc, &table)
+            .map_err(|e| report_error(dir, format!("the cover from the last frame: {e}")))?
+    };
+    let cover_after = match &cover_from_frame {
+        Some(c) => Some(c.window * 100.0),
+        None => run_harrow["cover_window"].as_f64().map(|c| c * 100.0),
+    };
     comparisons.push(Comparison::new(
         &format!("residue cover after tillage, % ({:.0} mm window)", size * 1e3),
-        h["cover_window"].as_f64().map(|c| c * 100.0),
+        cover_after,
         (None, None),
-        "calibration_targets.md §3 has no field value",
+        if cover_from_frame.is_some() {
+            "from the last VTK frame (see Residue); calibration_targets.md §3 has no field value"
+        } else {
+            "calibration_targets.md §3 has no field value"
+        },
     ));
 
     let report = HarrowReport {
@@ -430,6 +460,7 @@ pub fn harrow_report(dir: &Path, opts: ReportOptions) -> Result<(HarrowReport, S
         tracers_forward_m,
         mean_forward_m,
         cover_window_size_m: size,
+        cover_from_frame,
         comparisons,
     };
     let md = markdown(&report, &summary);
@@ -439,6 +470,116 @@ pub fn harrow_report(dir: &Path, opts: ReportOptions) -> Result<(HarrowReport, S
     let json = serde_json::to_string_pretty(&report).expect("the report serialises");
     std::fs::write(&path, json).map_err(io(&path))?;
     Ok((report, md))
+}
+
+/// The cover views after tillage rendered from the run's last VTK frame (spheres and
+/// residue at the same time): the areas of [`crate::probe::harrow::cover_areas`] with the
+/// rear discs where they stood at the frame (start + the travel then, from the speed and
+/// the forces' travel-time relation). `None` without residue or frames.
+fn frame_cover(
+    dir: &Path,
+    sc: &Value,
+    table: &DiscForces,
+) -> std::result::Result<Option<FrameCover>, String> {
+    use tilth_measure::topview::{Class, TopCapsule, TopSphere, TopView};
+    let pvd = dir.join("frames.pvd");
+    let Ok(pvd) = tilth_measure::Pvd::load(&pvd) else { return Ok(None) };
+    let last = pvd.entries().iter().map(|e| e.time).fold(f64::NEG_INFINITY, f64::max);
+    let at = |stem: &str| {
+        pvd.entries()
+            .iter()
+            .find(|e| {
+                e.time == last
+                    && Path::new(&e.file).file_name().is_some_and(|n| n.to_string_lossy().starts_with(stem))
+            })
+            .map(|e| dir.join(&e.file))
+    };
+    let (Some(sp), Some(rp)) = (at("spheres_"), at("residue_")) else { return Ok(None) };
+    let e = |x: tilth_measure::MeasureError| x.to_string();
+    let sa = tilth_measure::read_f64_arrays(&sp).map_err(e)?;
+    let ra = tilth_measure::read_f64_arrays(&rp).map_err(e)?;
+    let get = |m: &std::collections::BTreeMap<String, Vec<f64>>, k: &str, p: &Path| {
+        m.get(k).cloned().ok_or(format!("{} has no {k} array", p.display()))
+    };
+    let (pts, rad) = (get(&sa, "Points", &sp)?, get(&sa, "radius", &sp)?);
+    let spheres: Vec<TopSphere> = rad
+        .iter()
+        .enumerate()
+        .map(|(k, &r)| TopSphere {
+            centre: [pts[3 * k], pts[3 * k + 1], pts[3 * k + 2]],
+            radius: r,
+            class: Class::Soil,
+        })
+        .collect();
+    let (c, ax, len, cr) = (
+        get(&ra, "Points", &rp)?,
+        get(&ra, "axis", &rp)?,
+        get(&ra, "length", &rp)?,
+        get(&ra, "radius", &rp)?,
+    );
+    let capsules: Vec<TopCapsule> = cr
+        .iter()
+        .enumerate()
+        .map(|(k, &r)| {
+            let h = 0.5 * len[k] - r;
+            let (m, a) = ([c[3 * k], c[3 * k + 1], c[3 * k + 2]], [ax[3 * k], ax[3 * k + 1], ax[3 * k + 2]]);
+            TopCapsule {
+                p: [m[0] - h * a[0], m[1] - h * a[1], m[2] - h * a[2]],
+                q: [m[0] + h * a[0], m[1] + h * a[1], m[2] + h * a[2]],
+                radius: r,
+                class: Class::Residue,
+            }
+        })
+        .collect();
+    if capsules.is_empty() {
+        return Ok(None);
+    }
+    let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
+    let tools: Vec<&Value> =
+        sc["tools"].as_array().into_iter().flatten().filter(|t| t["implement"].is_object()).collect();
+    let last_gang = tools.iter().filter_map(|t| t["implement"]["gang"].as_u64()).max().unwrap_or(0);
+    let speed = f(&tools[0]["speed"]);
+    // the stage's start time from the last force row: t − travel / V
+    let times = &table.times;
+    let r = (0..table.travel.len())
+        .rev()
+        .find(|&r| table.travel[r].is_finite() && times[r].is_finite())
+        .ok_or("no force rows")?;
+    let t0 = times[r] - table.travel[r] / speed;
+    let travel = speed * (last - t0);
+    let rear: Vec<(f64, f64, f64)> = tools
+        .iter()
+        .filter(|t| t["implement"]["gang"].as_u64() == Some(last_gang))
+        .map(|t| (f(&t["center"][0]), f(&t["center"][0]) + travel, f(&t["radius"])))
+        .collect();
+    let bin = (f(&sc["bin"]["min"][0]), f(&sc["bin"]["max"][0]));
+    let res = sc["residue"].as_array().cloned().unwrap_or_default();
+    let lo = res.iter().map(|r| f(&r["min"][0])).fold(f64::INFINITY, f64::min);
+    let hi = res.iter().map(|r| f(&r["max"][0])).fold(f64::NEG_INFINITY, f64::max);
+    let zone = (bin.0.max(lo), bin.1.min(hi));
+    let yc = tools.iter().map(|t| f(&t["center"][1])).sum::<f64>() / tools.len() as f64;
+    let width = f(&tools[0]["implement"]["per_gang"]) * f(&tools[0]["implement"]["spacing"]);
+    let hd = &sc["output"]["harrow"];
+    let Some((win, strip)) = crate::probe::harrow::cover_areas(&rear, zone, yc, width, f(&hd["window"]))
+    else {
+        return Ok(None);
+    };
+    let images = dir.join("images");
+    std::fs::create_dir_all(&images).map_err(|e| e.to_string())?;
+    let mut cover = [0.0; 2];
+    for (k, (name, area)) in [("window", win), ("strip", strip)].into_iter().enumerate() {
+        let v = TopView::render(area, f(&hd["pixel"]), &spheres, &capsules).map_err(e)?;
+        v.write_binary_png(images.join(format!("cover_{name}_report.png"))).map_err(e)?;
+        cover[k] = v.cover();
+    }
+    Ok(Some(FrameCover {
+        frame_time_s: last,
+        travel_m: travel,
+        window: cover[0],
+        window_area_m: [win.x0, win.x1, win.y0, win.y1],
+        strip: cover[1],
+        strip_area_m: [strip.x0, strip.x1, strip.y0, strip.y1],
+    }))
 }
 
 fn num(x: Option<f64>, digits: usize) -> String {
@@ -543,6 +684,22 @@ fn markdown(r: &HarrowReport, s: &Summary) -> String {
         num(g(&h["cover_strip"]).map(|c| c * 100.0), 2),
         area("cover_strip_area_m"),
     );
+    if let Some(c) = &r.cover_from_frame {
+        let a = |v: &[f64; 4]| format!("x {:.3}–{:.3} m, y {:.3}–{:.3} m", v[0], v[1], v[2], v[3]);
+        o += &format!(
+            "This run's summary predates the cover views' areas (its window was centred between the rear \
+             gang's mean start and end, clamped only to the bin, so it could hold soil without residue); \
+             measured here from the last VTK frame (t = {:.4} s, travel {:.3} m) over the soil every rear \
+             disc has wholly passed within the residue zone: **{:.2} %** (window, {}), **{:.2} %** (strip, {}); \
+             images/cover_{{window,strip}}_report.png.\n\n",
+            c.frame_time_s,
+            c.travel_m,
+            c.window * 100.0,
+            a(&c.window_area_m),
+            c.strip * 100.0,
+            a(&c.strip_area_m)
+        );
+    }
     if !r.tracers_forward_m.is_empty() {
         o += "| tracer | forward Δx [mm] |\n|---|---|\n";
         for (n, x) in &r.tracers_forward_m {
