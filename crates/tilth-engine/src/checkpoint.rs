@@ -20,13 +20,14 @@ use crate::contact::capsule::{CapsuleContacts, MAX_CAPSULE_WALL_CONTACTS};
 use crate::contact::{PairList, PairOut, WallContacts, WallHistory, MAX_WALL_CONTACTS, NO_BOND};
 use crate::error::EngineError;
 use crate::hash::fnv1a64;
-use crate::world::World;
+use crate::world::{CapsuleListClock, World};
 use glam::{DQuat, DVec3};
 
 /// Version of the state encoding; bump on any change (4: hand-written little-endian bytes;
 /// 5: postcard + zstd; 6: the sphere–wall shell-crossing count in the state, then the
-/// walls' load integrals).
-pub const STATE_VERSION: u32 = 6;
+/// walls' load integrals; 7: then the capsule lists' own schedule). Version 6 is still
+/// read: its capsule lists were always made with the sphere lists.
+pub const STATE_VERSION: u32 = 7;
 
 /// zstd level: 3 (zstd's default) packs a soil bin about as well as 9 at a fraction of the time.
 const ZSTD_LEVEL: i32 = 3;
@@ -59,10 +60,19 @@ struct WallLoad {
     work: f64,
 }
 
-/// Version 6: the state followed by the walls' load integrals. (Version 5 is not read: its
-/// state lacks the shell-crossing count; a saved bin of it is rebuilt, a checkpoint refused.)
+/// Version 7: the state followed by the walls' load integrals and the capsule lists'
+/// schedule. (Version 5 is not read: its state lacks the shell-crossing count; a saved bin
+/// of it is rebuilt, a checkpoint refused.)
 #[derive(Serialize, Deserialize)]
 struct Saved<'a> {
+    state: State<'a>,
+    wall_loads: Vec<WallLoad>,
+    capsule_lists: CapsuleListClock,
+}
+
+/// Version 6: as 7 without the capsule lists' schedule.
+#[derive(Deserialize)]
+struct SavedV6<'a> {
     state: State<'a>,
     wall_loads: Vec<WallLoad>,
 }
@@ -199,9 +209,9 @@ fn same_kind(shape: &WallShape, pose: &Pose) -> bool {
 fn decode(bytes: &[u8]) -> Result<Saved<'static>, EngineError> {
     let word = |at: usize, n: usize| bytes.get(at..at + n).ok_or_else(|| corrupt("truncated"));
     let version = u32::from_le_bytes(word(0, 4)?.try_into().unwrap());
-    if version != STATE_VERSION {
+    if version != STATE_VERSION && version != 6 {
         return Err(EngineError::Invalid(format!(
-            "checkpoint state version {version} is not supported (this build reads version {STATE_VERSION})"
+            "checkpoint state version {version} is not supported (this build reads versions 6 and {STATE_VERSION})"
         )));
     }
     let checksum = u64::from_le_bytes(word(4, 8)?.try_into().unwrap());
@@ -218,6 +228,18 @@ fn decode(bytes: &[u8]) -> Result<Saved<'static>, EngineError> {
         .map_err(|_| corrupt("compressed body"))?;
     if raw.len() as u64 != length {
         return Err(corrupt("body length"));
+    }
+    if version == 6 {
+        // the capsule lists were made with the sphere lists, and the one displacement saved
+        // was the larger of spheres' and capsules'
+        let old: SavedV6 = postcard::from_bytes(&raw).map_err(|e| corrupt(&format!("body: {e}")))?;
+        let capsule_lists = CapsuleListClock {
+            displacement: old.state.max_displacement,
+            wall_travel: old.state.wall_travel,
+            sphere_drift_at_build: 0.0,
+            rebuilds: 0,
+        };
+        return Ok(Saved { state: old.state, wall_loads: old.wall_loads, capsule_lists });
     }
     postcard::from_bytes(&raw).map_err(|e| corrupt(&format!("body: {e}")))
 }
@@ -257,7 +279,7 @@ impl World {
             .iter()
             .map(|w| WallLoad { impulse: w.impulse, angular_impulse: w.angular_impulse, work: w.work })
             .collect();
-        let saved = Saved { state, wall_loads };
+        let saved = Saved { state, wall_loads, capsule_lists: self.capsule_lists };
         let raw = postcard::to_allocvec(&saved).expect("the state has only serialisable types");
         let body = zstd::bulk::compress(&raw, ZSTD_LEVEL).expect("compression into memory");
         let mut out = Vec::with_capacity(HEADER + body.len());
@@ -279,7 +301,7 @@ impl World {
     /// pose and motion: a saved soil bin reused under other tools. Those walls must be
     /// of the same kind; a kept mesh may have another triangle count.
     pub fn restore_state_keeping_walls(&mut self, bytes: &[u8], keep: &[usize]) -> Result<(), EngineError> {
-        let Saved { state: mut st, wall_loads } = decode(bytes)?;
+        let Saved { state: mut st, wall_loads, capsule_lists } = decode(bytes)?;
         if st.materials.len() != self.materials.len() {
             return Err(mismatch("the material counts"));
         }
@@ -316,6 +338,7 @@ impl World {
         self.damping_of_material = st.materials.iter().map(|m| m.0).collect();
         self.walls = walls;
         self.commit(st, keep);
+        self.capsule_lists = capsule_lists;
         Ok(())
     }
 
@@ -492,7 +515,7 @@ mod tests {
         w
     }
 
-    /// Version 6 carries the load integrals; another version is refused by name.
+    /// The load integrals round-trip; another version is refused by name.
     #[test]
     fn load_integrals_round_trip_and_other_versions_are_refused() {
         let mut a = world();
@@ -507,5 +530,33 @@ mod tests {
         v5[..4].copy_from_slice(&5u32.to_le_bytes());
         let e = world().restore_state(&v5).unwrap_err().to_string();
         assert!(e.contains("state version 5 is not supported"), "{e}");
+    }
+
+    /// A version-6 state (no capsule-list schedule) is read: the world continues as it
+    /// would from the same state in version 7 with the schedule a v6 world had (capsule
+    /// lists made with the sphere lists).
+    #[test]
+    fn a_version_6_state_is_read() {
+        let mut a = world();
+        a.run_steps(37).unwrap();
+        let v7 = a.save_state();
+        // the v6 body is the v7 body less its last field
+        let raw = zstd::bulk::decompress(&v7[HEADER..], 1 << 24).unwrap();
+        let tail = postcard::to_allocvec(&a.capsule_lists).unwrap().len();
+        let raw6 = &raw[..raw.len() - tail];
+        let body = zstd::bulk::compress(raw6, ZSTD_LEVEL).unwrap();
+        let mut v6 = Vec::new();
+        v6.extend_from_slice(&6u32.to_le_bytes());
+        v6.extend_from_slice(&fnv1a64(&body).to_le_bytes());
+        v6.extend_from_slice(&(raw6.len() as u64).to_le_bytes());
+        v6.extend_from_slice(&body);
+        let mut b = world();
+        b.restore_state(&v6).unwrap();
+        assert_eq!(b.state_hash(), a.state_hash());
+        assert_eq!(b.capsule_lists.displacement, a.max_displacement);
+        assert_eq!(b.capsule_lists.wall_travel, a.wall_travel);
+        a.run_steps(50).unwrap();
+        b.run_steps(50).unwrap();
+        assert_eq!(b.state_hash(), a.state_hash());
     }
 }

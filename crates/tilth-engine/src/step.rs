@@ -1,5 +1,6 @@
 //! The step pipeline, in order (PHYSICS.md §4.1, positions x(n), velocities v(n−½)):
-//! 1. neighbour lists: rebuild if the skin is used up (reorder now and then);
+//! 1. neighbour lists: rebuild if the skin is used up (reorder now and then); the capsule
+//!    lists alone when only capsules used it up;
 //! 2. contacts at x(n) with the increments v(n−½)Δt: bonds, sphere pairs, walls,
 //!    capsules (residue) with spheres, capsules and walls;
 //! 3. per body: gather, local damping, v(n+½), x(n+1); capsules also rotate (§6.5);
@@ -52,21 +53,30 @@ impl World {
             self.prepare()?;
         }
         let mut clock = PhaseClock::start();
-        if neighbours::needs_rebuild(self) {
-            let due = self.settings.reorder_every > 0
-                && self.rebuilds % self.settings.reorder_every as u64 == 0
-                && self.spheres.len() > 1;
-            if due {
-                let perm = neighbours::morton_order(&self.spheres.position, &self.spheres.id);
-                self.apply_permutation(&perm);
-            } else {
-                neighbours::rebuild(self, None, 0.0);
+        match neighbours::renewal_due(self) {
+            neighbours::Renewal::All => {
+                let due = self.settings.reorder_every > 0
+                    && self.rebuilds % self.settings.reorder_every as u64 == 0
+                    && self.spheres.len() > 1;
+                if due {
+                    let perm = neighbours::morton_order(&self.spheres.position, &self.spheres.id);
+                    self.apply_permutation(&perm);
+                } else {
+                    neighbours::rebuild(self, None, 0.0);
+                }
+                self.update_timestep();
             }
-            self.update_timestep();
-        } else if matches!(self.settings.timestep, Timestep::Auto { .. }) && self.steps % TIMESTEP_EVERY == 0
-        {
-            // contacts also form between rebuilds (pairs within the skin)
-            self.update_timestep();
+            neighbours::Renewal::Capsules => {
+                neighbours::rebuild_capsules(self);
+                self.update_timestep();
+            }
+            neighbours::Renewal::None => {
+                if matches!(self.settings.timestep, Timestep::Auto { .. }) && self.steps % TIMESTEP_EVERY == 0
+                {
+                    // contacts also form between rebuilds (pairs within the skin)
+                    self.update_timestep();
+                }
+            }
         }
         clock.lap(&mut self.timings.neighbours);
         let broke = eval::sphere_pairs::evaluate(
@@ -103,7 +113,9 @@ impl World {
             travel = travel.max(w.advance(self.dt));
         }
         self.wall_travel += travel;
-        self.max_displacement = stats.max_displacement_sq.sqrt().max(capsules.max_displacement);
+        self.max_displacement = stats.max_displacement_sq.sqrt();
+        self.capsule_lists.wall_travel += travel;
+        self.capsule_lists.displacement = capsules.max_displacement;
         self.time += self.dt;
         self.steps += 1;
         if let Some(c) = capsules.non_finite {

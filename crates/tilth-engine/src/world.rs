@@ -75,9 +75,14 @@ pub struct World {
     /// Σ|F_c| + |m g| + |F_applied| per slot (when tracking equilibrium).
     pub(crate) applied_sum: Vec<f64>,
     pub(crate) damping_of_material: Vec<f64>,
+    /// Largest sphere displacement since the last full rebuild.
     pub(crate) max_displacement: f64,
+    /// Largest wall travel since the last full rebuild.
     pub(crate) wall_travel: f64,
+    /// Full rebuilds (sphere lists and, with them, the capsule lists).
     pub(crate) rebuilds: u64,
+    /// When the capsule lists alone are renewed (fast residue).
+    pub(crate) capsule_lists: CapsuleListClock,
     pub(crate) prepared: bool,
     pub(crate) skin: f64,
     pub(crate) speed_limit: f64,
@@ -90,6 +95,24 @@ pub struct World {
     /// Reused buffers of the capsule–capsule cell search (not state).
     pub(crate) capsule_grid: crate::contact::capsule::CapsuleGridScratch,
     pub(crate) next_capsule_id: u32,
+}
+
+/// What decides when the capsule (residue) lists are renewed on their own. Straws
+/// thrown by a tool move much faster than the soil; renewing every list whenever one of
+/// them used up the skin made the sphere lists, by far the larger, be rebuilt every few
+/// steps. The capsule lists are instead renewed when capsules have moved far enough, with
+/// the spheres' share bounded by their displacement since the full rebuild, now and when
+/// the capsule lists were made: `|x(t) − x(t₁)| ≤ d_s(t) + d_s(t₁)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CapsuleListClock {
+    /// Largest capsule displacement (centre plus half length × axis turn) since the capsule lists were made.
+    pub displacement: f64,
+    /// Largest wall travel since then.
+    pub wall_travel: f64,
+    /// The spheres' largest displacement since the full rebuild, when the capsule lists were made.
+    pub sphere_drift_at_build: f64,
+    /// Renewals of the capsule lists alone.
+    pub rebuilds: u64,
 }
 
 impl World {
@@ -119,6 +142,7 @@ impl World {
             max_displacement: 0.0,
             wall_travel: 0.0,
             rebuilds: 0,
+            capsule_lists: CapsuleListClock::default(),
             prepared: false,
             skin: 0.0,
             speed_limit: f64::INFINITY,
@@ -312,6 +336,11 @@ impl World {
     /// Number of neighbour-list rebuilds so far.
     pub fn rebuilds(&self) -> u64 {
         self.rebuilds
+    }
+
+    /// Number of renewals of the capsule lists alone (between full rebuilds) so far.
+    pub fn capsule_list_rebuilds(&self) -> u64 {
+        self.capsule_lists.rebuilds
     }
 
     /// Speed above which the run is stopped as blown up.

@@ -390,7 +390,8 @@ impl Run {
         obs.stage_started(&name);
         let t0 = Instant::now();
         let steps0 = self.world.steps;
-        let (timings0, rebuilds0) = (self.world.timings, self.world.rebuilds());
+        let (timings0, rebuilds0) =
+            (self.world.timings, (self.world.rebuilds(), self.world.capsule_list_rebuilds()));
         let ckpt = Checkpointer { path: self.checkpoint_path(), sc: &self.sc, threads: self.opts.threads };
         let (stop, stop_at) = (self.opts.stop.clone(), self.opts.stop_at);
         let mut last_ratio = None;
@@ -651,12 +652,15 @@ fn sample_all(probes: &mut [Box<dyn Probe>], at: &At, ckpt: &Checkpointer, start
 /// Where a stage's (or its stopped part's) wall time went, from the engine's phase clocks:
 /// neighbour lists with their rebuild count, sphere pairs (linear parts and bonds), wall
 /// contacts and motion, so a mixed-size or stiff scenario shows what costs.
-fn phase_line(name: &str, w: &World, t0: tilth_engine::step::PhaseTimings, rebuilds0: u64) -> String {
+/// `rebuilds0`: the full rebuilds and the capsule lists' own renewals at the start.
+fn phase_line(name: &str, w: &World, t0: tilth_engine::step::PhaseTimings, rebuilds0: (u64, u64)) -> String {
     let t = w.timings;
+    let alone = w.capsule_list_rebuilds() - rebuilds0.1;
+    let alone = if alone > 0 { format!(" + {alone} of the capsule lists alone") } else { String::new() };
     format!(
-        "stage '{name}' phases: neighbour lists {:.1} s ({} rebuilds), sphere pairs {:.1} s, walls {:.1} s, motion {:.1} s",
+        "stage '{name}' phases: neighbour lists {:.1} s ({} rebuilds{alone}), sphere pairs {:.1} s, walls {:.1} s, motion {:.1} s",
         t.neighbours - t0.neighbours,
-        w.rebuilds() - rebuilds0,
+        w.rebuilds() - rebuilds0.0,
         t.pairs - t0.pairs,
         t.walls - t0.walls,
         t.motion - t0.motion,

@@ -165,6 +165,9 @@ pub fn suppress_duplicates(hits: &mut [MeshHit], triangles: &[[u32; 3]]) -> usiz
 pub struct MeshData {
     pub vertices: Vec<DVec3>,
     pub triangles: Vec<[u32; 3]>,
+    /// Per triangle, its centroid and the largest distance from it to a vertex: a sphere
+    /// that holds the triangle, for cheap rejections before exact distance tests.
+    bounds: Vec<(DVec3, f64)>,
     origin: DVec3,
     cell: f64,
     dims: [i64; 3],
@@ -234,11 +237,33 @@ impl MeshData {
             cell_tris.extend(b);
             cell_start.push(cell_tris.len() as u32);
         }
-        Ok(Self { vertices, triangles, origin: lo, cell, dims, cell_start, cell_tris })
+        let bounds = triangles
+            .iter()
+            .map(|tri| {
+                let p = tri.map(|v| vertices[v as usize]);
+                let c = (p[0] + p[1] + p[2]) / 3.0;
+                (c, p.iter().map(|&v| (v - c).length()).fold(0.0, f64::max))
+            })
+            .collect();
+        Ok(Self { vertices, triangles, bounds, origin: lo, cell, dims, cell_start, cell_tris })
     }
 
     pub fn triangle(&self, t: u32) -> [DVec3; 3] {
         self.triangles[t as usize].map(|v| self.vertices[v as usize])
+    }
+
+    /// False only when segment `pq` (tool frame) is certainly farther than `reach` from
+    /// triangle `t`: its distance to the triangle's bounding sphere exceeds `reach`. A
+    /// filter before [`crate::body::segment::closest_segment_triangle`] (which costs
+    /// about twenty times as much); it never drops a triangle within `reach`, so results
+    /// do not depend on it.
+    #[inline]
+    pub fn segment_may_reach(&self, t: u32, p: DVec3, q: DVec3, reach: f64) -> bool {
+        let (c, radius) = self.bounds[t as usize];
+        let (_, x) = crate::body::segment::closest_on_segment(c, p, q);
+        let lower = (x - c).length() - radius;
+        // rounding slack: the bound is computed, the exact distance is computed differently
+        lower <= reach + 1e-9 * (radius + reach) + 1e-15
     }
 
     /// Calls `f` for each triangle (once) whose grid cells meet the box `p ± reach`, in
@@ -346,6 +371,39 @@ impl MeshShape {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The bounding-sphere filter never drops a triangle within reach: over 200,000 random
+    /// segment–triangle pairs, every pair it rejects has an exact distance above the
+    /// reach, and it rejects most far pairs (so it is a filter, not a pass-through).
+    #[test]
+    fn the_segment_filter_keeps_every_triangle_within_reach() {
+        let mut state = 0x2545f4914f6cdd1du64;
+        let mut u = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut rejected, mut far) = (0, 0);
+        for k in 0..200_000 {
+            let mut v = |s: f64| DVec3::new(u() - 0.5, u() - 0.5, u() - 0.5) * s;
+            let tri = [v(0.05), v(0.05), v(0.05)];
+            let mesh = MeshData::new(tri.to_vec(), vec![[0, 1, 2]], 0.01).unwrap();
+            // segments from short to long, some through the triangle, some far away
+            let (p, q) = (v(0.3), v(0.3) * if k % 3 == 0 { 0.1 } else { 1.0 });
+            let reach = v(0.1).x.abs();
+            let exact = crate::body::segment::closest_segment_triangle(p, q, tri[0], tri[1], tri[2]).distance;
+            let keep = mesh.segment_may_reach(0, p, q, reach);
+            if exact > reach {
+                far += 1;
+            }
+            if !keep {
+                rejected += 1;
+                assert!(exact > reach, "dropped a triangle at {exact} m with reach {reach} m");
+            }
+        }
+        assert!(rejected as f64 > 0.5 * far as f64, "{rejected} rejected of {far} far pairs");
+    }
 
     #[test]
     fn closest_point_regions() {

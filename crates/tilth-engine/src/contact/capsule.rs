@@ -97,6 +97,8 @@ impl CapsuleContacts {
 
 /// Rebuilds the capsule lists after the sphere lists (`perm`: new sphere slot → old slot,
 /// when spheres were reordered or thinned; `margin`: skin + reference gap).
+/// Rebuilds the capsule lists (the sphere grid `w.levels` must hold the spheres' current
+/// positions).
 pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, margin: f64) {
     let nc = w.capsules.len();
     if nc == 0 {
@@ -261,6 +263,13 @@ fn pair_list(
     for a in 0..nc {
         let (pa, qa) = caps.ends(a);
         let ca = coords(caps.position[a]);
+        // centres farther apart than both half lengths, radii and the margin: the segments
+        // are too (with slack for rounding), so the exact test below would drop the pair
+        let (xa, ra) = (caps.position[a], reach(a));
+        let within = |b: usize| {
+            let r = (ra + reach(b) + margin) * (1.0 + 1e-9);
+            (caps.position[b] - xa).length_squared() < r * r
+        };
         near.clear();
         for dx in -1..=1 {
             for dy in -1..=1 {
@@ -269,7 +278,10 @@ fn pair_list(
                     let Ok(at) = cells.binary_search_by_key(&key, |c| c.0) else { continue };
                     let (_, from, to) = cells[at];
                     near.extend(
-                        keys[from as usize..to as usize].iter().map(|k| k.1).filter(|&b| b as usize > a),
+                        keys[from as usize..to as usize]
+                            .iter()
+                            .map(|k| k.1)
+                            .filter(|&b| b as usize > a && within(b as usize)),
                     );
                 }
             }
@@ -322,6 +334,9 @@ fn wall_list(
                     let (pl, ql) = (m.to_local(p), m.to_local(q));
                     let before = cw.tris.len();
                     m.data.near(m.to_local(caps.position[c]), hl + r + margin, seen, |t| {
+                        if !m.data.segment_may_reach(t, pl, ql, r + margin) {
+                            return;
+                        }
                         let [a, b, cc] = m.data.triangle(t);
                         if closest_segment_triangle(pl, ql, a, b, cc).distance - r < margin {
                             cw.tris.push(t);
@@ -351,11 +366,11 @@ fn wall_list(
             if !near {
                 continue;
             }
-            let hist = old
-                .capsule
-                .iter()
-                .zip(&old.wall)
-                .position(|(&oc, &ow)| oc as usize == c && ow as usize == k)
+            // the old list is sorted by (capsule, wall)
+            let at = old.capsule.partition_point(|&oc| (oc as usize) < c);
+            let hist = (at..old.capsule.len())
+                .take_while(|&e| old.capsule[e] as usize == c)
+                .find(|&e| old.wall[e] as usize == k)
                 .map(|e| old.history[e])
                 .unwrap_or_default();
             cw.capsule.push(c as u32);

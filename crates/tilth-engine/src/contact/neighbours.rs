@@ -9,10 +9,65 @@ use crate::world::World;
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// True when some sphere or wall has moved far enough that a pair not in the list could
-/// touch.
-pub(crate) fn needs_rebuild(w: &World) -> bool {
+/// True when some sphere or wall has moved far enough that a sphere pair or sphere–wall
+/// contact not in the lists could touch.
+fn needs_rebuild(w: &World) -> bool {
     2.0 * w.max_displacement > w.skin || w.max_displacement + w.wall_travel > w.skin
+}
+
+/// Which lists the next step must renew.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Renewal {
+    None,
+    /// Every list (a full rebuild).
+    All,
+    /// The capsule lists alone.
+    Capsules,
+}
+
+/// What is due. When the capsule lists are due and the spheres have used more than a
+/// quarter of the skin, everything is rebuilt: renewed then, the capsule lists would carry
+/// the spheres' drift `d_s(t₁)` in their budget and be due again within a few steps (with
+/// `d_s(t₁) ≤ skin/4` a capsule may move at least half the skin, as before the split).
+pub(crate) fn renewal_due(w: &World) -> Renewal {
+    if needs_rebuild(w) {
+        Renewal::All
+    } else if capsules_need_rebuild(w) {
+        if 4.0 * w.max_displacement > w.skin {
+            Renewal::All
+        } else {
+            Renewal::Capsules
+        }
+    } else {
+        Renewal::None
+    }
+}
+
+/// True when a capsule–sphere, capsule–capsule or capsule–wall pair not in the capsule
+/// lists could touch (see [`crate::world::CapsuleListClock`]); the sphere lists may still
+/// hold.
+fn capsules_need_rebuild(w: &World) -> bool {
+    let c = &w.capsule_lists;
+    !w.capsules.is_empty()
+        && (c.displacement + w.max_displacement + c.sphere_drift_at_build > w.skin
+            || 2.0 * c.displacement > w.skin
+            || c.displacement + c.wall_travel > w.skin)
+}
+
+/// Renews the capsule lists alone. The sphere grid is made anew at the spheres' current
+/// positions (the grid is not state: a restored world has none until its next rebuild,
+/// and a list must not depend on it).
+pub(crate) fn rebuild_capsules(w: &mut World) {
+    let margin = w.skin + rgap_margin(w);
+    let drift = w.max_displacement;
+    w.levels.build(&w.spheres.position, &w.spheres.radius, margin);
+    super::capsule::rebuild(w, None, margin);
+    w.capsule_lists = crate::world::CapsuleListClock {
+        displacement: 0.0,
+        wall_travel: 0.0,
+        sphere_drift_at_build: drift,
+        rebuilds: w.capsule_lists.rebuilds + 1,
+    };
 }
 
 /// Largest positive reference gap of any model: pairs that far apart may already act.
@@ -141,6 +196,8 @@ pub(crate) fn rebuild(w: &mut World, perm: Option<&[u32]>, extra: f64) {
     w.spheres.position_at_build.clone_from(&w.spheres.position);
     w.max_displacement = 0.0;
     w.wall_travel = 0.0;
+    w.capsule_lists =
+        crate::world::CapsuleListClock { rebuilds: w.capsule_lists.rebuilds, ..Default::default() };
     w.rebuilds += 1;
 }
 
@@ -227,4 +284,88 @@ pub(crate) fn morton_order(pos: &[DVec3], ids: &[u32]) -> Vec<u32> {
         .collect();
     keyed.par_sort_unstable();
     keyed.into_iter().map(|(_, _, k)| k).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::body::{box_planes, CapsuleInit, MeshShape, SphereInit, Wall, WallShape};
+    use crate::material::{ContactModel, LinearParams, Material, MaterialTable};
+    use crate::world::{Settings, Timestep, World};
+    use glam::DVec3;
+
+    /// Straws flying at 3 m/s over a still sphere bed, under a tilted mesh plate.
+    fn straws_over_a_bed() -> World {
+        let mut t = MaterialTable::new();
+        let mat = |t: &mut MaterialTable, name: &str, density| {
+            t.add_material(Material { name: name.into(), density, local_damping: 0.0 }).unwrap()
+        };
+        let (soil, steel, straw) =
+            (mat(&mut t, "soil", 2650.0), mat(&mut t, "steel", 7800.0), mat(&mut t, "straw", 150.0));
+        for (a, b) in [(soil, soil), (soil, steel), (straw, soil), (straw, straw), (straw, steel)] {
+            t.set_model(a, b, ContactModel { linear: LinearParams::stiff(1e4, 1e4), bond: None });
+        }
+        let settings = Settings {
+            gravity: DVec3::ZERO,
+            timestep: Timestep::Fixed(2e-5),
+            max_speed: Some(50.0),
+            ..Default::default()
+        };
+        let mut w = World::new(t, settings);
+        for (name, shape) in box_planes(DVec3::ZERO, DVec3::new(0.3, 0.3, 0.3), true) {
+            w.add_wall(Wall::new(name, shape, steel)).unwrap();
+        }
+        let rot = glam::DQuat::from_rotation_x(0.2);
+        let v = [[0.0, 0.0, 0.06], [0.3, 0.0, 0.06], [0.3, 0.3, 0.06], [0.0, 0.3, 0.06]]
+            .map(|p| rot * DVec3::from(p))
+            .to_vec();
+        let plate = MeshShape::new(v, vec![[0, 1, 2], [0, 2, 3]], 0.05).unwrap();
+        w.add_wall(Wall::new("plate", WallShape::Mesh(plate), steel)).unwrap();
+        for i in 0..14 {
+            for j in 0..14 {
+                let x = DVec3::new(0.011 + 0.021 * i as f64, 0.011 + 0.021 * j as f64, 0.0101);
+                w.add_sphere(SphereInit::at(x, 0.01, soil)).unwrap();
+            }
+        }
+        for c in 0..24 {
+            let a = c as f64 * 0.9;
+            let x = DVec3::new(
+                0.04 + 0.045 * (c % 6) as f64,
+                0.06 + 0.05 * (c / 6) as f64,
+                0.025 + 0.008 * (c % 2) as f64,
+            );
+            let mut init = CapsuleInit::at(x, DVec3::new(a.cos(), a.sin(), 0.05), 0.0018, 0.04, straw);
+            init.velocity = DVec3::new((a * 1.3).cos(), (a * 1.3).sin(), 0.1) * 3.0;
+            w.add_capsule(init).unwrap();
+        }
+        w
+    }
+
+    /// The capsule lists renewed alone are exactly the lists a full rebuild makes at the
+    /// same moment, and the step renews them alone far more often than it rebuilds all.
+    #[test]
+    fn capsule_lists_renewed_alone_equal_those_of_a_full_rebuild() {
+        let key = |w: &World| postcard::to_allocvec(&w.capsule_contacts).unwrap();
+        let mut w = straws_over_a_bed();
+        let (mut checked, mut touched) = (0, [0; 3]);
+        for _ in 0..2500 {
+            if w.prepared && super::renewal_due(&w) == super::Renewal::Capsules {
+                super::rebuild_capsules(&mut w);
+                let renewed = key(&w);
+                super::rebuild(&mut w, None, 0.0);
+                assert!(renewed == key(&w), "capsule lists renewed alone differ from a full rebuild's");
+                checked += 1;
+            }
+            w.step().unwrap();
+            let (spheres, pairs, walls) = w.capsule_contact_counts();
+            for (t, c) in touched.iter_mut().zip([spheres, pairs, walls]) {
+                *t += c;
+            }
+        }
+        assert!(checked >= 20, "{checked} renewals compared");
+        assert!(touched.iter().all(|&t| t > 0), "contact-steps with spheres, straws, walls: {touched:?}");
+        let mut w = straws_over_a_bed();
+        w.run_steps(2500).unwrap();
+        let (alone, full) = (w.capsule_list_rebuilds(), w.rebuilds());
+        assert!(alone >= 20 && alone > 5 * full, "{alone} renewals alone, {full} full rebuilds");
+    }
 }

@@ -176,6 +176,10 @@ pub fn hits(
     let (pl, ql) = (m.to_local(p), m.to_local(q));
     let mut best: Option<(FeatureKey, crate::body::segment::SegmentTriangle)> = None;
     for &t in tris {
+        // a triangle beyond r + rgap can neither be pierced nor give the interior contact
+        if !m.data.segment_may_reach(t, pl, ql, (r + rgap).max(0.0)) {
+            continue;
+        }
         let [a, b, c] = m.data.triangle(t);
         let st = closest_segment_triangle(pl, ql, a, b, c);
         if st.pierces {
