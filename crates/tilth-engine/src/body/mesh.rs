@@ -268,9 +268,15 @@ impl MeshData {
 
     /// Calls `f` for each triangle (once) whose grid cells meet the box `p ± reach`, in
     /// ascending triangle order. `seen` is scratch space.
-    pub fn near(&self, p: DVec3, reach: f64, seen: &mut Vec<u32>, mut f: impl FnMut(u32)) {
-        let lo = ((p - DVec3::splat(reach) - self.origin) / self.cell).floor();
-        let hi = ((p + DVec3::splat(reach) - self.origin) / self.cell).floor();
+    pub fn near(&self, p: DVec3, reach: f64, seen: &mut Vec<u32>, f: impl FnMut(u32)) {
+        self.near_box(p - DVec3::splat(reach), p + DVec3::splat(reach), seen, f);
+    }
+
+    /// As [`MeshData::near`] for the box `lo`–`hi` (a capsule's segment box grown by its
+    /// reach, far smaller than a cube around its centre for a long straw).
+    pub fn near_box(&self, lo: DVec3, hi: DVec3, seen: &mut Vec<u32>, mut f: impl FnMut(u32)) {
+        let lo = ((lo - self.origin) / self.cell).floor();
+        let hi = ((hi - self.origin) / self.cell).floor();
         let clamp = |v: f64, d: i64| (v as i64).clamp(0, d - 1);
         if hi.x < 0.0 || hi.y < 0.0 || hi.z < 0.0 {
             return;

@@ -327,13 +327,14 @@ fn wall_list(
     let mut cw = CapsuleWallList { tri_start: vec![0], ..Default::default() };
     for c in 0..nc {
         let (p, q) = caps.ends(c);
-        let (r, hl) = (caps.radius[c], caps.half_length[c]);
+        let r = caps.radius[c];
         for (k, wall) in walls.iter().enumerate() {
             let near = match &wall.shape {
                 WallShape::Mesh(m) => {
                     let (pl, ql) = (m.to_local(p), m.to_local(q));
                     let before = cw.tris.len();
-                    m.data.near(m.to_local(caps.position[c]), hl + r + margin, seen, |t| {
+                    let reach = DVec3::splat(r + margin);
+                    m.data.near_box(pl.min(ql) - reach, pl.max(ql) + reach, seen, |t| {
                         if !m.data.segment_may_reach(t, pl, ql, r + margin) {
                             return;
                         }
