@@ -197,12 +197,60 @@ pub fn tool_axis(s: &Scenario, name: &str) -> Option<DVec3> {
     s.tool(name).and_then(|t| t.axis_vec())
 }
 
-/// Spheres `(centre, radius)` of one generator, avoiding the `existing` ones.
+/// Spheres `(centre, radius)` of one generator, avoiding the `existing` ones. With a
+/// `zone` (a lattice generator): first the coarse lattice over the region, less the sites
+/// whose centre lies within one coarse radius of the zone box; then a fine lattice over
+/// the zone box grown by one coarse lattice spacing (clipped to the region), less the sites
+/// that overlap a coarse sphere, so the fine spheres fill the box and the gap left around it.
 pub fn generate(
     g: &SphereGen,
     existing: &[(DVec3, f64)],
     rng: &mut ChaCha8Rng,
 ) -> Result<Vec<(DVec3, f64)>, String> {
+    let Some(z) = g.zone else {
+        return generate_in(g, existing, rng, None);
+    };
+    let coarse_r = g.radius.max();
+    let ArrangementDef::Lattice { spacing, jitter, .. } = g.arrangement else {
+        return Err("a zone needs arrangement = \"lattice\"".to_string());
+    };
+    let grow = |d: f64| {
+        let (mut a, mut b) = (v3(z.min), v3(z.max));
+        for k in 0..3 {
+            a[k] = (a[k] - d).max(g.min[k]);
+            b[k] = (b[k] + d).min(g.max[k]);
+        }
+        (a, b)
+    };
+    let plain = SphereGen { zone: None, ..g.clone() };
+    let mut coarse = generate_in(&plain, existing, rng, Some(grow(coarse_r)))
+        .map_err(|m| format!("the coarse spheres around the zone: {m}"))?;
+    let (flo, fhi) = grow(spacing);
+    let fine_gen = SphereGen {
+        radius: RadiusDef::Fixed { radius: z.radius },
+        arrangement: ArrangementDef::Lattice { spacing: z.spacing, jitter, count: None },
+        min: flo.to_array(),
+        max: fhi.to_array(),
+        zone: None,
+        ..g.clone()
+    };
+    let mut all: Vec<(DVec3, f64)> = existing.to_vec();
+    all.extend_from_slice(&coarse);
+    let fine =
+        generate_in(&fine_gen, &all, rng, None).map_err(|m| format!("the zone's fine spheres: {m}"))?;
+    coarse.extend(fine);
+    Ok(coarse)
+}
+
+/// [`generate`] without a zone; lattice sites whose centre lies inside `exclude` (a box)
+/// are skipped.
+fn generate_in(
+    g: &SphereGen,
+    existing: &[(DVec3, f64)],
+    rng: &mut ChaCha8Rng,
+    exclude: Option<(DVec3, DVec3)>,
+) -> Result<Vec<(DVec3, f64)>, String> {
+    let excluded = |p: DVec3| exclude.is_some_and(|(a, b)| (0..3).all(|k| p[k] > a[k] && p[k] < b[k]));
     let (lo, hi) = (v3(g.min), v3(g.max));
     let r_max = g.radius.max();
     // a cylinder region: centres within R − r of the box's vertical axis
@@ -274,7 +322,7 @@ pub fn generate(
                                 p[a] = (p[a] + d).clamp(lo[a] + r, hi[a] - r);
                             }
                         }
-                        if !inside(p, r) || (!near.is_empty() && grid.overlaps(p, r)) {
+                        if !inside(p, r) || excluded(p) || (!near.is_empty() && grid.overlaps(p, r)) {
                             continue;
                         }
                         out.push((p, r));

@@ -542,8 +542,29 @@ pub struct SphereGen {
     /// Spheres only inside the vertical cylinder inscribed in the region box.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub cylinder: bool,
+    /// A box of finer spheres inside the region (`zone = { ... }`, a zoned bin).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zone: Option<SphereZone>,
     #[serde(skip)]
     pub line: usize,
+}
+
+/// `zone = { min, max, radius }` of a lattice generator: spheres of `radius` (smaller than
+/// the generator's) fill the box `min`–`max`; the generator's own spheres fill the rest of
+/// its region. Lattice sites of the coarse spheres whose centre lies within one coarse
+/// radius of the box are left out, and fine sites are also tried in a band one coarse
+/// lattice spacing wide around the box (clear of the coarse spheres), so that the two
+/// lattices meet without a gap. Within the box every sphere is fine; every coarse centre
+/// lies at least one coarse radius outside it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SphereZone {
+    /// [m].
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    /// Radius of the fine spheres [m].
+    pub radius: f64,
+    /// Their lattice pitch [m] (2 × radius × 1.02, as a generator's default spacing).
+    pub spacing: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]

@@ -564,6 +564,17 @@ pub struct RawSpheres {
     /// `"box"` (default) or `"cylinder"`: centres also inside the vertical cylinder
     /// inscribed in the box (axis at its x–y centre, radius the smaller half-side).
     pub region: Option<Spanned<String>>,
+    /// `{ min = [x, y, z], max = [x, y, z], radius = "5 mm" }`: finer spheres in a box.
+    pub zone: Option<Spanned<RawSphereZone>>,
+}
+
+/// `zone = { min = ["0.2 m", "0.1 m", "40 mm"], max = [...], radius = "5 mm" }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSphereZone {
+    pub min: Spanned<Vec3Q<Length>>,
+    pub max: Spanned<Vec3Q<Length>>,
+    pub radius: Spanned<PositiveLength>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -362,3 +362,181 @@ fn lateral_zones_of_two_sphere_sizes_settle() {
     assert!(pairs < 10 * n, "{pairs} pairs for {n} spheres");
     eprintln!("zones: {n} spheres ({big} of 20 mm), {pairs} listed pairs");
 }
+
+/// The zoned bin of issue 15 in miniature: a 300 × 200 mm bin of 10 mm-radius spheres with a
+/// zone of 5 mm-radius spheres (x 90–210 mm, y 50–150 mm, from z = 30 mm up), settled,
+/// trimmed at 90 mm and bonded (gap 1 mm, linear parallel bond).
+fn zoned_bin(zone: &str) -> String {
+    let spheres = format!(
+        "[[spheres]]\nmaterial = \"soil\"\nradius = \"10 mm\"\narrangement = \"lattice\"\njitter = 0.5\n\
+         min = [\"0 m\", \"0 m\", \"0 m\"]\nmax = [\"0.3 m\", \"0.2 m\", \"0.14 m\"]\n{zone}\n"
+    );
+    settle_bin(
+        "[[stage]]\nname = \"settle\"\nduration = \"0.4 s\"\n\n[[stage]]\nname = \"bond\"\nsteps = 10\n\
+         delete_above = \"90 mm\"\ninstall_bonds = { gap = \"1 mm\" }\nreset_linear_force = true\n",
+        &spheres,
+    )
+    .replace("max = [\"0.1 m\", \"0.1 m\", \"0.3 m\"]", "max = [\"0.3 m\", \"0.2 m\", \"0.3 m\"]")
+    .replace(
+        "model = \"linear\"\nkn = \"1e4 N/m\"\nks = \"1e4 N/m\"\nfric = 0.5",
+        "model = \"linearpbond\"\nkn = \"1e4 N/m\"\nks = \"1e4 N/m\"\nfric = 0.5\nlin_mode = 1\n\
+         pb_kn = \"4.95e7 Pa/m\"\npb_ks = \"4.95e7 Pa/m\"\npb_rmul = 0.5\npb_ten = \"3.82e4 Pa\"\npb_coh = \"1.39e4 Pa\"",
+    )
+}
+
+const ZONE: &str = "zone = { min = [\"90 mm\", \"50 mm\", \"30 mm\"], max = [\"210 mm\", \"150 mm\", \"140 mm\"], radius = \"5 mm\" }";
+
+/// Solid fraction of the box `lo`–`hi`, from a 24³ grid of sample points (no centre-count bias).
+fn solid_fraction(w: &tilth_engine::World, lo: [f64; 3], hi: [f64; 3], fine: Option<bool>) -> f64 {
+    let n = 24;
+    let sp = &w.spheres;
+    let mut hit = 0;
+    for a in 0..n {
+        for b in 0..n {
+            for c in 0..n {
+                let t = |k: usize, i: usize| lo[k] + (i as f64 + 0.5) / n as f64 * (hi[k] - lo[k]);
+                let p = tilth_engine::DVec3::new(t(0, a), t(1, b), t(2, c));
+                let covered = (0..sp.len()).any(|k| {
+                    fine.is_none_or(|f| (sp.radius[k] < 0.007) == f)
+                        && (sp.position[k] - p).length_squared() < sp.radius[k] * sp.radius[k]
+                });
+                hit += covered as usize;
+            }
+        }
+    }
+    hit as f64 / (n * n * n) as f64
+}
+
+#[test]
+fn a_zoned_bin_has_fine_spheres_in_its_zone_and_bonds_across_the_interface() {
+    let s = parse(&zoned_bin(ZONE), "zoned.toml").unwrap();
+    let mut w = build_world(&s).unwrap();
+    let (zlo, zhi) = ([0.09, 0.05, 0.03], [0.21, 0.15, 0.14]);
+    // distance from a point to the zone box (0 inside)
+    let dist = |p: tilth_engine::DVec3, lo: [f64; 3], hi: [f64; 3]| {
+        let d = |k: usize| (lo[k] - p[k]).max(p[k] - hi[k]).max(0.0);
+        (d(0).powi(2) + d(1).powi(2) + d(2).powi(2)).sqrt()
+    };
+    // as generated: every centre inside the box is fine; every coarse centre lies at least
+    // one coarse radius (10 mm) outside it; fine centres lie within one coarse lattice
+    // spacing (20.4 mm) of it; no two spheres overlap
+    let sp = &w.spheres;
+    let n = sp.len();
+    let fine = sp.radius.iter().filter(|&&r| r < 0.007).count();
+    assert!(fine > 1000 && n - fine > 400, "{fine} fine of {n}");
+    for k in 0..n {
+        let (p, r) = (sp.position[k], sp.radius[k]);
+        let d = dist(p, zlo, zhi);
+        if r < 0.007 {
+            assert!(d <= 0.0204 + 1e-9, "fine sphere {k} at {p:?}, {d} m from the zone");
+        } else {
+            assert!(
+                (r - 0.01).abs() < 1e-12 && d >= 0.01 - 1e-12,
+                "coarse sphere {k} at {p:?}, {d} m from the zone"
+            );
+        }
+        for j in 0..k {
+            let gap = (sp.position[j] - p).length() - sp.radius[j] - r;
+            assert!(gap > -1e-12, "spheres {j} and {k} overlap by {}", -gap);
+        }
+    }
+    // settle, trim at 90 mm, bond
+    run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    let r = run_stage(&mut w, &s, 1, &mut |_, _| {}).unwrap();
+    let sp = &w.spheres;
+    let n = sp.len();
+    // after settling (the packing collapses by about a sixth of its height) the two sizes
+    // keep to their sides within one coarse diameter (20 mm) more than the generation's
+    // transition: fine centres within 40.4 mm of the zone box, coarse centres not deeper than
+    // 20 mm inside it (10 mm of sinking allowed at its floor)
+    let (mut worst_fine, mut worst_coarse) = (0.0f64, 0.0f64);
+    for k in 0..n {
+        let (p, r) = (sp.position[k], sp.radius[k]);
+        if r < 0.007 {
+            worst_fine = worst_fine.max(dist(p, zlo, zhi));
+        } else {
+            // depth inside the box (≤ 0 outside), the floor lowered by 10 mm
+            let depth = (0..3)
+                .map(|a| (p[a] - if a == 2 { zlo[a] - 0.01 } else { zlo[a] }).min(zhi[a] - p[a]))
+                .fold(f64::INFINITY, f64::min);
+            worst_coarse = worst_coarse.max(depth);
+        }
+    }
+    eprintln!("zoned: fine centres up to {worst_fine:.4} m outside the zone, coarse up to {worst_coarse:.4} m inside");
+    assert!(worst_fine <= 0.0404, "a fine sphere settled {worst_fine} m outside the zone");
+    assert!(worst_coarse <= 0.02, "a coarse sphere settled {worst_coarse} m inside the zone");
+    // bulk density of each part: the solid fraction of an interior box of each (sampled on
+    // a point grid) lies in 0.45–0.66, and the two differ by less than 0.06 (measured: fine
+    // 0.519, coarse beside the zone 0.483, coarse under it 0.506; this short settle with
+    // friction 0.5 jams near the lattice's 0.49)
+    let phi_fine = solid_fraction(&w, [0.12, 0.08, 0.04], [0.18, 0.12, 0.08], Some(true));
+    let phi_coarse_side = solid_fraction(&w, [0.02, 0.03, 0.01], [0.06, 0.17, 0.08], Some(false));
+    let phi_coarse_bed = solid_fraction(&w, [0.1, 0.06, 0.0], [0.2, 0.14, 0.02], Some(false));
+    eprintln!(
+        "zoned: {n} spheres after trimming, solid fraction fine {phi_fine:.3}, coarse side {phi_coarse_side:.3}, \
+         coarse bed {phi_coarse_bed:.3}"
+    );
+    for phi in [phi_fine, phi_coarse_side, phi_coarse_bed] {
+        assert!((0.45..0.66).contains(&phi), "solid fraction {phi}");
+    }
+    assert!((phi_fine - phi_coarse_side).abs() < 0.06, "{phi_fine} vs {phi_coarse_side}");
+    assert!((phi_fine - phi_coarse_bed).abs() < 0.06, "{phi_fine} vs {phi_coarse_bed}");
+    // bonds across the interface: many, with the section of the smaller sphere
+    assert!(r.bonds_installed > n, "{} bonds for {n} spheres", r.bonds_installed);
+    let mut cross = 0;
+    for b in 0..w.bonds.len() {
+        let (i, j) = (w.bonds.end1[b] as usize, w.bonds.end2[b] as usize);
+        let (ri, rj) = (sp.radius[i], sp.radius[j]);
+        if (ri < 0.007) != (rj < 0.007) {
+            cross += 1;
+            let bond = w.materials.model(w.bonds.model[b]).bond.as_ref().unwrap();
+            let sec = bond.section(ri, rj);
+            assert!((sec.radius - 0.5 * 0.005).abs() < 1e-12, "{}", sec.radius);
+        }
+    }
+    eprintln!("zoned: {} bonds, {cross} across the interface", r.bonds_installed);
+    assert!(cross > 50, "{cross} bonds across the interface");
+}
+
+#[test]
+fn zone_errors() {
+    let e = |zone: &str| match parse(&zoned_bin(zone), "zoned.toml") {
+        Ok(_) => panic!("accepted: {zone}"),
+        Err(e) => e.to_string(),
+    };
+    let m = e(&ZONE.replace("\"5 mm\"", "\"10 mm\""));
+    assert!(m.starts_with("zoned.toml:") && m.contains("spheres[0].zone.radius = \"10 mm\""), "{m}");
+    assert!(m.contains("smaller than the generator's radius (0.01 m)"), "{m}");
+    let m = e(&ZONE.replace("\"140 mm\"", "\"150 mm\""));
+    assert!(
+        m.contains("spheres[0].zone.max")
+            && m.contains("max z = 0.15 m is above the region's max z = 0.14 m"),
+        "{m}"
+    );
+    let m = e(&ZONE.replace("\"90 mm\"", "\"-1 mm\""));
+    assert!(m.contains("spheres[0].zone.min") && m.contains("below the region's min x"), "{m}");
+    let m = e(&ZONE.replace("\"5 mm\"", "5"));
+    assert!(m.contains("spheres[0].zone") || m.contains("zone.radius"), "{m}");
+    let m = e(&ZONE.replace("radius", "size"));
+    assert!(m.contains("unknown key") && m.contains("size"), "{m}");
+    let m = e(&format!("{ZONE}\ncount = 100"));
+    assert!(m.contains("spheres[0].count") && m.contains("does not apply with a zone"), "{m}");
+    let m = e(&ZONE.replace("\"210 mm\"", "\"95 mm\""));
+    assert!(m.contains("spheres[0].zone.max") && m.contains("too small along x"), "{m}");
+    // a larger zone radius than the generator's
+    let m = e(&ZONE.replace("\"5 mm\"", "\"20 mm\""));
+    assert!(m.contains("spheres[0].zone.radius = \"20 mm\"") && m.contains("must be smaller"), "{m}");
+    // only a lattice fills a region, so only a lattice takes a zone
+    let random = zoned_bin(ZONE)
+        .replace("arrangement = \"lattice\"\njitter = 0.5", "arrangement = \"random\"\ncount = 500");
+    let m = parse(&random, "zoned.toml").map(|_| ()).unwrap_err().to_string();
+    assert!(m.starts_with("zoned.toml:") && m.contains("spheres[0].zone"), "{m}");
+    assert!(m.contains("a zone needs arrangement = \"lattice\""), "{m}");
+    // nor a radius range
+    let range = zoned_bin(ZONE).replace(
+        "radius = \"10 mm\"\narrangement",
+        "radius_min = \"9 mm\"\nradius_max = \"10 mm\"\narrangement",
+    );
+    let m = parse(&range, "zoned.toml").map(|_| ()).unwrap_err().to_string();
+    assert!(m.contains("spheres[0].zone") && m.contains("fixed radius"), "{m}");
+}

@@ -132,6 +132,12 @@ impl Ctx<'_> {
                     }
                 }
             };
+            let zone = match &g.zone {
+                None => None,
+                Some(z) => {
+                    Some(self.sphere_zone(i, g, z.get_ref(), z.span(), &radius, &arrangement, lo, hi)?)
+                }
+            };
             out.push(SphereGen {
                 material_id: material_id(&names, &mat.name),
                 material: mat.name.clone(),
@@ -151,9 +157,104 @@ impl Ctx<'_> {
                              cylinder inscribed in it)",
                     )),
                 },
+                zone,
                 line: self.line(&g.material.span()),
             });
         }
         Ok(out)
+    }
+
+    /// `spheres[i].zone`: a box of finer spheres inside a lattice generator's region.
+    #[allow(clippy::too_many_arguments)]
+    fn sphere_zone(
+        &self,
+        i: usize,
+        g: &RawSpheres,
+        z: &RawSphereZone,
+        span: std::ops::Range<usize>,
+        radius: &RadiusDef,
+        arrangement: &ArrangementDef,
+        lo: [f64; 3],
+        hi: [f64; 3],
+    ) -> R<SphereZone> {
+        let key = |k: &str| format!("spheres[{i}].zone{k}");
+        let ArrangementDef::Lattice { count, .. } = arrangement else {
+            return Err(self.near(
+                span,
+                key(""),
+                "a zone needs arrangement = \"lattice\" (the lattice fills the region; a random \
+                 count would not say how many spheres go into the zone)",
+            ));
+        };
+        if count.is_some() {
+            let c = g.count.as_ref().expect("count given");
+            return Err(self.at(
+                c.span(),
+                format!("spheres[{i}].count"),
+                "count does not apply with a zone: the lattice fills the whole region (leave count out)",
+            ));
+        }
+        if g.region.as_ref().is_some_and(|r| r.get_ref().trim() == "cylinder") {
+            let r = g.region.as_ref().expect("region given");
+            return Err(self.at(
+                r.span(),
+                format!("spheres[{i}].region"),
+                "a zone needs region = \"box\" (the default)",
+            ));
+        }
+        let RadiusDef::Fixed { radius: coarse } = *radius else {
+            return Err(self.near(
+                span,
+                key(""),
+                "a zone needs a fixed radius for the coarse spheres: radius = \"10 mm\", not radius_min/radius_max",
+            ));
+        };
+        let fine = z.radius.get_ref().si;
+        if !(fine < coarse) {
+            return Err(self.at(
+                z.radius.span(),
+                key(".radius"),
+                format!(
+                    "the zone's radius must be smaller than the generator's radius ({coarse} m); \
+                     allowed: a positive length below it, such as \"5 mm\" for \"10 mm\""
+                ),
+            ));
+        }
+        let (zlo, zhi) = (z.min.get_ref().si, z.max.get_ref().si);
+        let axes = ["x", "y", "z"];
+        for a in 0..3 {
+            if zlo[a] < lo[a] - 1e-12 {
+                return Err(self.at(
+                    z.min.span(),
+                    key(".min"),
+                    format!(
+                        "the zone must lie inside the region: min {} = {} m is below the region's min {} = {} m",
+                        axes[a], zlo[a], axes[a], lo[a]
+                    ),
+                ));
+            }
+            if zhi[a] > hi[a] + 1e-12 {
+                return Err(self.at(
+                    z.max.span(),
+                    key(".max"),
+                    format!(
+                        "the zone must lie inside the region: max {} = {} m is above the region's max {} = {} m",
+                        axes[a], zhi[a], axes[a], hi[a]
+                    ),
+                ));
+            }
+            if !(zhi[a] - zlo[a] >= 2.0 * fine) {
+                return Err(self.at(
+                    z.max.span(),
+                    key(".max"),
+                    format!(
+                        "the zone is too small along {}: max − min must be at least one fine diameter ({} m)",
+                        axes[a],
+                        2.0 * fine
+                    ),
+                ));
+            }
+        }
+        Ok(SphereZone { min: zlo, max: zhi, radius: fine, spacing: 2.0 * fine * 1.02 })
     }
 }
