@@ -540,3 +540,44 @@ fn zone_errors() {
     let m = parse(&range, "zoned.toml").map(|_| ()).unwrap_err().to_string();
     assert!(m.contains("spheres[0].zone") && m.contains("fixed radius"), "{m}");
 }
+
+/// The shipped zoned Chapter 3 scenario and its reduced pair: the residue area and every
+/// tracer (with its half length along travel and its radius) lie on the fine zone's plan
+/// and away from its edges by at least a tracer radius; the rim's track below the surface
+/// (y 0.30-0.41 m at the working pose, 0.20-0.31 m in the reduced bin) lies inside the zone
+/// with 100 mm to spare on the open side; the top view is the whole bin.
+#[test]
+fn the_zoned_ch3_scenarios_keep_residue_and_tracers_on_the_fine_zone() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/ch3");
+    for (file, rim_y, bin) in
+        [("zoned_L125.toml", (0.30, 0.41), [1.2, 0.9]), ("reduced_zoned.toml", (0.20, 0.31), [0.6, 0.52])]
+    {
+        let path = root.join(file);
+        let s = parse(&std::fs::read_to_string(&path).unwrap(), path.to_str().unwrap()).unwrap();
+        let z = s.spheres[0].zone.expect("a zone");
+        assert_eq!(z.radius, 0.005, "{file}");
+        let res = &s.residue[0];
+        for a in 0..2 {
+            assert!(res.min[a] >= z.min[a] - 1e-12 && res.max[a] <= z.max[a] + 1e-12, "{file}: residue area");
+        }
+        let tracers = tilth_scene::residue::tracer_positions(&s).expect("tracers");
+        let half = 0.5 * res.length;
+        for (k, p) in tracers.iter().enumerate() {
+            assert!(p.x - half >= z.min[0] && p.x + half <= z.max[0], "{file}: tracer {k} at x {}", p.x);
+            assert!(
+                p.y - res.radius >= z.min[1] + res.radius && p.y + res.radius <= z.max[1] - res.radius,
+                "{file}: tracer {k} at y {}",
+                p.y
+            );
+        }
+        // the rim's track: the first tracer (D0) is the contour's front point, on the rim
+        assert!((tracers[0].y - rim_y.0).abs() < 0.005, "{file}: D0 at y {}", tracers[0].y);
+        assert!(rim_y.0 - z.min[1] >= 0.1 - 1e-9 && z.max[1] - rim_y.1 >= 0.1, "{file}: lateral margin");
+        // the zone's floor lies 20 mm below the disc's lowest point as generated (about 30 mm
+        // once settled)
+        let disc = s.tools[0].disc.as_ref().unwrap();
+        assert!(disc.soil_surface - disc.depth - z.min[2] >= 0.02 - 1e-9, "{file}: zone floor {}", z.min[2]);
+        let tv = s.output.topview.as_ref().unwrap();
+        assert_eq!((tv.min, tv.max), ([0.0, 0.0], bin), "{file}");
+    }
+}
