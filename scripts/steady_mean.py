@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Steady-window mean of a tool force in a tilth run, with the uncertainty of the mean.
 
-    python3 scripts/steady_mean.py RUN_DIR [TOOL]
+    python3 scripts/steady_mean.py RUN_DIR [TOOL [FROM_M TO_M]]
 
-Reads RUN_DIR/forces.csv and the steady window (travel range) of RUN_DIR/summary.json.
+Reads RUN_DIR/forces.csv and the steady window (travel range) of RUN_DIR/summary.json, or
+the travel range FROM_M–TO_M when given.
 For draft, lateral and vertical it prints the mean, the sample SD, n (rows in the window),
 the effective sample size n_eff = n / (1 + 2 Σ ρ_k), with the autocorrelation ρ_k summed
 up to the first lag where it turns negative (initial positive sequence), the standard
@@ -45,6 +46,8 @@ def main():
     summary = json.load(open(f"{run}/summary.json"))
     t = next(t for t in summary["tools"] if t["name"] == tool)
     lo, hi = t["window_m"]
+    if len(sys.argv) > 4:
+        lo, hi = float(sys.argv[3]), float(sys.argv[4])
     rows = list(csv.DictReader(open(f"{run}/forces.csv")))
     sel = [r for r in rows if lo <= float(r[f"{tool}_travel_m"]) <= hi]
     out = {"window_m": [lo, hi]}
@@ -53,7 +56,7 @@ def main():
         s = out[q]
         print(
             f"{q:8s} mean {s['mean']:8.2f} N  SD {s['sd']:7.2f}  n {s['n']}  n_eff {s['n_eff']:6.1f}  "
-            f"SE {s['se']:6.2f} N  (8 block means: SE {s['se_blocks']:6.2f} N)  summary mean {t[q + '_n']['mean']:.2f}"
+            f"SE {s['se']:6.2f} N  (8 block means: SE {s['se_blocks']:6.2f} N)  (summary.json: {t[q + '_n']['mean']:.2f} over {t['window_m'][0]:.3f}-{t['window_m'][1]:.3f} m)"
         )
     res = summary.get("residue")
     if res:
