@@ -6,17 +6,16 @@ uncertainty:
 
 BEFORE_FRAME, AFTER_FRAME: the numbers of the VTK frames (vtk/spheres_NNNNN.vtu,
 vtk/residue_NNNNN.vtu) at the top views before and after the pass (frames.pvd gives their
-times: the end of the residue stage and the end of the run). For each piece, the plan area
-of its top face (its axis projected, L·cos(tilt) × D) that lies in the view and that no
-soil sphere covers from above is sampled on a 2 mm grid (other residue pieces are not
-counted as cover); its contribution is c_i = visible area before − after, and
+times: the end of the residue stage and the end of the run). For each piece (a capsule
+of length L and diameter D, as the top view draws it) the plan area that lies in the view
+and that neither a soil sphere nor another piece covers from above is sampled on a 2 mm
+grid; its contribution is c_i = visible area before − after, and
 R_I,est = Σ c_i / view area. The residue layout is random, so the pieces are treated as
 independent draws: the standard error of R_I is sqrt(n) × SD(c_i) / view area. This covers
 the noise of which pieces happen to lie in the disc's path, not that of the soil packing.
 Prints R_I from summary.json beside R_I,est so the approximation can be judged, and the
-measured R_I with the relative standard error of R_I,est (the sampled visible areas miss
-residue-on-residue cover, so R_I,est falls short of R_I; the relative error is the figure
-carried over).
+measured R_I with the relative standard error of R_I,est (R_I,est differs from R_I by the
+sampling of a 2 mm grid against the view's pixels).
 """
 import json
 import math
@@ -60,24 +59,50 @@ def visible_shares(run, frame, view):
                         return True
         return False
 
-    shares = {}
+    # each piece as the renderer sees it: the points within its radius of the segment of
+    # length L − D (a capsule), topped at the segment's height + √(r² − d²)
+    caps = []
     for k, pid in enumerate(r["id"]):
         c, ax, length, rad = r["Points"][k], r["axis"][k], r["length"][k], r["radius"][k]
-        h = math.hypot(ax[0], ax[1])
-        # plan unit normal to the axis (any, for a vertical piece)
-        wx, wy = (-ax[1] / h, ax[0] / h) if h > 1e-9 else (1.0, 0.0)
-        nt, ns = max(2, int(length / 0.002)), max(2, int(2 * rad / 0.002))
-        cell_area = length * h / nt * (2 * rad / ns)  # plan area of one sample
+        half = 0.5 * length - rad
+        caps.append((pid, [c[i] - half * ax[i] for i in range(3)], [c[i] + half * ax[i] for i in range(3)], rad))
+
+    def top(cap, x, y):
+        _, p, q, rad = cap
+        dx, dy = q[0] - p[0], q[1] - p[1]
+        l2 = dx * dx + dy * dy
+        t = 0.0 if l2 < 1e-18 else max(0.0, min(1.0, ((x - p[0]) * dx + (y - p[1]) * dy) / l2))
+        ex, ey = p[0] + t * dx - x, p[1] + t * dy - y
+        d2 = ex * ex + ey * ey
+        if d2 > rad * rad:
+            return None
+        return p[2] + t * (q[2] - p[2]) + math.sqrt(rad * rad - d2)
+
+    h = 0.002
+    shares = {}
+    for k, cap in enumerate(caps):
+        pid, p, q, rad = cap
+        x0, x1 = min(p[0], q[0]) - rad, max(p[0], q[0]) + rad
+        y0, y1 = min(p[1], q[1]) - rad, max(p[1], q[1]) + rad
         vis = 0.0
-        for i in range(nt):
-            t = -0.5 * length + (i + 0.5) / nt * length
-            for j in range(ns):
-                q = -rad + (j + 0.5) / ns * 2 * rad
-                x, y = c[0] + t * ax[0] + q * wx, c[1] + t * ax[1] + q * wy
-                if not (view[0][0] <= x <= view[1][0] and view[0][1] <= y <= view[1][1]):
-                    continue
-                z = c[2] + t * ax[2] + math.sqrt(max(rad * rad - q * q, 0.0))
-                vis += 0.0 if covered(x, y, z) else cell_area
+        x = x0 + 0.5 * h
+        while x < x1:
+            y = y0 + 0.5 * h
+            while y < y1:
+                z = top(cap, x, y)
+                if z is not None and view[0][0] <= x <= view[1][0] and view[0][1] <= y <= view[1][1]:
+                    hidden = covered(x, y, z)
+                    if not hidden:
+                        for m, other in enumerate(caps):
+                            if m != k:
+                                zo = top(other, x, y)
+                                if zo is not None and (zo > z or (zo == z and m < k)):
+                                    hidden = True
+                                    break
+                    if not hidden:
+                        vis += h * h
+                y += h
+            x += h
         shares[pid] = vis
     return shares
 
