@@ -573,8 +573,8 @@ fn the_zoned_ch3_scenarios_keep_residue_and_tracers_on_the_fine_zone() {
         // the rim's track: the first tracer (D0) is the contour's front point, on the rim
         assert!((tracers[0].y - rim_y.0).abs() < 0.005, "{file}: D0 at y {}", tracers[0].y);
         assert!(rim_y.0 - z.min[1] >= 0.1 - 1e-9 && z.max[1] - rim_y.1 >= 0.1, "{file}: lateral margin");
-        // the zone's floor lies 20 mm below the disc's lowest point as generated (about 30 mm
-        // once settled)
+        // the zone's floor lies at least 20 mm below the disc's lowest point as generated (the
+        // fine lattice's fill band and settling put the lowest fine centres 30-40 mm below it)
         let disc = s.tools[0].disc.as_ref().unwrap();
         assert!(disc.soil_surface - disc.depth - z.min[2] >= 0.02 - 1e-9, "{file}: zone floor {}", z.min[2]);
         let tv = s.output.topview.as_ref().unwrap();
