@@ -59,6 +59,10 @@ enum Command {
         /// wall).
         #[arg(long, value_name = "LO,HI")]
         window: Option<String>,
+        /// Also measure a section this far behind the rear gang's centre from the last VTK
+        /// frame, e.g. `--section-behind 0.3` [m] (displacement rule only).
+        #[arg(long, value_name = "METRES")]
+        section_behind: Option<f64>,
     },
     /// Soil bins: `tilth bin build SCENARIO` runs the scenario's `bin = true` stages and
     /// saves the bin under bins/ for every run that needs the same bin.
@@ -205,7 +209,13 @@ fn run_command(cli: Cli) -> Result<()> {
             pool.install(|| run::run(start, out, existing, n, quiet, stop_at))?;
         }
         Command::Check { scenario } => run::check(&scenario)?,
-        Command::Report { run, window } => {
+        Command::Report { run, window, section_behind } => {
+            if let Some(d) = section_behind {
+                anyhow::ensure!(
+                    d.is_finite() && d >= 0.0,
+                    "--section-behind {d}: give a distance behind the rear gang's centre in metres, 0 or more"
+                );
+            }
             let window = match window {
                 None => None,
                 Some(w) => {
@@ -217,8 +227,10 @@ fn run_command(cli: Cli) -> Result<()> {
                     Some((v[0], v[1]))
                 }
             };
-            let (_, md) =
-                tilth_run::report::harrow_report(&run, tilth_run::report::ReportOptions { window })?;
+            let (_, md) = tilth_run::report::harrow_report(
+                &run,
+                tilth_run::report::ReportOptions { window, section_behind },
+            )?;
             print!("{md}");
         }
         Command::Study { action } => study::main(action)?,

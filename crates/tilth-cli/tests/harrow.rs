@@ -204,6 +204,35 @@ fn report_of_the_run(
     assert!((c["relative_error_pct"].as_f64().unwrap() - re).abs() < 1e-9, "{c}");
     assert!(r["comparisons"][1]["note"].as_str().unwrap().contains("no standing residue"));
     assert!(r["cover_from_frame"].is_null(), "the run's own cover views are used");
+    assert!(r["section_from_frame"].is_null(), "no --section-behind, no section from the frame");
+    // the section measured again from the last VTK frame at the run's own distance (100 mm)
+    // is the run's: same slice, particles and displacement-rule figures
+    let st = tilth().args(["report", out.to_str().unwrap(), "--section-behind", "0.1"]).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("harrow_report.json")).unwrap()).unwrap();
+    let x = &r["section_from_frame"];
+    let close = |a: &serde_json::Value, b: &serde_json::Value, what: &str| {
+        let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+        assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "{what}: {a} from the frame, {b} in the run");
+    };
+    close(&x["x_m"], &hs["section_x_m"], "section x");
+    assert_eq!(x["particles"], hs["section_particles"]);
+    let hd = &hs["by_displacement"];
+    assert!(hd["disturbed_particles"].as_u64().unwrap() > 0, "the small harrow disturbs its section");
+    assert_eq!(x["disturbed_particles"], hd["disturbed_particles"]);
+    close(&x["surface_roughness_m"], &hs["surface_roughness_m"], "surface roughness");
+    close(&x["furrow_bottom_roughness_m"], &hd["furrow_bottom_roughness_m"], "furrow-bottom roughness");
+    close(&x["disturbed_area_m2"], &hd["disturbed_area_m2"], "A_h");
+    // η with the report window's F_t
+    let eta =
+        hd["disturbed_area_m2"].as_f64().unwrap() * 1e6 / r["forces"]["total_draft_n"][0].as_f64().unwrap();
+    close(&x["efficiency_raw"], &serde_json::json!(eta), "η_raw");
+    let md = String::from_utf8_lossy(&st.stdout).to_string();
+    assert!(md.contains("Section 100 mm behind the rear gang's centre from the last VTK frame"), "{md}");
+    let st = tilth().args(["report", out.to_str().unwrap(), "--section-behind=-1"]).output().unwrap();
+    assert!(!st.status.success());
+    assert!(String::from_utf8_lossy(&st.stderr).contains("--section-behind -1"));
     // a summary without the views' areas (an older run): the cover is measured from the last
     // VTK frame over the same areas, and equals the run's own
     let mut old: serde_json::Value =

@@ -73,8 +73,8 @@ pub use error::MeasureError;
 pub use plot::{line_plot, line_plot_with, PlotOptions, Series};
 pub use stats::{middle_mean_std, middle_window, window_mean_std, DEFAULT_MIDDLE_FRACTION};
 pub use vtk::{
-    capsule_mesh, dvec3_to_arrays, read_f64_arrays, write_capsule_surfaces_vtp, write_capsules_vtu,
-    write_mesh_vtp, write_particles_vtu, DataArray, DataValues, Pvd, PvdEntry,
+    capsule_mesh, dvec3_to_arrays, read_f64_arrays, read_i32_arrays, write_capsule_surfaces_vtp,
+    write_capsules_vtu, write_mesh_vtp, write_particles_vtu, DataArray, DataValues, Pvd, PvdEntry,
 };
 
 pub use image::{write_gray_png, write_rgb_png};

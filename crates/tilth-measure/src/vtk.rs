@@ -651,7 +651,23 @@ impl<'a> Doc<'a> {
 pub fn read_f64_arrays(
     path: impl AsRef<Path>,
 ) -> Result<std::collections::BTreeMap<String, Vec<f64>>, MeasureError> {
-    let path = path.as_ref();
+    read_arrays(path.as_ref(), "Float64", |c| f64::from_le_bytes(c.try_into().expect("8 bytes")), 8)
+}
+
+/// Reads back the `Int32` arrays (the `id` of the particle frames) of a VTK XML file
+/// written here, as [`read_f64_arrays`] does the `Float64` ones.
+pub fn read_i32_arrays(
+    path: impl AsRef<Path>,
+) -> Result<std::collections::BTreeMap<String, Vec<i32>>, MeasureError> {
+    read_arrays(path.as_ref(), "Int32", |c| i32::from_le_bytes(c.try_into().expect("4 bytes")), 4)
+}
+
+fn read_arrays<T>(
+    path: &Path,
+    ty: &str,
+    value: impl Fn(&[u8]) -> T,
+    size: usize,
+) -> Result<std::collections::BTreeMap<String, Vec<T>>, MeasureError> {
     let bytes = std::fs::read(path).map_err(|e| MeasureError::io(path, e))?;
     let bad = |what: &str| MeasureError::Invalid(format!("{}: {what}", path.display()));
     let mark = b"<AppendedData encoding=\"raw\">";
@@ -668,7 +684,7 @@ pub fn read_f64_arrays(
     let mut out = std::collections::BTreeMap::new();
     for tag in head.split("<DataArray").skip(1) {
         let tag = &tag[..tag.find('>').unwrap_or(tag.len())];
-        if attr(tag, "type").as_deref() != Some("Float64") {
+        if attr(tag, "type").as_deref() != Some(ty) {
             continue;
         }
         let (Some(name), Some(offset)) = (attr(tag, "Name"), attr(tag, "offset")) else { continue };
@@ -676,7 +692,7 @@ pub fn read_f64_arrays(
         let n = bytes.get(o..o + 8).ok_or_else(|| bad("data shorter than its offsets"))?;
         let n = u64::from_le_bytes(n.try_into().expect("8 bytes")) as usize;
         let data = bytes.get(o + 8..o + 8 + n).ok_or_else(|| bad("data shorter than its block"))?;
-        let v = data.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
+        let v = data.chunks_exact(size).map(&value).collect();
         out.insert(name, v);
     }
     Ok(out)
@@ -702,6 +718,9 @@ mod read_tests {
         assert_eq!(a["radius"], [0.0018, 0.01]);
         assert_eq!(a["speed"], [0.5, 2.5]);
         assert!(!a.contains_key("id"), "Int32 arrays are skipped");
+        let ints = read_i32_arrays(&path).unwrap();
+        assert_eq!(ints["id"], [4, 7]);
+        assert!(!ints.contains_key("speed"), "Float64 arrays are not Int32 ones");
         std::fs::write(&path, "<VTKFile/>").unwrap();
         assert!(read_f64_arrays(&path).unwrap_err().to_string().contains("no raw appended data"));
         let _ = std::fs::remove_dir_all(&dir);

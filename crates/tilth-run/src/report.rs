@@ -12,6 +12,10 @@
 //!   discs' means). The run's own steady-window figures (`summary.json` → `harrow`, the
 //!   `[output] steady_window` share of the travel) are listed beside them.
 //! * **Section, cover and tracers** are the run's (`summary.json` → `harrow`, `residue`).
+//!   `--section-behind D` adds a section `D` behind the rear gang's centre measured from
+//!   the last VTK frame and `harrow_reference.bin` (the displacement rule only: the speed
+//!   rule needs the speeds sampled while the gang passed, which the folder does not keep),
+//!   so a run can be compared at another distance than the one it ran with.
 //! * **Field comparison**: RE = |model − field| / field × 100 % for every §3 quantity the
 //!   model has (cover before tillage, the stubble's mass, count, row spacing, height and
 //!   diameter); §3 has no field values after tillage (forward displacement, cover after),
@@ -257,6 +261,7 @@ pub struct HarrowReport {
     /// The cover after tillage measured here from the last VTK frame, for a run whose
     /// summary predates the views' areas (its window could reach soil without residue).
     pub cover_from_frame: Option<FrameCover>,
+    pub section_from_frame: Option<FrameSection>,
     pub comparisons: Vec<Comparison>,
 }
 
@@ -276,6 +281,27 @@ pub struct FrameCover {
 pub struct ReportOptions {
     /// The force window in travel [m] (default: [`engaged_window`] with a one-radius margin).
     pub window: Option<(f64, f64)>,
+    /// A section this far behind the rear gang's centre [m], measured from the last frame.
+    pub section_behind: Option<f64>,
+}
+
+/// A section behind the rear gang measured from the run's last VTK frame (displacement rule).
+#[derive(Clone, Debug, Serialize)]
+pub struct FrameSection {
+    pub frame_time_s: f64,
+    pub section_behind_m: f64,
+    /// x of the slice's centre [m].
+    pub x_m: f64,
+    pub slice_m: f64,
+    pub particles: usize,
+    pub disturbed_particles: usize,
+    pub rule: String,
+    pub surface_roughness_m: Option<f64>,
+    pub furrow_bottom_roughness_m: Option<f64>,
+    pub disturbed_area_m2: f64,
+    /// η_raw and η_SI with the window's F_t.
+    pub efficiency_raw: Option<f64>,
+    pub efficiency_si_mm3_per_j: Option<f64>,
 }
 
 fn read_json(path: &Path) -> Result<Value> {
@@ -451,6 +477,14 @@ pub fn harrow_report(dir: &Path, opts: ReportOptions) -> Result<(HarrowReport, S
         },
     ));
 
+    let section_from_frame =
+        match opts.section_behind {
+            None => None,
+            Some(d) => Some(frame_section(dir, &sc, &table, d, forces.total_draft_n.0).map_err(|e| {
+                report_error(dir, format!("the section {d} m behind from the last frame: {e}"))
+            })?),
+        };
+
     let report = HarrowReport {
         run: dir.display().to_string(),
         scenario: summary.scenario.clone(),
@@ -461,6 +495,7 @@ pub fn harrow_report(dir: &Path, opts: ReportOptions) -> Result<(HarrowReport, S
         mean_forward_m,
         cover_window_size_m: size,
         cover_from_frame,
+        section_from_frame,
         comparisons,
     };
     let md = markdown(&report, &summary);
@@ -470,6 +505,102 @@ pub fn harrow_report(dir: &Path, opts: ReportOptions) -> Result<(HarrowReport, S
     let json = serde_json::to_string_pretty(&report).expect("the report serialises");
     std::fs::write(&path, json).map_err(io(&path))?;
     Ok((report, md))
+}
+
+/// The stage's start time from the last force row (t − travel / V) and the carriage travel
+/// at time `t`.
+fn travel_at(table: &DiscForces, speed: f64, t: f64) -> std::result::Result<f64, String> {
+    let times = &table.times;
+    let r = (0..table.travel.len())
+        .rev()
+        .find(|&r| table.travel[r].is_finite() && times[r].is_finite())
+        .ok_or("no force rows")?;
+    let t0 = times[r] - table.travel[r] / speed;
+    Ok(speed * (t - t0))
+}
+
+/// The spheres' files of the last VTK frame and its time.
+fn last_frame(dir: &Path, stem: &str) -> Option<(f64, std::path::PathBuf)> {
+    let pvd = tilth_measure::Pvd::load(&dir.join("frames.pvd")).ok()?;
+    let last = pvd.entries().iter().map(|e| e.time).fold(f64::NEG_INFINITY, f64::max);
+    pvd.entries()
+        .iter()
+        .find(|e| {
+            e.time == last
+                && Path::new(&e.file).file_name().is_some_and(|n| n.to_string_lossy().starts_with(stem))
+        })
+        .map(|e| (last, dir.join(&e.file)))
+}
+
+/// The section `behind` the rear gang's centre (where it stood at the last frame) with the
+/// run's slice, bins, width and displacement threshold, from the last frame's spheres and
+/// `harrow_reference.bin` (positions when the harrow's stage began): surface and
+/// furrow-bottom roughness, A_h and η with `f_t`, as the harrow probe measures them at the end.
+fn frame_section(
+    dir: &Path,
+    sc: &Value,
+    table: &DiscForces,
+    behind: f64,
+    f_t: f64,
+) -> std::result::Result<FrameSection, String> {
+    use tilth_measure::harrow::{
+        disturbed_by_displacement, efficiency, profiles, roughness, Bins, SectionParticle,
+    };
+    let (time, sp) = last_frame(dir, "spheres_").ok_or("no spheres frame in frames.pvd")?;
+    let refp = dir.join("harrow_reference.bin");
+    let bytes = std::fs::read(&refp).map_err(|e| format!("{}: {e}", refp.display()))?;
+    let reference = crate::probe::harrow::decode(&bytes);
+    let sa = tilth_measure::read_f64_arrays(&sp).map_err(|e| e.to_string())?;
+    let get = |k: &str| sa.get(k).ok_or(format!("{} has no {k} array", sp.display()));
+    let (pts, rad) = (get("Points")?, get("radius")?);
+    let ia = tilth_measure::read_i32_arrays(&sp).map_err(|e| e.to_string())?;
+    let ids = ia.get("id").ok_or(format!("{} has no id array", sp.display()))?;
+    let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
+    let tools: Vec<&Value> =
+        sc["tools"].as_array().into_iter().flatten().filter(|t| t["implement"].is_object()).collect();
+    if tools.is_empty() {
+        return Err("resolved_scenario.json has no harrow discs".into());
+    }
+    let last_gang = tools.iter().filter_map(|t| t["implement"]["gang"].as_u64()).max().unwrap_or(0);
+    let travel = travel_at(table, f(&tools[0]["speed"]), time)?;
+    let rear: Vec<f64> = tools
+        .iter()
+        .filter(|t| t["implement"]["gang"].as_u64() == Some(last_gang))
+        .map(|t| f(&t["center"][0]) + travel)
+        .collect();
+    let x_s = rear.iter().sum::<f64>() / rear.len() as f64 - behind;
+    let hd = &sc["output"]["harrow"];
+    let (slice, threshold) = (f(&hd["slice"]), f(&hd["displacement"]));
+    let yc = tools.iter().map(|t| f(&t["center"][1])).sum::<f64>() / tools.len() as f64;
+    let width = f(&tools[0]["implement"]["per_gang"]) * f(&tools[0]["implement"]["spacing"]);
+    let bins = Bins::across(yc - 0.5 * width, yc + 0.5 * width, f(&hd["bin"]));
+    let mut set = Vec::new();
+    for k in 0..rad.len() {
+        let p = [pts[3 * k], pts[3 * k + 1], pts[3 * k + 2]];
+        if (p[0] - x_s).abs() > 0.5 * slice {
+            continue;
+        }
+        let from = reference.get(ids[k] as usize).copied().unwrap_or([f64::NAN; 3]);
+        let disturbed = from[0].is_finite() && disturbed_by_displacement(from, p, threshold);
+        set.push(SectionParticle { y: p[1], z: p[2], radius: rad[k], disturbed });
+    }
+    let pr = profiles(&set, bins);
+    let a = pr.disturbed_area();
+    let eta = efficiency(a, f_t);
+    Ok(FrameSection {
+        frame_time_s: time,
+        section_behind_m: behind,
+        x_m: x_s,
+        slice_m: slice,
+        particles: set.len(),
+        disturbed_particles: set.iter().filter(|q| q.disturbed).count(),
+        rule: format!("displacement > {threshold} m"),
+        surface_roughness_m: roughness(&pr.surface),
+        furrow_bottom_roughness_m: roughness(&pr.bottom),
+        disturbed_area_m2: a,
+        efficiency_raw: eta.map(|e| e.0),
+        efficiency_si_mm3_per_j: eta.map(|e| e.1),
+    })
 }
 
 /// The cover views after tillage rendered from the run's last VTK frame (spheres and
@@ -662,7 +793,26 @@ fn markdown(r: &HarrowReport, s: &Summary) -> String {
         );
     }
     o += "\nη_raw = A_h[mm²]/F_t[N] (mm³ per N·mm), η_SI = 1000 η_raw (mm³/J); the run's F_t is that of \
-          its steady window, the other the F_t of the window above.\n\n## Residue\n\n";
+          its steady window, the other the F_t of the window above.\n\n";
+    if let Some(x) = &r.section_from_frame {
+        o += &format!(
+            "Section {:.0} mm behind the rear gang's centre from the last VTK frame (t = {:.4} s; x = {:.3} m, \
+             {} particles, {} disturbed by {}): surface roughness {} mm, furrow-bottom roughness {} mm, \
+             A_h {} mm², η_raw {} (F_t above), η_SI {} mm³/J.\n\n",
+            x.section_behind_m * 1e3,
+            x.frame_time_s,
+            x.x_m,
+            x.particles,
+            x.disturbed_particles,
+            x.rule,
+            num(x.surface_roughness_m.map(|v| v * 1e3), 2),
+            num(x.furrow_bottom_roughness_m.map(|v| v * 1e3), 2),
+            num(Some(x.disturbed_area_m2 * 1e6), 0),
+            num(x.efficiency_raw, 3),
+            num(x.efficiency_si_mm3_per_j, 1)
+        );
+    }
+    o += "## Residue\n\n";
     let area = |k: &str| match h[k].as_array() {
         Some(a) if a.len() == 4 => format!(
             " (x {}–{} m, y {}–{} m)",

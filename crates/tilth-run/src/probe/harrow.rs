@@ -380,7 +380,9 @@ impl HarrowProbe {
     }
 }
 
-fn decode(bytes: &[u8]) -> Vec<[f64; 3]> {
+/// `harrow_reference.bin` (id, x, y, z as little-endian f64) back into a table by id (NaN
+/// where absent).
+pub(crate) fn decode(bytes: &[u8]) -> Vec<[f64; 3]> {
     let f = |k: usize| f64::from_le_bytes(bytes[8 * k..8 * k + 8].try_into().expect("8 bytes"));
     let n = bytes.len() / 32;
     let mut out = Vec::new();
