@@ -56,7 +56,7 @@ impl World {
         match neighbours::renewal_due(self) {
             neighbours::Renewal::All => {
                 let due = self.settings.reorder_every > 0
-                    && self.rebuilds % self.settings.reorder_every as u64 == 0
+                    && self.rebuilds.is_multiple_of(self.settings.reorder_every as u64)
                     && self.spheres.len() > 1;
                 if due {
                     let perm = neighbours::morton_order(&self.spheres.position, &self.spheres.id);
@@ -71,7 +71,8 @@ impl World {
                 self.update_timestep();
             }
             neighbours::Renewal::None => {
-                if matches!(self.settings.timestep, Timestep::Auto { .. }) && self.steps % TIMESTEP_EVERY == 0
+                if matches!(self.settings.timestep, Timestep::Auto { .. })
+                    && self.steps.is_multiple_of(TIMESTEP_EVERY)
                 {
                     // contacts also form between rebuilds (pairs within the skin)
                     self.update_timestep();
