@@ -670,14 +670,7 @@ fn frame_cover(
         sc["tools"].as_array().into_iter().flatten().filter(|t| t["implement"].is_object()).collect();
     let last_gang = tools.iter().filter_map(|t| t["implement"]["gang"].as_u64()).max().unwrap_or(0);
     let speed = f(&tools[0]["speed"]);
-    // the stage's start time from the last force row: t − travel / V
-    let times = &table.times;
-    let r = (0..table.travel.len())
-        .rev()
-        .find(|&r| table.travel[r].is_finite() && times[r].is_finite())
-        .ok_or("no force rows")?;
-    let t0 = times[r] - table.travel[r] / speed;
-    let travel = speed * (last - t0);
+    let travel = travel_at(table, speed, last)?;
     let rear: Vec<(f64, f64, f64)> = tools
         .iter()
         .filter(|t| t["implement"]["gang"].as_u64() == Some(last_gang))
