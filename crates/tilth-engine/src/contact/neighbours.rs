@@ -293,8 +293,9 @@ mod tests {
     use crate::world::{Settings, Timestep, World};
     use glam::DVec3;
 
-    /// Straws flying at 3 m/s over a still sphere bed, under a tilted mesh plate.
-    fn straws_over_a_bed() -> World {
+    /// Straws flying at 3 m/s (vertical part `climb` × 3 m/s) over a sphere bed (still, or
+    /// its spheres moving at `sphere_speed` in varied directions), under a tilted mesh plate.
+    fn straws_over_a_bed(sphere_speed: f64, climb: f64) -> World {
         let mut t = MaterialTable::new();
         let mat = |t: &mut MaterialTable, name: &str, density| {
             t.add_material(Material { name: name.into(), density, local_damping: 0.0 }).unwrap()
@@ -323,7 +324,10 @@ mod tests {
         for i in 0..14 {
             for j in 0..14 {
                 let x = DVec3::new(0.011 + 0.021 * i as f64, 0.011 + 0.021 * j as f64, 0.0101);
-                w.add_sphere(SphereInit::at(x, 0.01, soil)).unwrap();
+                let mut init = SphereInit::at(x, 0.01, soil);
+                let a = (i * 14 + j) as f64 * 2.4;
+                init.velocity = DVec3::new(a.cos(), a.sin(), 0.3 * (a * 0.7).sin()) * sphere_speed;
+                w.add_sphere(init).unwrap();
             }
         }
         for c in 0..24 {
@@ -334,7 +338,7 @@ mod tests {
                 0.025 + 0.008 * (c % 2) as f64,
             );
             let mut init = CapsuleInit::at(x, DVec3::new(a.cos(), a.sin(), 0.05), 0.0018, 0.04, straw);
-            init.velocity = DVec3::new((a * 1.3).cos(), (a * 1.3).sin(), 0.1) * 3.0;
+            init.velocity = DVec3::new((a * 1.3).cos(), (a * 1.3).sin(), climb) * 3.0;
             w.add_capsule(init).unwrap();
         }
         w
@@ -345,7 +349,7 @@ mod tests {
     #[test]
     fn capsule_lists_renewed_alone_equal_those_of_a_full_rebuild() {
         let key = |w: &World| postcard::to_allocvec(&w.capsule_contacts).unwrap();
-        let mut w = straws_over_a_bed();
+        let mut w = straws_over_a_bed(0.0, 0.1);
         let (mut checked, mut touched) = (0, [0; 3]);
         for _ in 0..2500 {
             if w.prepared && super::renewal_due(&w) == super::Renewal::Capsules {
@@ -363,9 +367,61 @@ mod tests {
         }
         assert!(checked >= 20, "{checked} renewals compared");
         assert!(touched.iter().all(|&t| t > 0), "contact-steps with spheres, straws, walls: {touched:?}");
-        let mut w = straws_over_a_bed();
+        let mut w = straws_over_a_bed(0.0, 0.1);
         w.run_steps(2500).unwrap();
         let (alone, full) = (w.capsule_list_rebuilds(), w.rebuilds());
         assert!(alone >= 20 && alone > 5 * full, "{alone} renewals alone, {full} full rebuilds");
+    }
+
+    /// No contact is missed under the capsule lists' own schedule: with straws diving at 3 m/s
+    /// into a bed whose spheres move at 0.6 m/s, at every step every capsule–sphere and capsule–capsule
+    /// pair that touches (found by testing all pairs) is in the lists the step evaluates.
+    /// It fails when the capsule lists are never renewed alone; the skin bounds are worst
+    /// cases seldom reached, so a bound loosened by a factor (dropping the spheres' share)
+    /// still passes here: that the bound holds is shown in `CapsuleListClock`'s docs.
+    #[test]
+    fn every_touching_capsule_pair_is_listed() {
+        use crate::body::segment::{closest_on_segment, closest_segments};
+        let mut w = straws_over_a_bed(0.6, -0.5);
+        let (mut touching, mut alone) = (0, 0);
+        for _ in 0..3000 {
+            if !w.prepared {
+                w.prepare().unwrap();
+            }
+            // what the step would renew, done here so the lists can be read before the contacts
+            match super::renewal_due(&w) {
+                super::Renewal::All => super::rebuild(&mut w, None, 0.0),
+                super::Renewal::Capsules => {
+                    super::rebuild_capsules(&mut w);
+                    alone += 1;
+                }
+                super::Renewal::None => {}
+            }
+            let (caps, s, cc) = (&w.capsules, &w.spheres, &w.capsule_contacts);
+            for c in 0..caps.len() {
+                let (p, q) = caps.ends(c);
+                for j in 0..s.len() {
+                    let (_, on) = closest_on_segment(s.position[j], p, q);
+                    if (s.position[j] - on).length() < caps.radius[c] + s.radius[j] {
+                        touching += 1;
+                        let listed = (cc.spheres.start[j] as usize..cc.spheres.start[j + 1] as usize)
+                            .any(|e| cc.spheres.capsule[e] as usize == c);
+                        assert!(listed, "capsule {c} touches sphere {j} at t = {} but is not listed", w.time);
+                    }
+                }
+                for b in c + 1..caps.len() {
+                    let (pb, qb) = caps.ends(b);
+                    let (_, _, x, y) = closest_segments(p, q, pb, qb);
+                    if (y - x).length() < caps.radius[c] + caps.radius[b] {
+                        touching += 1;
+                        let listed = (0..cc.pairs.a.len())
+                            .any(|e| cc.pairs.a[e] as usize == c && cc.pairs.b[e] as usize == b);
+                        assert!(listed, "capsules {c} and {b} touch at t = {} but are not listed", w.time);
+                    }
+                }
+            }
+            w.step().unwrap();
+        }
+        assert!(touching > 100 && alone > 20, "{touching} touching pair-steps, {alone} renewals alone");
     }
 }
