@@ -233,6 +233,10 @@ fn report_of_the_run(
     let st = tilth().args(["report", out.to_str().unwrap(), "--section-behind=-1"]).output().unwrap();
     assert!(!st.status.success());
     assert!(String::from_utf8_lossy(&st.stderr).contains("--section-behind -1"));
+    // a section outside the soil is an error, not a section of nothing
+    let st = tilth().args(["report", out.to_str().unwrap(), "--section-behind", "50"]).output().unwrap();
+    assert!(!st.status.success());
+    assert!(String::from_utf8_lossy(&st.stderr).contains("no soil particle lies in the section"));
     // a summary without the views' areas (an older run): the cover is measured from the last
     // VTK frame over the same areas, and equals the run's own
     let mut old: serde_json::Value =

@@ -584,6 +584,11 @@ fn frame_section(
         let disturbed = from[0].is_finite() && disturbed_by_displacement(from, p, threshold);
         set.push(SectionParticle { y: p[1], z: p[2], radius: rad[k], disturbed });
     }
+    if set.is_empty() {
+        return Err(format!(
+            "no soil particle lies in the section at x = {x_s:.3} m (slice {slice} m wide): the distance puts it outside the soil; give a distance that keeps x inside the bin"
+        ));
+    }
     let pr = profiles(&set, bins);
     let a = pr.disturbed_area();
     let eta = efficiency(a, f_t);
