@@ -45,15 +45,10 @@ impl MotionStats {
 /// PFC local damping of one generalized force: `F_i − α|F_i| sign(v_i)`, sign(0) = 0.
 #[inline]
 pub fn locally_damped(f: DVec3, v: DVec3, alpha: f64) -> DVec3 {
+    // without branches: the signs of velocity components are a coin toss in a moving bed
     #[inline]
     fn sgn(x: f64) -> f64 {
-        if x > 0.0 {
-            1.0
-        } else if x < 0.0 {
-            -1.0
-        } else {
-            0.0
-        }
+        ((x > 0.0) as i8 - (x < 0.0) as i8) as f64
     }
     DVec3::new(
         f.x - alpha * f.x.abs() * sgn(v.x),
@@ -73,6 +68,10 @@ pub struct SphereStep<'a> {
     pub track: bool,
 }
 
+/// Spheres per task of the sphere update: long enough that a task's loop runs on plain
+/// slices, short enough to balance two or more threads.
+const SPHERES_PER_CHUNK: usize = 1024;
+
 /// Gathers forces, damps and advances every sphere one step.
 pub fn spheres(
     s: &mut Spheres,
@@ -85,55 +84,73 @@ pub fn spheres(
     let (mass, inertia, material, fixity, applied, at_build) =
         (&s.mass, &s.inertia, &s.material, &s.fixity, &s.applied_force, &s.position_at_build);
     applied_sum.resize(n, 0.0);
-    (&mut s.position, &mut s.velocity, &mut s.spin, &mut s.force, &mut s.torque, applied_sum)
+    const C: usize = SPHERES_PER_CHUNK;
+    (
+        s.position.par_chunks_mut(C),
+        s.velocity.par_chunks_mut(C),
+        s.spin.par_chunks_mut(C),
+        s.force.par_chunks_mut(C),
+        s.torque.par_chunks_mut(C),
+        applied_sum.par_chunks_mut(C),
+    )
         .into_par_iter()
         .enumerate()
-        .map(|(k, (x, v, om, force, torque, applied_sum))| {
-            let m = mass[k];
-            // the pair sums are in `force` and `torque` (`sphere_pairs::evaluate`)
-            let mut f = m * g + applied[k];
-            f += *force;
-            let mut t = DVec3::ZERO;
-            t += *torque;
-            let fsum = loads.gather(k, track, &mut f, &mut t);
-            *force = f;
-            *torque = t;
-            if track {
-                *applied_sum = fsum + (m * g).length() + applied[k].length();
+        .map(|(c, (x, v, om, force, torque, applied_sum))| {
+            let base = c * C;
+            let r = base..base + x.len();
+            let (mass, inertia, material, fixity, applied, at_build) = (
+                &mass[r.clone()],
+                &inertia[r.clone()],
+                &material[r.clone()],
+                &fixity[r.clone()],
+                &applied[r.clone()],
+                &at_build[r],
+            );
+            // folded in slot order: the outcome of merging one sphere at a time
+            let mut stats = MotionStats::NONE;
+            for i in 0..x.len() {
+                let k = base + i;
+                let m = mass[i];
+                // the pair sums are in `force` and `torque` (`sphere_pairs::evaluate`)
+                let mut f = m * g + applied[i];
+                f += force[i];
+                let mut t = DVec3::ZERO;
+                t += torque[i];
+                let fsum = loads.gather(k, track, &mut f, &mut t);
+                force[i] = f;
+                torque[i] = t;
+                if track {
+                    applied_sum[i] = fsum + (m * g).length() + applied[i].length();
+                }
+                let alpha = damping[material[i] as usize];
+                let fix = fixity[i];
+                // α = 0 leaves the loads as they are (F − 0·|F|·sign v = F for finite F)
+                let damp = |f: DVec3, v: DVec3| if alpha == 0.0 { f } else { locally_damped(f, v, alpha) };
+                if fix & 1 == 0 {
+                    v[i] += damp(f, v[i]) * (dt / m);
+                }
+                if fix & 2 == 0 {
+                    om[i] += damp(t, om[i]) * (dt / inertia[i]);
+                }
+                x[i] += v[i] * dt;
+                let (xi, vi, wi) = (x[i], v[i], om[i]);
+                // one test for nine numbers: a sum is finite only if every term is (∞ − ∞ is
+                // NaN); it also flags terms near 1e307 whose sum overflows, long past the
+                // speed guard
+                let finite = (xi.element_sum() + vi.element_sum() + wi.element_sum()).is_finite();
+                let speed_sq = if finite { vi.length_squared() } else { -1.0 };
+                stats.max_displacement_sq =
+                    stats.max_displacement_sq.max((xi - at_build[i]).length_squared());
+                if speed_sq > stats.max_speed_sq || (speed_sq == stats.max_speed_sq && k < stats.fastest) {
+                    stats.max_speed_sq = speed_sq;
+                    stats.fastest = k;
+                }
+                if !finite && stats.non_finite.is_none() {
+                    stats.non_finite = Some(k);
+                }
             }
-            let alpha = damping[material[k] as usize];
-            let fix = fixity[k];
-            // α = 0 leaves the loads as they are (F − 0·|F|·sign v = F for finite F)
-            let damp = |f: DVec3, v: DVec3| if alpha == 0.0 { f } else { locally_damped(f, v, alpha) };
-            if fix & 1 == 0 {
-                *v += damp(f, *v) * (dt / m);
-            }
-            if fix & 2 == 0 {
-                *om += damp(t, *om) * (dt / inertia[k]);
-            }
-            *x += *v * dt;
-            let speed_sq = v.length_squared();
-            // one test for nine numbers: a sum is finite only if every term is (∞ − ∞ is NaN);
-            // it also flags terms near 1e307 whose sum overflows, long past the speed guard
-            let finite = (x.element_sum() + v.element_sum() + om.element_sum()).is_finite();
-            (k, (*x - at_build[k]).length_squared(), if finite { speed_sq } else { -1.0 }, finite)
+            stats
         })
-        // folded in slot order within a run, then merged: the outcome of merging one
-        // sphere at a time, without building a record per sphere
-        .fold(
-            || MotionStats::NONE,
-            |mut m, (k, displacement_sq, speed_sq, finite)| {
-                m.max_displacement_sq = m.max_displacement_sq.max(displacement_sq);
-                if speed_sq > m.max_speed_sq || (speed_sq == m.max_speed_sq && k < m.fastest) {
-                    m.max_speed_sq = speed_sq;
-                    m.fastest = k;
-                }
-                if !finite && m.non_finite.is_none() {
-                    m.non_finite = Some(k);
-                }
-                m
-            },
-        )
         .reduce(|| MotionStats::NONE, MotionStats::merge)
 }
 
