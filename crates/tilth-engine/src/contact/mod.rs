@@ -10,6 +10,6 @@ pub mod pairs;
 pub mod resolve;
 
 pub use pairs::{
-    PairHistory, PairList, PairOut, TaskColours, WallContacts, WallHistory, WallSlot, MAX_WALL_CONTACTS,
-    NO_BOND, SPHERES_PER_TASK,
+    PairHistory, PairList, PairOut, PairSums, TaskColours, WallContacts, WallHistory, WallSlot,
+    MAX_WALL_CONTACTS, NO_BOND, SPHERES_PER_TASK,
 };

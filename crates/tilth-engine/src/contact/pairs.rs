@@ -33,6 +33,17 @@ pub struct PairOut {
     pub torque2: DVec3,
 }
 
+/// One sphere's sums of its pair loads in a step: force, torque and, while equilibrium is
+/// tracked, Σ|F| (else 0). One cache line per sphere, because a pair adds to end 2's sums
+/// at a slot the list does not walk in order: one line to fetch instead of three.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(64))]
+pub struct PairSums {
+    pub force: DVec3,
+    pub torque: DVec3,
+    pub magnitude: f64,
+}
+
 /// Sphere–sphere neighbour pairs; end 1 is the sphere with the lower stable id. The list is
 /// grouped by end 1 (`start1`), and the groups are cut into tasks of `SPHERES_PER_TASK`
 /// end-1 slots. Each pair adds its loads straight to both spheres' force and torque; tasks
@@ -54,9 +65,9 @@ pub struct PairList {
     /// Force on end 2 of each pair in the last step (zero for a pair apart), for outputs.
     #[serde(skip)]
     pub force2: Vec<DVec3>,
-    /// Per sphere slot: Σ|F| of its pairs (written only while equilibrium is tracked).
+    /// Per sphere slot: the sums of its pair loads in the last step, one cache line each.
     #[serde(skip)]
-    pub magnitude: Vec<f64>,
+    pub sums: Vec<PairSums>,
     /// The task schedule of the pair kernel.
     #[serde(skip)]
     pub colours: TaskColours,
@@ -145,7 +156,7 @@ impl PairList {
         self.history.clear();
         self.start1.clear();
         self.force2.clear();
-        self.magnitude.clear();
+        self.sums.clear();
         self.colours = TaskColours::default();
     }
 
@@ -215,8 +226,8 @@ impl PairList {
         self.colours = TaskColours::build(&self.start1, &self.end1, &self.end2, bodies, &mut self.taken);
         self.force2.clear();
         self.force2.resize(self.len(), DVec3::ZERO);
-        self.magnitude.clear();
-        self.magnitude.resize(bodies, 0.0);
+        self.sums.clear();
+        self.sums.resize(bodies, PairSums::default());
     }
 
     /// Frees what a list need not keep while it waits as the spare (its outputs), rebuilt

@@ -1,6 +1,6 @@
 //! The one gather: every body sums the outputs of its contacts in a fixed order (its pair
-//! loads, which the pair kernel leaves in the sphere's force and torque in an order fixed
-//! by the list, then walls, then capsules), so nothing is summed across threads and
+//! loads, which the pair kernel leaves in `PairList::sums` in an order fixed by the list,
+//! then walls, then capsules), so nothing is summed across threads and
 //! results are bit-identical for any thread count.
 
 use crate::body::{Capsules, Wall};
@@ -18,14 +18,17 @@ pub struct SphereLoads<'a> {
 }
 
 impl SphereLoads<'_> {
-    /// Adds sphere `k`'s wall and capsule contact forces and torques to `(f, t)`, which
-    /// already hold its pair sums (the pair kernel puts them in the sphere's force and
-    /// torque); returns Σ|F_c| when `track` (equilibrium ratios), else 0.
+    /// Adds sphere `k`'s pair sums, then its wall and capsule contact forces and torques
+    /// to `(f, t)` (`t` starts at zero); returns Σ|F_c| when `track` (equilibrium ratios),
+    /// else 0.
     #[inline]
     pub fn gather(&self, k: usize, track: bool, f: &mut DVec3, t: &mut DVec3) -> f64 {
+        let sums = &self.pairs.sums[k];
+        *f += sums.force;
+        *t += sums.torque;
         let mut fsum = 0.0;
         if track {
-            fsum += self.pairs.magnitude[k];
+            fsum += sums.magnitude;
         }
         let wc = self.walls;
         for c in wc.start[k] as usize..wc.start[k + 1] as usize {

@@ -111,11 +111,8 @@ pub fn spheres(
             for i in 0..x.len() {
                 let k = base + i;
                 let m = mass[i];
-                // the pair sums are in `force` and `torque` (`sphere_pairs::evaluate`)
                 let mut f = m * g + applied[i];
-                f += force[i];
                 let mut t = DVec3::ZERO;
-                t += torque[i];
                 let fsum = loads.gather(k, track, &mut f, &mut t);
                 force[i] = f;
                 torque[i] = t;

@@ -14,7 +14,7 @@ use crate::body::Spheres;
 use crate::bonds::{BondStatus, Bonds};
 use crate::contact::narrow::Touch;
 use crate::contact::resolve::{resolve_split, Pieces};
-use crate::contact::{PairHistory, PairList, NO_BOND, SPHERES_PER_TASK};
+use crate::contact::{PairHistory, PairList, PairSums, NO_BOND, SPHERES_PER_TASK};
 use crate::law::linear::LinearState;
 use crate::law::parallel_bond::{self, BondLoad, Failure};
 use crate::law::PlaneCarry;
@@ -26,7 +26,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 use wide::{f64x4, CmpGe, CmpGt, CmpLe, CmpLt, CmpNe};
 
-/// The sphere state pairs read (force and torque, which they write, are in `Ctx`).
+/// The sphere state pairs read (the sums they write are in `Ctx`).
 struct State<'a> {
     position: &'a [DVec3],
     velocity: &'a [DVec3],
@@ -58,9 +58,7 @@ struct Ctx<'a> {
     loads: DisjointSlice<'a, BondLoad>,
     fresh: DisjointSlice<'a, Option<Failure>>,
     /// Each sphere's sums of its pair loads (and of their magnitudes while `track`).
-    force: DisjointSlice<'a, DVec3>,
-    torque: DisjointSlice<'a, DVec3>,
-    magnitude: DisjointSlice<'a, f64>,
+    sums: DisjointSlice<'a, PairSums>,
     track: bool,
 }
 
@@ -536,9 +534,9 @@ impl Batch {
     }
 }
 
-/// Evaluates every listed sphere pair: each sphere's `force` and `torque` become the sums
-/// of its pairs' loads (the motion update adds the rest), and with `track`
-/// `PairList::magnitude` gets their Σ|F|. Returns how many bonds broke this step.
+/// Evaluates every listed sphere pair: each sphere's `PairList::sums` become the sums of
+/// its pairs' loads (the motion update adds the rest), with their Σ|F| when `track`.
+/// Returns how many bonds broke this step.
 pub fn evaluate(
     spheres: &mut Spheres,
     materials: &MaterialTable,
@@ -547,13 +545,9 @@ pub fn evaluate(
     b: &mut Bonds,
     track: bool,
 ) -> usize {
-    let Spheres { position, velocity, spin, radius, mass, force, torque, .. } = spheres;
-    force.fill(DVec3::ZERO);
-    torque.fill(DVec3::ZERO);
-    p.magnitude.resize(force.len(), 0.0);
-    if track {
-        p.magnitude.fill(0.0);
-    }
+    let Spheres { position, velocity, spin, radius, mass, .. } = spheres;
+    p.sums.clear();
+    p.sums.resize(position.len(), PairSums::default());
     // SAFETY (below): each pair belongs to one task and each bond to exactly one listed
     // pair, so tasks touch disjoint pair and bond slots; tasks of one colour touch
     // disjoint spheres (`TaskColours`), and colours run one after the other.
@@ -570,9 +564,7 @@ pub fn evaluate(
         status: DisjointSlice::new(&mut b.status),
         loads: DisjointSlice::new(&mut b.load),
         fresh: DisjointSlice::new(&mut b.fresh),
-        force: DisjointSlice::new(force),
-        torque: DisjointSlice::new(torque),
-        magnitude: DisjointSlice::new(&mut p.magnitude),
+        sums: DisjointSlice::new(&mut p.sums),
         track,
     };
     let history = DisjointSlice::new(&mut p.history);
@@ -743,15 +735,15 @@ fn finish(
         };
         // SAFETY: no other task of this colour touches spheres `a` and `j` (`evaluate`)
         unsafe {
-            *cx.force.get_mut(a) -= f2;
-            *cx.torque.get_mut(a) += t1;
-            *cx.force.get_mut(j) += f2;
-            *cx.torque.get_mut(j) += t2;
-            if cx.track {
-                let m = f2.length();
-                *cx.magnitude.get_mut(a) += m;
-                *cx.magnitude.get_mut(j) += m;
-            }
+            let m = if cx.track { f2.length() } else { 0.0 };
+            let sa = cx.sums.get_mut(a);
+            sa.force -= f2;
+            sa.torque += t1;
+            sa.magnitude += m;
+            let sj = cx.sums.get_mut(j);
+            sj.force += f2;
+            sj.torque += t2;
+            sj.magnitude += m;
         }
     }
     batch.len = 0;
