@@ -174,3 +174,94 @@ fn residue_outputs_and_restart() {
         assert!((a - b).abs() < 1e-8 * b.abs(), "{q}: resumed {a} vs uninterrupted {b}");
     }
 }
+
+/// With `lift` on the disc and a rest stage after the cut, "after" (top view, R_I, the
+/// tracers' final positions) is taken at the end of the rest stage, and the end of the
+/// pass is kept as `pass_end`: the same numbers as a run that ends with the cut, bit for
+/// bit. A run stopped in the rest stage and resumed gives the same results.
+#[test]
+fn residue_measured_after_the_lift_stage() {
+    let dir = temp_dir("residue-lift");
+    let plain = dir.join("plain.toml");
+    std::fs::write(&plain, scenario_text()).unwrap();
+    let text = scenario_text()
+        .replace(
+            "stage = \"cut\"\n",
+            "stage = \"cut\"\nlift = { stage = \"rest\", height = \"60 mm\", speed = \"1.5 m/s\" }\n",
+        )
+        .replace("[output]", "[[stage]]\nname = \"rest\"\nduration = \"0.06 s\"\n\n[output]");
+    let lifted = dir.join("lifted.toml");
+    std::fs::write(&lifted, text).unwrap();
+    let (a, b) = (dir.join("plain"), dir.join("lifted"));
+    run(&["run", plain.to_str().unwrap(), "--quiet", "--out", a.to_str().unwrap()]);
+    run(&["run", lifted.to_str().unwrap(), "--quiet", "--out", b.to_str().unwrap()]);
+    let (sa, sb) = (summary(&a), summary(&b));
+    let (ra, rb) = (&sa["residue"], &sb["residue"]);
+    let stage_end = |s: &serde_json::Value, name: &str| {
+        s["stages"].as_array().unwrap().iter().find(|x| x["name"] == name).unwrap()["sim_time"]
+            .as_f64()
+            .unwrap()
+    };
+    // without a lift: measured at the end of the cut, no pass_end
+    assert_eq!(ra["after_stage"], "cut");
+    assert!(ra["pass_end"].is_null());
+    assert_eq!(ra["after"]["time_s"].as_f64().unwrap(), stage_end(&sa, "cut"));
+    assert_eq!(ra["after_motion"]["time_s"].as_f64().unwrap(), stage_end(&sa, "cut"));
+    // with a lift: "after" at the end of the rest stage, 0.06 s later
+    let (cut_end, rest_end) = (stage_end(&sb, "cut"), stage_end(&sb, "rest"));
+    assert!((rest_end - cut_end - 0.06).abs() < 1e-3, "{cut_end} → {rest_end}");
+    assert_eq!(rb["after_stage"], "rest");
+    assert_eq!(rb["after"]["time_s"].as_f64().unwrap(), rest_end);
+    assert_eq!(rb["after_motion"]["time_s"].as_f64().unwrap(), rest_end);
+    // tracers are sampled to the end of the rest stage, and their final positions are the last rows
+    let csv = std::fs::read_to_string(b.join("tracers.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .rev()
+        .take(3)
+        .map(|l| l.split(',').skip(2).map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    for (k, t) in rb["tracer_displacements"].as_array().unwrap().iter().enumerate() {
+        let row = &rows[2 - k];
+        assert_eq!(row[0], rest_end, "tracer {k} sampled at the end of the rest stage");
+        for c in 0..3 {
+            assert_eq!(t["final_m"][c].as_f64().unwrap(), row[2 + c], "tracer {k}");
+        }
+    }
+    // R_I and the displacements are those of the "after" view and the last sample
+    let before = rb["before"]["residue_pixels"].as_f64().unwrap();
+    let after = rb["after"]["residue_pixels"].as_f64().unwrap();
+    let total = rb["after"]["total_pixels"].as_f64().unwrap();
+    assert_eq!(rb["incorporation_rate_percent"].as_f64().unwrap(), (before - after) / total * 100.0);
+    // the pass end of the lifted run is the plain run's "after", exactly
+    let p = &rb["pass_end"];
+    assert_eq!(p["stage"], "cut");
+    assert_eq!(p["time_s"].as_f64().unwrap(), cut_end);
+    assert_eq!(cut_end, stage_end(&sa, "cut"));
+    assert_eq!(p["view"], ra["after"]);
+    assert_eq!(p["incorporation_rate_percent"], ra["incorporation_rate_percent"]);
+    assert_eq!(p["tracer_displacements"], ra["tracer_displacements"]);
+    assert_eq!(p["motion"], ra["after_motion"]);
+    assert_eq!(rb["before"], ra["before"]);
+    for f in ["images/topview_pass_end.png", "images/topview_pass_end_binary.png", "images/topview_after.png"]
+    {
+        assert!(b.join(f).is_file(), "{f} missing");
+    }
+    // the speeds at the "after" instant (the disc's rise itself is tested in tilth-scene, tests/tool.rs)
+    for q in ["residue_max_speed_m_s", "residue_mean_speed_m_s", "tracer_max_speed_m_s", "soil_max_speed_m_s"]
+    {
+        assert!(rb["after_motion"][q].as_f64().unwrap() >= 0.0, "{q}");
+    }
+
+    // stopped in the rest stage and resumed: the same results
+    let part = dir.join("part");
+    let stop = format!("{}", 0.5 * (cut_end + rest_end));
+    run(&["run", lifted.to_str().unwrap(), "--quiet", "--out", part.to_str().unwrap(), "--stop-at", &stop]);
+    run(&["run", "--resume", part.join("checkpoint.tcp").to_str().unwrap(), "--quiet"]);
+    let sp = summary(&part);
+    assert_eq!(sp["state_hash"], sb["state_hash"]);
+    assert_eq!(sp["residue"]["pass_end"], rb["pass_end"]);
+    assert_eq!(sp["residue"]["incorporation_rate_percent"], rb["incorporation_rate_percent"]);
+    assert_eq!(sp["residue"]["tracer_displacements"], rb["tracer_displacements"]);
+    assert_eq!(sp["residue"]["after_motion"], rb["after_motion"]);
+}

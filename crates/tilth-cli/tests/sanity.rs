@@ -349,7 +349,7 @@ fn residue_that_cannot_lie_side_by_side_is_refused_before_the_settling() {
     assert!(!o.status.success());
     assert!(
         e.contains(
-            "residue 'corn' (line 123): 49000 pieces cover 97.33 × the area of 1.0800 m² in plan, so they cannot \
+            "residue 'corn' (line 125): 49000 pieces cover 97.33 × the area of 1.0800 m² in plan, so they cannot \
              lie side by side"
         ),
         "{e}"
@@ -357,7 +357,7 @@ fn residue_that_cannot_lie_side_by_side_is_refused_before_the_settling() {
     let o = check(&dir, &text.replace("count = 49 ", "count = 400 "));
     assert!(o.status.success(), "{}", err(&o));
     assert!(
-        err(&o).contains("warning: residue 'corn' (line 123): 400 pieces cover 0.79 × the area"),
+        err(&o).contains("warning: residue 'corn' (line 125): 400 pieces cover 0.79 × the area"),
         "{}",
         err(&o)
     );

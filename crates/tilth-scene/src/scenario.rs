@@ -383,6 +383,32 @@ pub struct MotionPhaseDef {
     pub line: usize,
 }
 
+/// Lifting a tool clear after its pass (`lift = { stage, height, speed }`): from the start
+/// of stage `stage_index` the tool stops travelling and spinning and rises straight up at
+/// `speed` until its centre of rotation is at `to_z` (its working height + `height`; the
+/// last step may overshoot by `speed` × Δt), then rests there for the rest of the run.
+/// With a lift the residue's "after" measurements are taken at the end of this stage.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LiftDef {
+    pub stage: String,
+    pub stage_index: usize,
+    /// Rise of the centre of rotation above its working height [m].
+    pub height: f64,
+    /// [m/s], upward.
+    pub speed: f64,
+    /// Height of the centre of rotation at the end of the rise [m].
+    pub to_z: f64,
+    #[serde(skip)]
+    pub line: usize,
+}
+
+impl LiftDef {
+    /// The time the rise takes [s].
+    pub fn rise_time(&self) -> f64 {
+        self.height / self.speed
+    }
+}
+
 /// A resolved `[[tool]]`: one engine wall `WallShape::Mesh`, named `name`, at index
 /// `wall_index` of `World::walls`. It rests at its start pose until stage `stage_index`
 /// begins, then moves with `velocity` and `spin` (about `center`, which moves with it).
@@ -432,6 +458,9 @@ pub struct ToolDef {
     /// with `velocity` and `spin` from `stage` on.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub motion: Vec<MotionPhaseDef>,
+    /// Lifted clear after the pass (`lift`); `None`: the tool keeps moving to the run's end.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lift: Option<LiftDef>,
     /// Triangle-grid cell for contact detection [m].
     pub mesh_cell: f64,
     pub vertices: usize,

@@ -463,13 +463,37 @@ pub struct RawTool {
     pub mesh_cell: Option<Spanned<PositiveLength>>,
     /// Motion phases (instead of `speed`/`stage`/`rolling`): each from its stage on.
     pub motion: Option<Spanned<Vec<RawMotionPhase>>>,
+    /// Lifting the tool clear after its pass (`lift = { stage, height, speed }`).
+    pub lift: Option<Spanned<RawLift>>,
     /// The kind-specific keys as written, in file order.
     pub entries: Vec<crate::tool::kinds::Entry>,
 }
 
 /// Keys every tool takes, whatever its kind.
-pub const TOOL_COMMON_KEYS: &[&str] =
-    &["name", "material", "type", "speed", "rolling", "enter", "ramp_length", "stage", "mesh_cell", "motion"];
+pub const TOOL_COMMON_KEYS: &[&str] = &[
+    "name",
+    "material",
+    "type",
+    "speed",
+    "rolling",
+    "enter",
+    "ramp_length",
+    "stage",
+    "mesh_cell",
+    "motion",
+    "lift",
+];
+
+/// `{ stage = "rest", height = "200 mm", speed = "1 m/s" }`: from the start of `stage` the
+/// tool stops travelling and spinning and rises straight up at `speed` until its centre of
+/// rotation is `height` above its working height, then rests there.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLift {
+    pub stage: Spanned<String>,
+    pub height: Spanned<PositiveLength>,
+    pub speed: Spanned<PositiveSpeed>,
+}
 
 /// `{ stage = "insert", velocity = [..], spin = "0.5 rpm", until = "top_at_surface" }`: one
 /// phase of a tool's prescribed motion, from the start of `stage` to the next phase.
@@ -506,6 +530,7 @@ impl<'de> Visitor<'de> for ToolVisitor {
             stage: None,
             mesh_cell: None,
             motion: None,
+            lift: None,
             entries: Vec::new(),
         };
         while let Some(key) = map.next_key::<String>()? {
@@ -520,6 +545,7 @@ impl<'de> Visitor<'de> for ToolVisitor {
                 "stage" => t.stage = Some(map.next_value()?),
                 "mesh_cell" => t.mesh_cell = Some(map.next_value()?),
                 "motion" => t.motion = Some(map.next_value()?),
+                "lift" => t.lift = Some(map.next_value()?),
                 _ => {
                     let value = map.next_value()?;
                     t.entries.push((key, value));

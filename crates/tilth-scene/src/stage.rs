@@ -197,8 +197,8 @@ fn next_sample_after(t: f64, interval: f64) -> f64 {
 }
 
 /// Runs stage `index` of `s` on `world`: first its actions (delete_above, install_bonds,
-/// wall velocities, tool motion — at rest before a tool's stage, moving from it on —,
-/// damping), then steps until its duration or step count is reached, or
+/// wall velocities, tool motion — at rest before a tool's stage, moving from it on, rising
+/// and then at rest from its `lift` stage on —, damping), then steps until its duration or step count is reached, or
 /// the ratio-average falls below `until_ratio_average`. `progress` gets the stage's state
 /// and the world every ~0.5 % of the stage (at least every 200 steps), whenever the
 /// simulated time passes a multiple of `sample_interval(s)`, and once at the end.
@@ -261,6 +261,7 @@ pub fn run_stage_with(
     let interval = callback_interval(s);
     let mut next_sample = next_sample_after(world.time, interval);
     let stops = stop_heights(world, s, index)?;
+    let lifting = s.tools.iter().any(|t| t.lift.as_ref().is_some_and(|l| index >= l.stage_index));
     let mut ratio_average = None;
     let mut stopped_by_ratio = false;
     let mut interrupted = false;
@@ -291,6 +292,9 @@ pub fn run_stage_with(
         world.track_equilibrium = false;
         result.map_err(engine)?;
         end_ramps(world, s, index);
+        if lifting {
+            end_lifts(world, s, index);
+        }
         if !stops.is_empty() {
             end_descents(world, s, &stops);
         }
@@ -448,6 +452,25 @@ fn ramp_velocity(world: &World, t: &crate::scenario::ToolDef) -> Option<[f64; 3]
     })
 }
 
+/// A lifted tool's velocity from its lift stage on: straight up at the lift speed while its
+/// centre of rotation is below the lift's end height, at rest once there. `None` before the
+/// lift stage (or without a lift).
+fn lift_velocity(world: &World, t: &crate::scenario::ToolDef, index: usize) -> Option<[f64; 3]> {
+    let l = t.lift.as_ref().filter(|l| index >= l.stage_index)?;
+    let z = world.walls[t.wall_index].center_of_rotation.z;
+    Some(if z < l.to_z { [0.0, 0.0, l.speed] } else { [0.0; 3] })
+}
+
+/// Stops every rising tool that has reached its lift's end height (the overshoot is at
+/// most the lift speed × Δt).
+fn end_lifts(world: &mut World, s: &Scenario, index: usize) {
+    for t in &s.tools {
+        if world.walls[t.wall_index].velocity.z > 0.0 && lift_velocity(world, t, index) == Some([0.0; 3]) {
+            world.set_wall_velocity(t.wall_index, DVec3::ZERO);
+        }
+    }
+}
+
 /// Levels off every ramping tool that has reached its working depth (within one step of
 /// descent: the overshoot is at most the vertical speed × Δt).
 fn end_ramps(world: &mut World, s: &Scenario, index: usize) {
@@ -602,7 +625,9 @@ fn stage_actions(
             ));
         }
         let moving = index >= t.stage_index;
-        let (v, w) = if let Some(p) = active_phase(t, index) {
+        let (v, w) = if let Some(v) = lift_velocity(world, t, index) {
+            (v, [0.0; 3])
+        } else if let Some(p) = active_phase(t, index) {
             (p.velocity, p.spin)
         } else if !t.motion.is_empty() {
             ([0.0; 3], [0.0; 3])

@@ -478,7 +478,7 @@ fn disc_ramps_in_to_its_working_depth() {
 #[test]
 fn keys_on_the_wrong_kind_of_tool_are_refused() {
     let every_tool =
-        "(and, as every tool: name, material, type, speed, rolling, enter, ramp_length, stage, mesh_cell, motion)";
+        "(and, as every tool: name, material, type, speed, rolling, enter, ramp_length, stage, mesh_cell, motion, lift)";
     let e = error_of(&angles(20.0, 17.0, "notches = 8"));
     assert_eq!(
         e,
@@ -518,7 +518,7 @@ fn keys_on_the_wrong_kind_of_tool_are_refused() {
 fn unknown_tool_keys_and_bad_values_name_the_key() {
     let e = error_of(&angles(20.0, 17.0, "diametr = \"508 mm\""));
     assert!(
-        e.starts_with("test.toml:45: tool[0]: unknown key 'diametr'; allowed keys: name, material, type, speed, rolling, enter, ramp_length, stage, mesh_cell, motion, diameter,"),
+        e.starts_with("test.toml:45: tool[0]: unknown key 'diametr'; allowed keys: name, material, type, speed, rolling, enter, ramp_length, stage, mesh_cell, motion, lift, diameter,"),
         "{e}"
     );
     assert!(e.ends_with("tilt_sign, disc_angle_sign"), "{e}");
@@ -573,4 +573,136 @@ fn one_sided_mesh_tools() {
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `disc(..)` moving from "cut" with `lift` and two more stages: "rest" (the lift's,
+/// `rest` long) and "after" (20 steps).
+fn lifted(lift: &str, rest: &str) -> String {
+    format!(
+        "{}\n[[stage]]\nname = \"rest\"\n{rest}\n\n[[stage]]\nname = \"after\"\nsteps = 20\n",
+        angles(20.0, 17.0, &format!("lift = {lift}\nstage = \"cut\""))
+    )
+}
+
+/// `lift = { stage, height, speed }`: from its stage the disc stops travelling and spinning,
+/// rises straight up at the lift speed until its centre is `height` above its working
+/// height, and then rests there, in the later stages too.
+#[test]
+fn disc_lifts_clear_after_its_pass() {
+    let (h, v) = (2e-3, 0.1);
+    let s = parsed(&lifted(
+        "{ stage = \"rest\", height = \"2 mm\", speed = \"0.1 m/s\" }",
+        "duration = \"0.03 s\"",
+    ));
+    let t = s.tools[0].clone();
+    let l = t.lift.clone().expect("a lift");
+    assert_eq!((l.stage.as_str(), l.stage_index), ("rest", 2));
+    assert_eq!((l.height, l.speed), (h, v));
+    assert!((l.to_z - (t.center[2] + h)).abs() < 1e-15, "to_z {} centre {}", l.to_z, t.center[2]);
+    let mut world = build_world(&s).unwrap();
+    let k = t.wall_index;
+    run_stage(&mut world, &s, 0, &mut |_, _| {}).unwrap();
+    run_stage(&mut world, &s, 1, &mut |_, _| {}).unwrap();
+    // travelling during the cut, at working height
+    assert_eq!(world.walls[k].velocity, DVec3::new(V, 0.0, 0.0));
+    let c0 = world.walls[k].center_of_rotation;
+    assert!((c0.z - t.center[2]).abs() < 1e-15);
+    let q0 = mesh_of(&world, &t).rotation;
+    let t0 = world.time;
+    let dt = world.dt;
+    let mut seen = Vec::new();
+    run_stage(&mut world, &s, 2, &mut |_, w| {
+        seen.push((w.time, w.walls[k].center_of_rotation, w.walls[k].velocity, w.walls[k].spin));
+    })
+    .unwrap();
+    assert!(seen.len() > 20, "{} reports", seen.len());
+    let mut rising = 0;
+    for (time, c, vel, spin) in &seen {
+        // straight up, without spin: x and y stay where the pass ended
+        assert_eq!((c.x, c.y), (c0.x, c0.y), "at t = {time}");
+        assert_eq!(*spin, DVec3::ZERO);
+        let risen = c.z - c0.z;
+        let expected = (v * (time - t0)).min(h);
+        assert!((risen - expected).abs() <= v * dt + 1e-12, "t − t0 = {}: risen {risen}", time - t0);
+        if risen < h {
+            assert_eq!(*vel, DVec3::new(0.0, 0.0, v), "rising at the lift speed");
+            rising += 1;
+        } else {
+            assert_eq!(*vel, DVec3::ZERO, "at rest once up");
+        }
+    }
+    assert!(rising > 5 && rising < seen.len() - 5, "{rising} of {} reports rising", seen.len());
+    // at the end: risen by the height (the last step overshoots by at most v Δt), not turned
+    let c1 = world.walls[k].center_of_rotation;
+    assert!(c1.z >= l.to_z && c1.z <= l.to_z + v * dt + 1e-15, "z {} to_z {}", c1.z, l.to_z);
+    assert_eq!(mesh_of(&world, &t).rotation, q0);
+    assert_eq!(world.walls[k].velocity, DVec3::ZERO);
+    // and stays there in the next stage
+    run_stage(&mut world, &s, 3, &mut |_, _| {}).unwrap();
+    assert_eq!(world.walls[k].center_of_rotation, c1);
+    assert_eq!(world.walls[k].velocity, DVec3::ZERO);
+    assert_eq!(world.walls[k].spin, DVec3::ZERO);
+
+    // a ramping disc lifts from its working height, not from its raised start
+    let s = parsed(
+        &lifted("{ stage = \"rest\", height = \"2 mm\", speed = \"0.1 m/s\" }", "duration = \"0.03 s\"")
+            .replace("lift = {", "enter = \"ramp\"\nramp_length = \"1 mm\"\nlift = {"),
+    );
+    let t = &s.tools[0];
+    assert!((t.lift.as_ref().unwrap().to_z - (t.center[2] - 0.08 + h)).abs() < 1e-12);
+}
+
+#[test]
+fn bad_lifts_are_refused() {
+    let ok = "{ stage = \"rest\", height = \"2 mm\", speed = \"0.1 m/s\" }";
+    let rest = "duration = \"0.03 s\"";
+    let e = error_of(&lifted(&ok.replace("\"rest\"", "\"rst\""), rest));
+    assert_eq!(
+        e,
+        "test.toml:45: tool[0].lift.stage = \"rst\": no stage named 'rst'; stages: settle, cut, rest, after \
+         (the tool stops and rises when that stage begins)"
+    );
+    let e = error_of(&lifted(&ok.replace("\"rest\"", "\"cut\""), rest));
+    assert_eq!(
+        e,
+        "test.toml:45: tool[0].lift.stage = \"cut\": the tool lifts after its pass, so its lift stage must come \
+         after the stage it starts moving at ('cut', stage 2 of 4); allowed: rest, after"
+    );
+    let e = error_of(&lifted(&ok.replace("}", ", hold = \"1 s\" }"), rest));
+    assert!(e.starts_with("test.toml:45: tool[0].lift"), "{e}");
+    assert!(e.contains("unknown key 'hold'") && e.contains("stage, height, speed"), "{e}");
+    let e = error_of(&lifted(&ok.replace("\"2 mm\"", "\"2 kg\""), rest));
+    assert!(e.starts_with("test.toml:45: tool[0].lift.height = \"2 kg\": "), "{e}");
+    assert!(e.contains("length"), "{e}");
+    let e = error_of(&lifted(&ok.replace("\"2 mm\"", "\"-2 mm\""), rest));
+    assert!(e.starts_with("test.toml:45: tool[0].lift.height = \"-2 mm\": "), "{e}");
+    assert!(e.contains("positive") || e.contains("> 0"), "{e}");
+    let e = error_of(&lifted(&ok.replace("\"0.1 m/s\"", "\"0 m/s\""), rest));
+    assert!(e.starts_with("test.toml:45: tool[0].lift.speed = \"0 m/s\": "), "{e}");
+    let e = error_of(&lifted("{ stage = \"rest\", height = \"2 mm\" }", rest));
+    assert!(e.starts_with("test.toml:45: tool[0].lift") && e.contains("speed"), "{e}");
+    // the lift stage must outlast the rise (2 mm at 0.1 m/s: 0.02 s)
+    let e = error_of(&lifted(ok, "duration = \"0.01 s\""));
+    assert_eq!(
+        e,
+        "test.toml:45: tool[0].lift.height = \"2 mm\": rising 2.0 mm at 0.1 m/s takes 0.0200 s but stage 'rest' \
+         lasts 0.0100 s: the residue would be measured with the tool still rising; lengthen the stage to at \
+         least 0.0200 s, lift less or faster"
+    );
+    // in steps at the fixed 1e-4 s timestep: 150 steps are 0.015 s
+    let e = error_of(&lifted(ok, "steps = 150"));
+    assert!(e.contains("lasts 0.0150 s"), "{e}");
+    assert!(parse(&lifted(ok, "steps = 200"), "test.toml").is_ok());
+    let e = error_of(&lifted(ok, "duration = \"0.03 s\"\nuntil_ratio_average = 1e-3"));
+    assert!(e.starts_with("test.toml:45: tool[0].lift.stage = \"rest\": stage 'rest' may end early"), "{e}");
+    // a lift goes with travel, not with motion phases
+    let vane =
+        "[[tool]]\nname = \"blade\"\nmaterial = \"steel\"\ntype = \"plate\"\nsize = [\"8 mm\", \"10 mm\"]\n\
+                thickness = \"1 mm\"\nposition = [\"0 m\", \"0 m\", \"0.3 m\"]\n\
+                motion = [{ stage = \"cut\", velocity = [\"0 m/s\", \"0 m/s\", \"-0.1 m/s\"] }]\n";
+    let e = error_of(&format!(
+        "{}\n[[stage]]\nname = \"rest\"\n{rest}\n",
+        with_tool(&format!("{vane}lift = {ok}\n"))
+    ));
+    assert!(e.contains("tool[0].lift") && e.contains("does not go with 'motion'"), "{e}");
 }

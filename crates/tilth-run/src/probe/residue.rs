@@ -2,6 +2,11 @@
 //! `plots/tracers_*.png`), top views before and after the tool's pass
 //! (`images/topview_{before,after}{,_binary}.png`), the residue incorporation rate R_I and
 //! the tracer displacements for `summary.json` (`residue`).
+//!
+//! "After" is the end of the tool's stage, or, when the tool has a `lift`, the end of the
+//! lift stage (the tool clear, the residue settled); the state at the end of the pass is
+//! then kept as well (`pass_end`, `images/topview_pass_end*.png`), and `after_motion` says
+//! how still the residue and soil are when "after" is taken.
 
 use super::{At, Finished, Probe, Section, Setup};
 use crate::error::{io, Result};
@@ -69,6 +74,63 @@ pub struct TracerResult {
     pub vertical_m: f64,
 }
 
+/// The residue at the end of the tool's pass, when the "after" measurements wait for a
+/// lift stage (the same quantities as `after`, R_I and the tracer displacements).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PassEnd {
+    /// The stage whose end this is (the tool's).
+    pub stage: String,
+    pub time_s: f64,
+    /// The top view then (`None` without `[output.topview]`).
+    pub view: Option<ViewSummary>,
+    /// R_I with this view as "after" [%].
+    pub incorporation_rate_percent: Option<f64>,
+    /// Tracer displacements from the first sample to this one.
+    pub tracer_displacements: Vec<TracerResult>,
+    /// How fast things move then.
+    pub motion: BodyMotion,
+}
+
+/// How fast the residue and the soil move at one instant: the centroid speeds of the
+/// residue pieces (tracers included) and of the tracers alone, and the soil sphere speeds
+/// [m/s]; `None` where there is no such body.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct BodyMotion {
+    pub time_s: f64,
+    pub residue_max_speed_m_s: Option<f64>,
+    pub residue_mean_speed_m_s: Option<f64>,
+    pub tracer_max_speed_m_s: Option<f64>,
+    pub soil_max_speed_m_s: Option<f64>,
+    pub soil_mean_speed_m_s: Option<f64>,
+}
+
+impl BodyMotion {
+    pub fn of(w: &World) -> Self {
+        let c = &w.capsules;
+        let max_mean = |v: &mut dyn Iterator<Item = f64>| {
+            let (mut n, mut sum, mut max) = (0usize, 0.0, 0.0f64);
+            for x in v {
+                n += 1;
+                sum += x;
+                max = max.max(x);
+            }
+            (n > 0).then(|| (max, sum / n as f64))
+        };
+        let residue = max_mean(&mut (0..c.len()).map(|k| c.velocity[k].length()));
+        let tracers = max_mean(&mut (0..c.len()).filter(|&k| c.tag[k] > 0).map(|k| c.velocity[k].length()));
+        let s = &w.spheres;
+        let soil = max_mean(&mut (0..s.len()).map(|k| s.velocity[k].length()));
+        Self {
+            time_s: w.time,
+            residue_max_speed_m_s: residue.map(|r| r.0),
+            residue_mean_speed_m_s: residue.map(|r| r.1),
+            tracer_max_speed_m_s: tracers.map(|r| r.0),
+            soil_max_speed_m_s: soil.map(|r| r.0),
+            soil_mean_speed_m_s: soil.map(|r| r.1),
+        }
+    }
+}
+
 /// The residue section of `summary.json`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ResidueSummary {
@@ -82,8 +144,17 @@ pub struct ResidueSummary {
     pub topview_pixel_m: Option<f64>,
     /// The top view just before the tool's stage.
     pub before: Option<ViewSummary>,
-    /// The top view at the end of the tool's stage.
+    /// The top view at the end of the tool's stage, or of its lift stage (`after_stage`).
     pub after: Option<ViewSummary>,
+    /// The stage at whose end `after`, R_I and the tracers' final positions are taken.
+    #[serde(default)]
+    pub after_stage: String,
+    /// How fast the residue and soil move when `after` is taken.
+    #[serde(default)]
+    pub after_motion: Option<BodyMotion>,
+    /// With a lift: the same measurements at the end of the pass (the tool's stage).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pass_end: Option<PassEnd>,
     /// R_I = (N_residue,before − N_residue,after) / N_total × 100 % (§2.9).
     pub incorporation_rate_percent: Option<f64>,
     pub tracer_displacements: Vec<TracerResult>,
@@ -94,8 +165,14 @@ pub struct ResidueSummary {
 /// Watches the residue of a run during the tool's stage.
 pub struct ResidueProbe {
     dir: PathBuf,
-    /// The tool stage (tracers are sampled, views taken around it).
+    /// The tool stage (the "before" view is taken as it begins).
     stage: usize,
+    /// The stage at whose end "after" is taken: the tool's, or its lift stage. Tracers
+    /// are sampled from `stage` to here.
+    after_stage: usize,
+    after_stage_name: String,
+    /// The tool stage's name (for `pass_end`).
+    stage_name: String,
     tool_wall: usize,
     tool_start_x: DVec3,
     travel: DVec3,
@@ -107,7 +184,9 @@ pub struct ResidueProbe {
     before: Option<ViewSummary>,
     before_view: Option<TopView>,
     after: Option<ViewSummary>,
+    after_motion: Option<BodyMotion>,
     rate: Option<f64>,
+    pass_end: Option<PassEnd>,
     topview: Option<TopViewDef>,
 }
 
@@ -169,15 +248,19 @@ impl ResidueProbe {
                 _ => TracerLog::create(&path, names, interval)?,
             })
         };
-        let before = match resumed_at {
-            Some(_) => {
-                fs::read_to_string(dir.join(BEFORE_JSON)).ok().and_then(|t| serde_json::from_str(&t).ok())
-            }
+        let read_back = |name: &str| match resumed_at {
+            Some(_) => fs::read_to_string(dir.join(name)).ok(),
             None => None,
         };
+        let before = read_back(BEFORE_JSON).and_then(|t| serde_json::from_str(&t).ok());
+        let pass_end = read_back(PASS_END_JSON).and_then(|t| serde_json::from_str(&t).ok());
+        let after_stage = tool.lift.as_ref().map_or(tool.stage_index, |l| l.stage_index);
         Ok(Some(Self {
             dir: dir.to_path_buf(),
             stage: tool.stage_index,
+            after_stage,
+            after_stage_name: sc.stages[after_stage].name.clone(),
+            stage_name: sc.stages[tool.stage_index].name.clone(),
             tool_wall: tool.wall_index,
             tool_start_x: DVec3::from_array(tool.center),
             travel: DVec3::from_array(tool.travel_direction),
@@ -187,7 +270,9 @@ impl ResidueProbe {
             before,
             before_view: None,
             after: None,
+            after_motion: None,
             rate: None,
+            pass_end,
             topview: sc.output.topview.clone(),
         }))
     }
@@ -209,9 +294,9 @@ impl ResidueProbe {
         v
     }
 
-    /// Samples the tracers (during the tool's stage).
+    /// Samples the tracers (from the tool's stage to the "after" stage).
     fn sample_tracers(&mut self, w: &World, stage: usize, force: bool) -> Result<()> {
-        if stage != self.stage {
+        if stage < self.stage || stage > self.after_stage {
             return Ok(());
         }
         let travel = self.travel(w);
@@ -262,50 +347,78 @@ impl ResidueProbe {
         self.sample_tracers(w, stage, true)
     }
 
-    /// The "after" view and R_I, when the tool's stage has ended.
+    /// The top view now as `which` (written under `images/`), with R_I against "before".
+    fn view_and_rate(&self, w: &World, which: &str) -> Result<(Option<ViewSummary>, Option<f64>)> {
+        let Some(v) = view_of(w, &self.topview)? else { return Ok((None, None)) };
+        let range = self.before_view.as_ref().and_then(|b| b.soil_height_range()).or(v.soil_height_range());
+        self.write_view(&v, w, which, range)?;
+        let view = ViewSummary::of(&v, w.time);
+        // R_I = (N_before − N_after) / N_total × 100 % (the same grid before and after)
+        let rate = self.before.as_ref().map(|b| {
+            (b.residue_pixels as f64 - view.residue_pixels as f64) / view.total_pixels as f64 * 100.0
+        });
+        Ok((Some(view), rate))
+    }
+
+    /// At the end of the tool's stage when "after" waits for a lift stage: the pass-end
+    /// view, R_I and tracer displacements (kept on disk for a resumed run). At the end of
+    /// the "after" stage: the "after" view and R_I.
     fn after_stage(&mut self, w: &World, stage: usize) -> Result<()> {
-        if stage != self.stage {
+        if stage == self.stage && self.after_stage > self.stage {
+            self.sample_tracers(w, stage, true)?;
+            let (view, rate) = self.view_and_rate(w, "pass_end")?;
+            let pass_end = PassEnd {
+                stage: self.stage_name.clone(),
+                time_s: w.time,
+                view,
+                incorporation_rate_percent: rate,
+                tracer_displacements: self.tracer_results(),
+                motion: BodyMotion::of(w),
+            };
+            let path = self.dir.join(PASS_END_JSON);
+            let text = serde_json::to_string_pretty(&pass_end).expect("a pass end serialises");
+            fs::write(&path, text).map_err(io(&path))?;
+            self.pass_end = Some(pass_end);
+        }
+        if stage != self.after_stage {
             return Ok(());
         }
         self.sample_tracers(w, stage, true)?;
-        if let Some(v) = view_of(w, &self.topview)? {
-            let range =
-                self.before_view.as_ref().and_then(|b| b.soil_height_range()).or(v.soil_height_range());
-            self.write_view(&v, w, "after", range)?;
-            let after = ViewSummary::of(&v, w.time);
-            if let Some(b) = &self.before {
-                // R_I = (N_before − N_after) / N_total × 100 % (the same grid before and after)
-                self.rate = Some(
-                    (b.residue_pixels as f64 - after.residue_pixels as f64) / after.total_pixels as f64
-                        * 100.0,
-                );
-            }
-            self.after = Some(after);
-        }
+        let (view, rate) = self.view_and_rate(w, "after")?;
+        self.after = view;
+        self.rate = rate;
+        self.after_motion = Some(BodyMotion::of(w));
         Ok(())
+    }
+
+    /// Each tracer's displacement from its first sample to its latest.
+    fn tracer_results(&self) -> Vec<TracerResult> {
+        let Some(t) = self.tracers.as_ref() else { return Vec::new() };
+        t.displacements()
+            .into_iter()
+            .enumerate()
+            .map(|(k, d)| TracerResult {
+                name: d.name,
+                distance_m: self.distances.get(k).copied().unwrap_or(f64::NAN),
+                initial_m: d.initial,
+                final_m: d.last,
+                forward_m: d.dx,
+                lateral_m: d.dy,
+                vertical_m: d.dz,
+            })
+            .collect()
     }
 
     /// Plots and the summary section.
     fn summary(&mut self, w: &World) -> Result<(ResidueSummary, Vec<PathBuf>)> {
         let mut plots = Vec::new();
-        let mut displacements = Vec::new();
         if let Some(t) = self.tracers.as_mut() {
             t.flush()?;
             let dir = self.dir.join("plots");
             fs::create_dir_all(&dir).map_err(io(&dir))?;
             plots = t.plot(&dir)?;
-            for (k, d) in t.displacements().into_iter().enumerate() {
-                displacements.push(TracerResult {
-                    name: d.name,
-                    distance_m: self.distances.get(k).copied().unwrap_or(f64::NAN),
-                    initial_m: d.initial,
-                    final_m: d.last,
-                    forward_m: d.dx,
-                    lateral_m: d.dy,
-                    vertical_m: d.dz,
-                });
-            }
         }
+        let displacements = self.tracer_results();
         let c = &w.capsules;
         let summary = ResidueSummary {
             pieces: c.len(),
@@ -314,6 +427,9 @@ impl ResidueProbe {
             topview_pixel_m: self.topview.as_ref().map(|t| t.pixel),
             before: self.before,
             after: self.after,
+            after_stage: self.after_stage_name.clone(),
+            after_motion: self.after_motion,
+            pass_end: self.pass_end.clone(),
             incorporation_rate_percent: self.rate,
             tracer_displacements: displacements,
             axis_piercings: w.capsule_piercings(),
@@ -324,10 +440,45 @@ impl ResidueProbe {
 
 /// Where the "before" view's counts are kept for a resumed run.
 const BEFORE_JSON: &str = "topview_before.json";
+/// Where the pass-end measurements are kept for a run resumed in the lift stage.
+const PASS_END_JSON: &str = "pass_end.json";
 
 /// The log lines of the residue section.
 fn lines(summary: &ResidueSummary, plots: &[PathBuf]) -> Vec<String> {
     let mut lines = Vec::new();
+    if let Some(p) = &summary.pass_end {
+        lines.push(format!(
+            "residue at the end of the pass (stage '{}', t = {:.4} s): cover {:.3} %, R_I = {} %; residue \
+             speed max {} m/s",
+            p.stage,
+            p.time_s,
+            p.view.map_or(f64::NAN, |v| v.residue_cover * 100.0),
+            p.incorporation_rate_percent.map_or("n/a".to_string(), |r| format!("{r:.3}")),
+            speed(p.motion.residue_max_speed_m_s)
+        ));
+        for t in &p.tracer_displacements {
+            lines.push(format!(
+                "tracer {} at the end of the pass: forward {:+.1} mm, lateral {:+.1} mm, vertical {:+.1} mm",
+                t.name,
+                t.forward_m * 1e3,
+                t.lateral_m * 1e3,
+                t.vertical_m * 1e3
+            ));
+        }
+    }
+    if let Some(m) = &summary.after_motion {
+        lines.push(format!(
+            "residue measured at the end of stage '{}' (t = {:.4} s): residue speed max {} m/s, mean {} m/s; \
+             tracers max {} m/s; soil max {} m/s, mean {} m/s",
+            summary.after_stage,
+            m.time_s,
+            speed(m.residue_max_speed_m_s),
+            speed(m.residue_mean_speed_m_s),
+            speed(m.tracer_max_speed_m_s),
+            speed(m.soil_max_speed_m_s),
+            speed(m.soil_mean_speed_m_s)
+        ));
+    }
     if let Some(rate) = summary.incorporation_rate_percent {
         lines.push(format!(
             "residue: {} pieces ({} tracers); cover {:.3} % before, {:.3} % after the pass; \
@@ -361,6 +512,10 @@ fn lines(summary: &ResidueSummary, plots: &[PathBuf]) -> Vec<String> {
         ));
     }
     lines
+}
+
+fn speed(v: Option<f64>) -> String {
+    v.map_or("n/a".to_string(), |v| format!("{v:.4}"))
 }
 
 impl Probe for ResidueProbe {

@@ -230,6 +230,11 @@ impl Ctx<'_> {
         self.tool_stages(&raw.tool, &mut tools, &stages)?;
         let mut stages = stages;
         self.travel_stages(&raw.stage, &mut stages, &tools)?;
+        let fixed_dt = match simulation.timestep {
+            TimestepDef::Fixed { dt } => Some(dt),
+            TimestepDef::Auto { .. } => None,
+        };
+        self.lift_stages(&raw.tool, &tools, &stages, fixed_dt)?;
         let residue =
             self.residue(&raw.residue, &materials, &contacts, &raw.spheres, &walls, &tools, &stages)?;
         let tracers = self.tracers(raw.tracers.as_ref(), &residue, &tools)?;

@@ -153,6 +153,19 @@ impl Ctx<'_> {
             (Some(r), Some(d)) if ramping => Some((r.get_ref().si, d.depth)),
             _ => None,
         };
+        // the lift's end height: its working height (the pose before a ramp's raise) + height
+        let rise = t.lift.as_ref().map(|l| {
+            let r = l.get_ref();
+            let height = r.height.get_ref().si;
+            LiftDef {
+                stage: r.stage.get_ref().trim().to_string(),
+                stage_index: 0,
+                height,
+                speed: r.speed.get_ref().si,
+                to_z: placed.center.z + height,
+                line: self.line(&l.span()),
+            }
+        });
         let lift = DVec3::new(0.0, 0.0, ramp.map_or(0.0, |r| r.1));
         let placed =
             Placed { translation: placed.translation + lift, center: placed.center + lift, ..placed };
@@ -179,6 +192,7 @@ impl Ctx<'_> {
             stage: String::new(),
             stage_index: 0,
             motion,
+            lift: rise,
             mesh_cell,
             vertices: placed.mesh.vertices.len(),
             triangles: placed.mesh.triangles.len(),
@@ -342,6 +356,7 @@ impl Ctx<'_> {
             ("stage", t.stage.as_ref().map(|s| s.span())),
             ("rolling", t.rolling.as_ref().map(|s| s.span())),
             ("enter", t.enter.as_ref().map(|s| s.span())),
+            ("lift", t.lift.as_ref().map(|s| s.span())),
         ];
         if let Some((k, Some(span))) = clash.iter().find(|(_, s)| s.is_some()) {
             return Err(self.at(
@@ -641,6 +656,91 @@ impl Ctx<'_> {
             };
             def.stage_index = index;
             def.stage = stages[index].name.clone();
+            if let (Some(l), Some(raw_lift)) = (def.lift.as_mut(), &t.lift) {
+                let span = raw_lift.get_ref().stage.span();
+                let key = format!("tool[{i}].lift.stage");
+                let list: Vec<&str> = stages.iter().map(|s| s.name.as_str()).collect();
+                let Some(k) = stages.iter().position(|s| s.name == l.stage) else {
+                    return Err(self.at(
+                        span,
+                        key,
+                        format!(
+                            "no stage named '{}'; stages: {} (the tool stops and rises when that stage begins)",
+                            l.stage,
+                            list.join(", ")
+                        ),
+                    ));
+                };
+                if k <= index {
+                    return Err(self.at(
+                        span,
+                        key,
+                        format!(
+                            "the tool lifts after its pass, so its lift stage must come after the stage it \
+                             starts moving at ('{}', stage {} of {}); allowed: {}",
+                            stages[index].name,
+                            index + 1,
+                            stages.len(),
+                            if index + 1 < stages.len() {
+                                list[index + 1..].join(", ")
+                            } else {
+                                "none: add a stage after it".to_string()
+                            }
+                        ),
+                    ));
+                }
+                l.stage_index = k;
+            }
+        }
+        Ok(())
+    }
+
+    /// A lift's stage must last until the tool is clear: a duration (or, with a fixed
+    /// timestep, a step count) of at least height / speed, and no `until_ratio_average`
+    /// that could end it sooner. Checked once stage durations are known (`travel` too).
+    pub(crate) fn lift_stages(
+        &self,
+        raw: &[RawTool],
+        tools: &[ToolDef],
+        stages: &[Stage],
+        dt: Option<f64>,
+    ) -> R<()> {
+        for def in tools {
+            let (Some(l), Some(raw_lift)) = (&def.lift, &raw[def.source].lift) else { continue };
+            let i = def.source;
+            let st = &stages[l.stage_index];
+            let span = raw_lift.get_ref().stage.span();
+            if st.until_ratio_average.is_some() {
+                return Err(self.at(
+                    span,
+                    format!("tool[{i}].lift.stage"),
+                    format!(
+                        "stage '{}' may end early (until_ratio_average), before tool '{}' is clear and the residue \
+                         has settled; the stage a tool lifts in must end by its duration or steps",
+                        st.name, def.name
+                    ),
+                ));
+            }
+            let lasts = match st.end {
+                StageEnd::Duration(d) => Some(d),
+                StageEnd::Steps(n) => dt.map(|dt| n as f64 * dt),
+            };
+            if let Some(d) = lasts.filter(|&d| d < l.rise_time()) {
+                return Err(self.at(
+                    raw_lift.get_ref().height.span(),
+                    format!("tool[{i}].lift.height"),
+                    format!(
+                        "rising {:.1} mm at {} m/s takes {:.4} s but stage '{}' lasts {d:.4} s: the residue would be \
+                         measured with the tool still rising; lengthen the stage to at least {:.4} s, lift less or \
+                         faster",
+                        l.height * 1e3,
+                        l.speed,
+                        l.rise_time(),
+                        st.name,
+                        l.rise_time()
+                    ),
+                ));
+            }
         }
         Ok(())
     }
