@@ -14,28 +14,14 @@ state):
 """
 import json
 import math
+import os
 import re
-import struct
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from ri_pieces import read_vtu  # noqa: E402  (the one .vtu reader of these scripts)
 
-def read_vtu(path, names):
-    d = open(path, "rb").read()
-    i = d.index(b"<AppendedData")
-    j = d.index(b"_", i) + 1
-    head = d[:i].decode()
-    out = {}
-    pat = r'<DataArray type="(\w+)" Name="(\w+)"(?: NumberOfComponents="(\d+)")? format="appended" offset="(\d+)"'
-    for m in re.finditer(pat, head):
-        t, name, nc, off = m.group(1), m.group(2), int(m.group(3) or 1), int(m.group(4))
-        if name not in names:
-            continue
-        p = j + off
-        (n,) = struct.unpack("<Q", d[p:p + 8])
-        fmt = {"Float64": "d", "Int32": "i", "Int64": "q", "UInt8": "B"}[t]
-        vals = struct.unpack("<%d%s" % (n // struct.calcsize(fmt), fmt), d[p + 8:p + 8 + n])
-        out[name] = [vals[k * nc:(k + 1) * nc] for k in range(len(vals) // nc)] if nc > 1 else list(vals)
-    return out
+
 
 
 def frames(run):

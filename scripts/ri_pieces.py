@@ -24,7 +24,8 @@ import struct
 import sys
 
 
-def read_vtu(path):
+def read_vtu(path, names=None):
+    """The appended arrays of a tilth .vtu file by name (only `names`, if given)."""
     d = open(path, "rb").read()
     i = d.index(b"<AppendedData")
     j = d.index(b"_", i) + 1
@@ -33,6 +34,8 @@ def read_vtu(path):
     pat = r'<DataArray type="(\w+)" Name="(\w+)"(?: NumberOfComponents="(\d+)")? format="appended" offset="(\d+)"'
     for m in re.finditer(pat, head):
         t, name, nc, off = m.group(1), m.group(2), int(m.group(3) or 1), int(m.group(4))
+        if names is not None and name not in names:
+            continue
         p = j + off
         (n,) = struct.unpack("<Q", d[p:p + 8])
         fmt = {"Float64": "d", "Int32": "i", "Int64": "q", "UInt8": "B"}[t]
