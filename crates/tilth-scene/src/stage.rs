@@ -198,10 +198,11 @@ fn next_sample_after(t: f64, interval: f64) -> f64 {
 
 /// Runs stage `index` of `s` on `world`: first its actions (delete_above, install_bonds,
 /// wall velocities, tool motion — at rest before a tool's stage, moving from it on, rising
-/// and then at rest from its `lift` stage on —, damping), then steps until its duration or step count is reached, or
-/// the ratio-average falls below `until_ratio_average`. `progress` gets the stage's state
-/// and the world every ~0.5 % of the stage (at least every 200 steps), whenever the
-/// simulated time passes a multiple of `sample_interval(s)`, and once at the end.
+/// and then at rest from its `lift` stage on —, damping), then steps until its duration or
+/// step count is reached, or the ratio-average falls below `until_ratio_average`.
+/// `progress` gets the stage's state and the world every ~0.5 % of the stage (at least
+/// every 200 steps), whenever the simulated time passes a multiple of
+/// `sample_interval(s)`, and once at the end.
 pub fn run_stage(
     world: &mut World,
     s: &Scenario,
