@@ -68,6 +68,7 @@ pub fn check(study: &Study) -> Result<(), String> {
             Analysis::Inverse(v) => check_inverse(study, v),
             Analysis::Optimise(o) => check_optimise(study, o),
             Analysis::Trend(t) => check_trend(study, t),
+            Analysis::Calibrate(c) => crate::calibrate::check(study, c),
         };
         checked.map_err(|m| format!("analysis[{i}] ({}): {m}", a.name()))?;
     }
@@ -270,6 +271,7 @@ pub struct AnalysisOutput {
     pub inverses: Vec<InverseResult>,
     pub optimisations: Vec<OptimiseResult>,
     pub trends: Vec<TrendResult>,
+    pub calibrations: Vec<crate::calibrate::CalibrateResult>,
     /// Lines to show the user (skipped analyses and why).
     pub notes: Vec<String>,
 }
@@ -368,6 +370,10 @@ pub fn run(
             Analysis::Trend(t) => {
                 let r = trend_result(study, t, &done);
                 out.trends.push(r);
+            }
+            Analysis::Calibrate(c) => {
+                let r = crate::calibrate::run(study, c, res)?;
+                out.calibrations.push(r);
             }
         }
     }

@@ -9,12 +9,14 @@
 //!   `manifest.json`, resumable execution (local jobs; the CLI adds Slurm and MPI).
 //! - [`results`]: outputs picked from each case's `summary.json` into `results.csv/json`.
 //! - [`fit`], [`inverse`], [`optimise`], [`trend`]: the maths of the analyses;
+//!   [`calibrate`] picks the best case per group and writes a calibrated-parameters file;
 //!   [`analysis`] runs them as the study file says, [`report`] and [`plot`] write them.
 //!
 //! Cases run through a [`cases::CaseRunner`]: [`cases::Simulator`] calls the run library
 //! (tilth-run) directly; tests use stand-in runners (closures).
 
 pub mod analysis;
+pub mod calibrate;
 pub mod cases;
 pub mod design;
 pub mod fit;

@@ -75,6 +75,9 @@ pub fn write(study: &Study, res: &Results, a: &AnalysisOutput) -> Result<PathBuf
     for t in &a.trends {
         trend_section(study, t, w, &plots, &mut notes);
     }
+    for c in &a.calibrations {
+        calibration_section(study, c, w, &mut notes);
+    }
     if !notes.is_empty() {
         let _ = writeln!(w, "\n## Notes\n");
         for n in &notes {
@@ -431,6 +434,54 @@ fn trend_section(study: &Study, t: &TrendResult, w: &mut String, plots: &Path, n
                 &curves,
             )
         });
+    }
+}
+
+/// A calibration: per layer the picked case, the calibrated value and whether the file took
+/// it; a value at the sweep's bound is flagged (the minimum may lie beyond the sweep).
+fn calibration_section(
+    study: &Study,
+    c: &crate::calibrate::CalibrateResult,
+    w: &mut String,
+    notes: &mut Vec<String>,
+) {
+    let _ = writeln!(w, "\n## Calibration {}: {} at the lowest |{}|\n", c.name, c.factor, c.output);
+    let _ = writeln!(w, "File: `{}`.\n", c.file);
+    let _ = writeln!(
+        w,
+        "| layer | cases done | case | {} | {} {} | at the sweep's bound | written |\n|---|---|---|---|---|---|---|",
+        c.factor,
+        c.output,
+        out_unit(study, &c.output)
+    );
+    for p in &c.picks {
+        let _ = writeln!(
+            w,
+            "| {} | {} of {} | {} | {} | {} | {} | {} |",
+            p.layer,
+            p.done,
+            p.cases,
+            p.case.map_or("—".into(), |k| k.to_string()),
+            p.value.map_or("—".into(), |v| raw_text(study, &c.factor, v)),
+            opt(p.output),
+            if p.at_bound { "yes" } else { "no" },
+            if p.written { "yes" } else { "no" }
+        );
+        if p.at_bound {
+            notes.push(format!(
+                "calibration {}: {}'s lowest |{}| is at the sweep's bound ({}): the minimum may lie outside the swept levels",
+                c.name,
+                p.layer,
+                c.output,
+                p.value.map_or("—".into(), |v| raw_text(study, &c.factor, v))
+            ));
+        }
+        if !p.written {
+            notes.push(format!(
+                "calibration {}: {} not written ({} of {} cases done)",
+                c.name, p.layer, p.done, p.cases
+            ));
+        }
     }
 }
 

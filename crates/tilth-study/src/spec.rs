@@ -226,12 +226,30 @@ pub struct TrendSpec {
     pub hold: Option<BTreeMap<String, f64>>,
 }
 
+/// `type = "calibrate"` (see `calibrate.rs`): per level of `group`, the case of the lowest
+/// |`minimise`| gives `factor`'s calibrated value, written into the `[[layer]]` named by
+/// `layers` (one per group level, in level order) of the calibrated-parameters `file`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrateSpec {
+    pub name: String,
+    pub minimise: String,
+    pub factor: String,
+    pub group: Option<String>,
+    pub layers: Vec<String>,
+    /// Relative to the study file.
+    pub file: String,
+    /// The layer's key written (default: the factor's name).
+    pub key: Option<String>,
+}
+
 #[derive(Clone, Debug)]
 pub enum Analysis {
     Surface(SurfaceSpec),
     Inverse(InverseSpec),
     Optimise(OptimiseSpec),
     Trend(TrendSpec),
+    Calibrate(CalibrateSpec),
 }
 
 impl Analysis {
@@ -241,6 +259,7 @@ impl Analysis {
             Analysis::Inverse(s) => &s.name,
             Analysis::Optimise(s) => &s.name,
             Analysis::Trend(s) => &s.name,
+            Analysis::Calibrate(s) => &s.name,
         }
     }
 }
@@ -626,9 +645,10 @@ fn parse_analyses(raw: Vec<toml::Table>) -> Result<Vec<Analysis>, String> {
             Some("inverse") => Analysis::Inverse(val.try_into().map_err(conv)?),
             Some("optimise" | "optimize") => Analysis::Optimise(val.try_into().map_err(conv)?),
             Some("trend") => Analysis::Trend(val.try_into().map_err(conv)?),
+            Some("calibrate") => Analysis::Calibrate(val.try_into().map_err(conv)?),
             o => {
                 return Err(format!(
-                    "{at}: type = {o:?}: allowed are \"surface\", \"inverse\", \"optimise\", \"trend\""
+                    "{at}: type = {o:?}: allowed are \"surface\", \"inverse\", \"optimise\", \"trend\", \"calibrate\""
                 ))
             }
         };

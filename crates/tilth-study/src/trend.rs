@@ -151,9 +151,14 @@ fn linear_ls(u: &[f64], y: &[f64]) -> Option<(f64, f64)> {
 /// points, no convergence).
 pub fn fit(model: Model, x: &[f64], y: &[f64]) -> Result<TrendFit, String> {
     let n = x.len();
-    let need = if model == Model::Plateau { 3 } else { 2 };
+    // one point more than parameters: as many points as parameters fit exactly, and an
+    // R² of 1 that says nothing would be reported as a perfect fit
+    let need = if model == Model::Plateau { 4 } else { 3 };
     if n < need {
-        return Err(format!("the {} model needs at least {need} points; there are {n}", model.name()));
+        return Err(format!(
+            "the {} model needs at least {need} points (one more than its parameters); there are {n}",
+            model.name()
+        ));
     }
     let params = match model {
         Model::Linear => {
@@ -230,8 +235,13 @@ mod tests {
 
     #[test]
     fn refusals_name_the_model_as_a_study_file_does() {
-        let e = fit(Model::Plateau, &[1.0, 2.0], &[1.0, 2.0]).unwrap_err();
-        assert_eq!(e, "the plateau model needs at least 3 points; there are 2");
+        let e = fit(Model::Plateau, &[1.0, 2.0, 3.0], &[1.0, 2.0, 2.5]).unwrap_err();
+        assert_eq!(
+            e,
+            "the plateau model needs at least 4 points (one more than its parameters); there are 3"
+        );
+        // two points fix a line exactly: no fit to report
+        assert!(fit(Model::Linear, &[1.0, 2.0], &[1.0, 2.0]).unwrap_err().contains("at least 3 points"));
     }
 
     #[test]
@@ -259,6 +269,6 @@ mod tests {
         let f = fit(Model::Linear, &[1.0, 2.0, 3.0, 4.0, 5.0], &[2.0, 4.0, 5.0, 4.0, 5.0]).unwrap();
         assert!((f.params[1] - 0.6).abs() < 1e-14 && (f.params[0] - 2.2).abs() < 1e-14);
         assert!((f.r2 - 0.6).abs() < 1e-14);
-        assert!(fit(Model::Logarithmic, &[0.0, 1.0], &[1.0, 2.0]).unwrap_err().contains("x > 0"));
+        assert!(fit(Model::Logarithmic, &[0.0, 1.0, 2.0], &[1.0, 2.0, 3.0]).unwrap_err().contains("x > 0"));
     }
 }

@@ -370,3 +370,47 @@ fn an_analysis_of_an_output_whose_path_matches_nothing_says_how_many_runs_it_nee
         "{e}"
     );
 }
+
+/// `type = "calibrate"`: per damping level the case of the lowest |F_floor| gives kn,
+/// written with its |F_floor| into the named layers of the parameters file; the rest of
+/// the file stays, and the report says the picks lie at the sweep's bound.
+#[test]
+fn calibration_writes_the_best_level_per_group_into_the_parameters_file() {
+    let file = tiny("calibrate", |t| {
+        t + "\n[[analysis]]\ntype = \"calibrate\"\nname = \"stiffness\"\nminimise = \"F_floor\"\nfactor = \"kn\"\n\
+             group = \"damp\"\nlayers = [\"soft\", \"firm\"]\nfile = \"cal.toml\"\n"
+    });
+    let cal = file.parent().unwrap().join("cal.toml");
+    std::fs::write(
+        &cal,
+        "# kept\n[[layer]]\nname = \"soft\"\nkn = \"1 N/m\"\n\n[[layer]]\nname = \"firm\"\nkn = \"1 N/m\"\nother = 3\n",
+    )
+    .unwrap();
+    let study = Study::load(&file).unwrap();
+    let plans = cases::plan(&study).unwrap();
+    cases::run_local(&study, &plans, 2, 1, &fake_run, &quiet).unwrap();
+    let res = results::collect(&study, &plans).unwrap();
+    let a = tilth_study::analysis::run(&study, &res, None).unwrap();
+    let c = &a.calibrations[0];
+    // F = −2.7 + 0.36 x (damp 0.2) and −1.95 + 0.26 x (0.7), x = log10 kn: |F| falls with
+    // kn over the levels, so both groups pick the highest, 8e4 N/m
+    for (p, damp) in c.picks.iter().zip([0.2, 0.7]) {
+        assert_eq!((p.value, p.done, p.cases, p.at_bound, p.written), (Some(8e4), 3, 3, true, true), "{p:?}");
+        assert!((p.output.unwrap() - truth(8e4, damp).1).abs() < 1e-12, "{p:?}");
+    }
+    let v: toml::Value = toml::from_str(&std::fs::read_to_string(&cal).unwrap()).unwrap();
+    let l = v["layer"].as_array().unwrap();
+    assert_eq!(l[0]["kn"].as_str(), Some("80000 N/m"));
+    assert!((l[1]["re_pct"].as_float().unwrap() - truth(8e4, 0.7).1.abs()).abs() < 1e-12);
+    assert_eq!(l[1]["other"].as_integer(), Some(3));
+    assert!(std::fs::read_to_string(&cal).unwrap().starts_with("# kept\n"));
+    let md = std::fs::read_to_string(tilth_study::report::write(&study, &res, &a).unwrap()).unwrap();
+    assert!(md.contains("## Calibration stiffness") && md.contains("at the sweep's bound"), "{md}");
+    // one layer name per group level
+    let bad = tiny("calibrate-bad", |t| {
+        t + "\n[[analysis]]\ntype = \"calibrate\"\nname = \"c\"\nminimise = \"F_floor\"\nfactor = \"kn\"\n\
+             group = \"damp\"\nlayers = [\"soft\"]\nfile = \"cal.toml\"\n"
+    });
+    let e = Study::load(&bad).unwrap_err().to_string();
+    assert!(e.contains("layers: 1 name(s) for 2 group(s)"), "{e}");
+}
