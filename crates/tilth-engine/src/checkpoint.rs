@@ -14,6 +14,7 @@ use std::io::Read;
 
 use serde::{Deserialize, Serialize};
 
+use crate::anchors::Anchors;
 use crate::body::{Capsules, Spheres, Wall, WallShape};
 use crate::bonds::{BondBreak, Bonds};
 use crate::contact::capsule::{CapsuleContacts, MAX_CAPSULE_WALL_CONTACTS};
@@ -25,9 +26,10 @@ use glam::{DQuat, DVec3};
 
 /// Version of the state encoding; bump on any change (4: hand-written little-endian bytes;
 /// 5: postcard + zstd; 6: the sphere–wall shell-crossing count in the state, then the
-/// walls' load integrals; 7: then the capsule lists' own schedule). Version 6 is still
-/// read: its capsule lists were always made with the sphere lists.
-pub const STATE_VERSION: u32 = 7;
+/// walls' load integrals; 7: then the capsule lists' own schedule; 8: then the anchors).
+/// Versions 6 and 7 are still read: their capsule lists (6) were always made with the
+/// sphere lists, and they had no anchors.
+pub const STATE_VERSION: u32 = 8;
 
 /// zstd level: 3 (zstd's default) packs a soil bin about as well as 9 at a fraction of the time.
 const ZSTD_LEVEL: i32 = 3;
@@ -60,11 +62,20 @@ struct WallLoad {
     work: f64,
 }
 
-/// Version 7: the state followed by the walls' load integrals and the capsule lists'
-/// schedule. (Version 5 is not read: its state lacks the shell-crossing count; a saved bin
-/// of it is rebuilt, a checkpoint refused.)
+/// Version 8: the state followed by the walls' load integrals, the capsule lists'
+/// schedule and the anchors. (Version 5 is not read: its state lacks the shell-crossing
+/// count; a saved bin of it is rebuilt, a checkpoint refused.)
 #[derive(Serialize, Deserialize)]
 struct Saved<'a> {
+    state: State<'a>,
+    wall_loads: Vec<WallLoad>,
+    capsule_lists: CapsuleListClock,
+    anchors: Cow<'a, Anchors>,
+}
+
+/// Version 7: as 8 without the anchors.
+#[derive(Deserialize)]
+struct SavedV7<'a> {
     state: State<'a>,
     wall_loads: Vec<WallLoad>,
     capsule_lists: CapsuleListClock,
@@ -209,9 +220,9 @@ fn same_kind(shape: &WallShape, pose: &Pose) -> bool {
 fn decode(bytes: &[u8]) -> Result<Saved<'static>, EngineError> {
     let word = |at: usize, n: usize| bytes.get(at..at + n).ok_or_else(|| corrupt("truncated"));
     let version = u32::from_le_bytes(word(0, 4)?.try_into().unwrap());
-    if version != STATE_VERSION && version != 6 {
+    if !(6..=STATE_VERSION).contains(&version) {
         return Err(EngineError::Invalid(format!(
-            "checkpoint state version {version} is not supported (this build reads versions 6 and {STATE_VERSION})"
+            "checkpoint state version {version} is not supported (this build reads versions 6 to {STATE_VERSION})"
         )));
     }
     let checksum = u64::from_le_bytes(word(4, 8)?.try_into().unwrap());
@@ -239,7 +250,18 @@ fn decode(bytes: &[u8]) -> Result<Saved<'static>, EngineError> {
             sphere_drift_at_build: 0.0,
             rebuilds: 0,
         };
-        return Ok(Saved { state: old.state, wall_loads: old.wall_loads, capsule_lists });
+        let anchors = Cow::Owned(Anchors::default());
+        return Ok(Saved { state: old.state, wall_loads: old.wall_loads, capsule_lists, anchors });
+    }
+    if version == 7 {
+        let old: SavedV7 = postcard::from_bytes(&raw).map_err(|e| corrupt(&format!("body: {e}")))?;
+        let anchors = Cow::Owned(Anchors::default());
+        return Ok(Saved {
+            state: old.state,
+            wall_loads: old.wall_loads,
+            capsule_lists: old.capsule_lists,
+            anchors,
+        });
     }
     postcard::from_bytes(&raw).map_err(|e| corrupt(&format!("body: {e}")))
 }
@@ -279,7 +301,12 @@ impl World {
             .iter()
             .map(|w| WallLoad { impulse: w.impulse, angular_impulse: w.angular_impulse, work: w.work })
             .collect();
-        let saved = Saved { state, wall_loads, capsule_lists: self.capsule_lists };
+        let saved = Saved {
+            state,
+            wall_loads,
+            capsule_lists: self.capsule_lists,
+            anchors: Cow::Borrowed(&self.anchors),
+        };
         let raw = postcard::to_allocvec(&saved).expect("the state has only serialisable types");
         let body = zstd::bulk::compress(&raw, ZSTD_LEVEL).expect("compression into memory");
         let mut out = Vec::with_capacity(HEADER + body.len());
@@ -301,7 +328,7 @@ impl World {
     /// pose and motion: a saved soil bin reused under other tools. Those walls must be
     /// of the same kind; a kept mesh may have another triangle count.
     pub fn restore_state_keeping_walls(&mut self, bytes: &[u8], keep: &[usize]) -> Result<(), EngineError> {
-        let Saved { state: mut st, wall_loads, capsule_lists } = decode(bytes)?;
+        let Saved { state: mut st, wall_loads, capsule_lists, anchors } = decode(bytes)?;
         if st.materials.len() != self.materials.len() {
             return Err(mismatch("the material counts"));
         }
@@ -326,6 +353,14 @@ impl World {
         }
         self.check_bodies(&st)?;
         self.check_contacts(&mut st)?;
+        let a = &anchors;
+        #[rustfmt::skip]
+        columns("anchors", a.capsule.len(), &[a.sphere.len(), a.local.len(), a.rest.len(), a.stiffness.len(),
+            a.damping.len(), a.strength.len(), a.intact.len(), a.force.len(), a.broke_at.len()])?;
+        let (n, nc) = (st.spheres.id.len() as u32, st.capsules.id.len() as u32);
+        if !(0..a.len()).all(|k| a.capsule[k] < nc && a.sphere[k] < n) {
+            return Err(corrupt("anchor"));
+        }
         // all checks passed: commit
         for (m, &(a, rho)) in st.materials.iter().enumerate() {
             self.materials.set_local_damping(m as u16, a)?;
@@ -339,6 +374,7 @@ impl World {
         self.walls = walls;
         self.commit(st, keep);
         self.capsule_lists = capsule_lists;
+        self.anchors = anchors.into_owned();
         Ok(())
     }
 

@@ -4,6 +4,7 @@
 //!
 //! Coordinates: x travel, y lateral (left), z up; SI units throughout.
 
+pub mod anchors;
 pub mod body;
 pub mod bonds;
 pub mod checkpoint;
@@ -30,6 +31,7 @@ pub mod select;
 pub mod step;
 pub mod world;
 
+pub use anchors::{AnchorInit, Anchors};
 pub use body::{box_planes, CapsuleInit, Capsules, Fixity, MassModel, SphereInit, Spheres, Wall, WallShape};
 pub use bonds::{BondBreak, BondStatus, Bonds};
 pub use equilibrium::Ratios;

@@ -2,7 +2,8 @@
 //! 1. neighbour lists: rebuild if the skin is used up (reorder now and then); the capsule
 //!    lists alone when only capsules used it up;
 //! 2. contacts at x(n) with the increments v(n−½)Δt: bonds, sphere pairs, walls,
-//!    capsules (residue) with spheres, capsules and walls;
+//!    capsules (residue) with spheres, capsules and walls, then the anchors of capsules
+//!    to spheres;
 //! 3. per body: gather, local damping, v(n+½), x(n+1); capsules also rotate (§6.5);
 //! 4. walls add the step's load to their impulse integrals, then move; blow-up guard (typed reports for spheres and capsules).
 
@@ -149,6 +150,10 @@ impl World {
             eval::capsules::pairs(caps, mats, dt, &mut cc.pairs);
             cc.piercings += eval::capsules::walls(caps, walls, mats, dt, &mut cc.walls);
             gather::capsules(&mut self.capsules, self.settings.gravity, &self.capsule_contacts);
+            if !self.anchors.is_empty() {
+                let track = self.track_equilibrium;
+                self.anchors.apply(&self.spheres, &mut self.capsules, &mut self.pairs.sums, self.time, track);
+            }
         }
         gather::walls(&mut self.walls, &self.wall_contacts, &self.capsule_contacts);
     }

@@ -52,6 +52,8 @@ pub struct World {
     pub walls: Vec<Wall>,
     pub materials: MaterialTable,
     pub bonds: Bonds,
+    /// Springs tying capsules to soil spheres (anchored stubble).
+    pub anchors: crate::anchors::Anchors,
     pub settings: Settings,
     /// Simulated time [s].
     pub time: f64,
@@ -123,6 +125,7 @@ impl World {
             walls: Vec::new(),
             materials,
             bonds: Bonds::default(),
+            anchors: Default::default(),
             settings,
             time: 0.0,
             steps: 0,
@@ -180,6 +183,32 @@ impl World {
         self.spheres.push(id, &init, density);
         self.prepared = false;
         Ok(id)
+    }
+
+    /// Ties capsule `a.capsule` to sphere slot `a.sphere` by a spring (see `anchors.rs`);
+    /// the rest offset is their present one.
+    pub fn add_anchor(&mut self, a: crate::anchors::AnchorInit) -> Result<(), EngineError> {
+        if a.capsule >= self.capsules.len() || a.sphere >= self.spheres.len() {
+            return Err(EngineError::Invalid(format!(
+                "anchor of capsule {} to sphere slot {}: there are {} capsules and {} spheres",
+                a.capsule,
+                a.sphere,
+                self.capsules.len(),
+                self.spheres.len()
+            )));
+        }
+        let ok = |v: f64| v.is_finite() && v >= 0.0;
+        if !(ok(a.stiffness) && a.stiffness > 0.0 && ok(a.damping) && a.strength > 0.0 && a.local.is_finite())
+        {
+            return Err(EngineError::Invalid(format!(
+                "anchor stiffness must be positive and finite, damping finite and ≥ 0, strength positive; \
+                 got {} N/m, {} N s/m, {} N",
+                a.stiffness, a.damping, a.strength
+            )));
+        }
+        self.anchors.push(&a, &self.capsules, &self.spheres);
+        self.prepared = false;
+        Ok(())
     }
 
     /// Adds a rigid capsule (a residue piece) and returns its index. Mass and inertia
@@ -402,6 +431,7 @@ impl World {
             bonds: &self.bonds,
             walls: &self.wall_contacts,
             capsules: &self.capsule_contacts,
+            anchors: &self.anchors,
         };
         timestep::critical(bodies, contacts, scratch)
     }
@@ -492,6 +522,7 @@ impl World {
         }
         self.spheres.permute(perm);
         self.bonds.remap(&new_slot, perm.len());
+        self.anchors.remap(&new_slot);
         if self.prepared || !self.pairs.is_empty() {
             crate::contact::neighbours::rebuild(self, Some(perm), 0.0);
         }

@@ -138,18 +138,57 @@ impl Ctx<'_> {
                 ));
             }
             let (standing, embed, rows, tracer_line) = self.residue_rows(i, r, radius, length, walls)?;
-            let socket = match r.anchor.as_ref().map(|a| (a.get_ref().trim().to_string(), a.span())) {
-                None => true,
-                Some((a, _)) if a == "socket" => true,
-                Some((a, _)) if a == "none" => false,
+            let (socket, spring) = match r.anchor.as_ref().map(|a| (a.get_ref().trim().to_string(), a.span())) {
+                None => (true, false),
+                Some((a, _)) if a == "socket" => (true, false),
+                Some((a, _)) if a == "spring" => (true, true),
+                Some((a, _)) if a == "none" => (false, false),
                 Some((_, sp)) => {
                     return Err(self.at(
                         sp,
                         key("anchor"),
                         "expected \"socket\" (soil spheres overlapping the embedded base are removed; the soil around \
-                         holds it) or \"none\"",
+                         holds it), \"spring\" (a socket, and the base tied to the nearest soil spheres by `spring`) \
+                         or \"none\"",
                     ))
                 }
+            };
+            let spring = match (&r.spring, spring) {
+                (Some(sp), true) => {
+                    let raw = sp.get_ref();
+                    let spheres = raw.spheres.as_ref().map_or(3, |n| *n.get_ref());
+                    if !(1..=12).contains(&spheres) {
+                        let span = raw.spheres.as_ref().map_or(sp.span(), |n| n.span());
+                        return Err(self.at(
+                            span,
+                            key("spring.spheres"),
+                            "expected 1 to 12 soil spheres per piece",
+                        ));
+                    }
+                    Some(crate::scenario::AnchorSpringDef {
+                        stiffness: raw.stiffness.get_ref().si,
+                        strength: raw.strength.as_ref().map_or(f64::INFINITY, |f| f.get_ref().si),
+                        spheres: spheres as usize,
+                        damping: raw.damping.as_ref().map_or(0.0, |d| d.get_ref().value),
+                    })
+                }
+                (None, true) => {
+                    let sp = r.anchor.as_ref().expect("anchor given").span();
+                    return Err(self.at(
+                        sp,
+                        key("anchor"),
+                        "anchor = \"spring\" needs spring = { stiffness = \"200 N/m\", strength = \"2 N\", spheres = 3, damping = 0.2 } \
+                         (stiffness and strength: totals per piece; strength and the rest optional)",
+                    ));
+                }
+                (Some(sp), false) => {
+                    return Err(self.at(
+                        sp.span(),
+                        key("spring"),
+                        "spring applies with anchor = \"spring\" only",
+                    ));
+                }
+                (None, false) => None,
             };
             if let (false, Some(a)) = (standing, &r.anchor) {
                 return Err(self.at(
@@ -179,6 +218,7 @@ impl Ctx<'_> {
                 standing,
                 embed,
                 socket,
+                spring,
                 stack: r.stack.as_ref().is_some_and(|s| *s.get_ref()),
                 rows,
                 tracer_line,
@@ -668,6 +708,8 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
         };
         // embedded parts of standing pieces: (lowest point, soil-top point)
         let mut sockets: Vec<(DVec3, DVec3)> = Vec::new();
+        // the capsules of the standing pieces, in laying order
+        let mut standing: Vec<usize> = Vec::new();
         let base = |c: DVec3| (c - DVec3::Z * (0.5 * r.length), c - DVec3::Z * (0.5 * r.length - r.embed));
         if let Some(line) = &r.tracer_line {
             for (k, p) in line.positions().iter().enumerate() {
@@ -676,7 +718,7 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
                 let mut init = CapsuleInit::at(centre, DVec3::Z, r.radius, r.length, mat);
                 init.mass_model = mass_model(&r.mass_model);
                 init.tag = k as u32 + 1;
-                world.add_capsule(init).map_err(engine)?;
+                standing.push(world.add_capsule(init).map_err(engine)?);
                 laid.push(Laid { centre, axis: DVec3::Z, half, radius: r.radius });
                 added += 1;
             }
@@ -734,10 +776,11 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
                 }
                 let mut init = CapsuleInit::at(centre, axis, r.radius, r.length, mat);
                 init.mass_model = mass_model(&r.mass_model);
-                world.add_capsule(init).map_err(engine)?;
+                let c = world.add_capsule(init).map_err(engine)?;
                 laid.push(Laid { centre, axis, half, radius: r.radius });
                 if r.standing {
                     sockets.push(base(centre));
+                    standing.push(c);
                 }
                 added += 1;
                 placed = true;
@@ -783,6 +826,51 @@ pub fn lay_out(world: &mut World, s: &Scenario, index: usize) -> Result<usize, S
                 true
             });
         }
+        if let (true, Some(sp)) = (r.standing, &r.spring) {
+            tie_to_soil(world, &standing, sp).map_err(engine)?;
+        }
     }
     Ok(added)
+}
+
+/// `anchor = "spring"`: ties the base of each standing capsule (the lower end of its axis
+/// segment) to its `spheres` nearest spheres by centre distance (ties to the lower slot),
+/// each by a spring with an equal share of the stiffness and strength.
+fn tie_to_soil(
+    world: &mut World,
+    capsules: &[usize],
+    sp: &crate::scenario::AnchorSpringDef,
+) -> Result<(), tilth_engine::EngineError> {
+    let n = sp.spheres;
+    let (k, strength) = (sp.stiffness / n as f64, sp.strength / n as f64);
+    for &c in capsules {
+        let caps = &world.capsules;
+        let local = DVec3::new(0.0, 0.0, -caps.half_length[c]);
+        let p = caps.position[c] + caps.orientation[c] * local;
+        let mut near: Vec<(f64, usize)> =
+            world.spheres.position.iter().enumerate().map(|(j, x)| ((*x - p).length_squared(), j)).collect();
+        let n = n.min(near.len());
+        if n == 0 {
+            return Err(tilth_engine::EngineError::Invalid(
+                "anchor = \"spring\": there are no soil spheres to tie to".into(),
+            ));
+        }
+        near.select_nth_unstable_by(n - 1, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut chosen: Vec<(f64, usize)> = near[..n].to_vec();
+        chosen.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (_, j) in chosen {
+            let (mc, ms) = (world.capsules.mass[c], world.spheres.mass[j]);
+            let m_eff = mc * ms / (mc + ms);
+            let damping = sp.damping * 2.0 * (k * m_eff).sqrt();
+            world.add_anchor(tilth_engine::AnchorInit {
+                capsule: c,
+                sphere: j,
+                local,
+                stiffness: k,
+                damping,
+                strength,
+            })?;
+        }
+    }
+    Ok(())
 }

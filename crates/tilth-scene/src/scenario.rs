@@ -743,6 +743,19 @@ pub struct Stage {
     pub line: usize,
 }
 
+/// The springs that tie a standing piece's base (the lower end of its axis segment) to
+/// its `spheres` nearest soil spheres (engine `anchors.rs`): each spring takes an equal
+/// share of the stiffness and strength; its dashpot is `damping` × 2√(k m_eff).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct AnchorSpringDef {
+    /// Total stiffness [N/m].
+    pub stiffness: f64,
+    /// Total strength [N] (infinite: never breaks).
+    pub strength: f64,
+    pub spheres: usize,
+    pub damping: f64,
+}
+
 /// A layer of rigid residue pieces (crop residue segments, PHYSICS.md §6.2).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ResidueDef {
@@ -783,6 +796,9 @@ pub struct ResidueDef {
     /// out, so it starts in a socket held by the spheres around it; `false` leaves the
     /// overlaps (the soil pushes the base out).
     pub socket: bool,
+    /// Standing pieces also tied to the soil by springs (`anchor = "spring"`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spring: Option<AnchorSpringDef>,
     /// Lying pieces stack in further layers (2r apart) once a layer has no room.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub stack: bool,

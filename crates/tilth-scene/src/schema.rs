@@ -92,14 +92,29 @@ pub struct RawResidue {
     /// How deep a standing piece's base goes below the local soil top (default 10 mm).
     pub embed: Option<Spanned<NonNegativeLength>>,
     /// How a standing piece is held: "socket" (default: soil spheres overlapping its
-    /// embedded part are removed, the rest hold it) or "none" (left overlapping).
+    /// embedded part are removed, the rest hold it), "spring" (a socket, and the base tied
+    /// to its nearest soil spheres by `spring`) or "none" (left overlapping).
     pub anchor: Option<Spanned<String>>,
+    /// With `anchor = "spring"`: the spring of each standing piece.
+    pub spring: Option<Spanned<RawAnchorSpring>>,
     /// Lying pieces that find no room in one layer start another on top (default false).
     pub stack: Option<Spanned<bool>>,
     /// Pieces placed along rows instead of anywhere in the area.
     pub rows: Option<Spanned<RawRows>>,
     /// Standing tracers T0, T1, … in a line across travel (studies.md §4.7).
     pub tracer_line: Option<Spanned<RawTracerLine>>,
+}
+
+/// `spring = { stiffness = "200 N/m", strength = "2 N", spheres = 3, damping = 0.2 }`:
+/// the base of a standing piece tied to its `spheres` nearest soil spheres, the totals
+/// shared equally among them; `damping` is a share of the critical dashpot.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawAnchorSpring {
+    pub stiffness: Spanned<PositiveStiffness>,
+    pub strength: Option<Spanned<PositiveForce>>,
+    pub spheres: Option<Spanned<u64>>,
+    pub damping: Option<Spanned<NonNegativeNum>>,
 }
 
 /// `rows = { count = 5, spacing = "285 mm", along = "lateral", width = "0 mm" }`.

@@ -238,6 +238,7 @@ pub type AngleQ = Quantity<Angle>;
 pub type NonNegativeSpeed = Quantity<Speed, NonNegative>;
 pub type AngularVelocityQ = Quantity<AngularVelocity>;
 pub type PositiveTorque = Quantity<Torque, Positive>;
+pub type PositiveForce = Quantity<Force, Positive>;
 
 /// The `got …` part of a message for a non-string TOML value.
 fn plain_number_hint(v: &dyn fmt::Display) -> String {

@@ -316,3 +316,70 @@ fn stubble_rows_errors_name_the_key() {
     let e = err(layer("embed = \"300 mm\"", inside.0, inside.1));
     assert!(e.contains("residue[0].embed"), "{e}");
 }
+
+/// `anchor = "spring"`: each standing piece's base (the lower end of its axis segment) is
+/// tied to its three nearest soil spheres, a third of the stiffness and strength each,
+/// with the critical-share dashpot; the socket is made as with "socket".
+#[test]
+fn spring_anchors_tie_each_standing_base_to_its_nearest_spheres() {
+    let layers = r#"
+[[residue]]
+name = "stubble"
+material = "residue"
+diameter = "3.62 mm"
+length = "210 mm"
+count = 6
+min = ["0.1 m", "0.0 m"]
+max = ["0.5 m", "0.4 m"]
+standing = true
+rows = { count = 2, spacing = "150 mm", along = "lateral" }
+anchor = "spring"
+spring = { stiffness = "300 N/m", strength = "3 N", damping = 0.5 }
+stage = "residue"
+"#;
+    let s = parse(&scenario(layers, "20 deg", "17 deg"), "r.toml").unwrap();
+    let mut w = build_world(&s).unwrap();
+    run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
+    let (c, a) = (&w.capsules, &w.anchors);
+    assert_eq!((c.len(), a.len()), (6, 18));
+    for k in 0..a.len() {
+        let cap = a.capsule[k] as usize;
+        assert_eq!(cap, k / 3, "three anchors a piece, in laying order");
+        assert_eq!(a.stiffness[k], 100.0);
+        assert_eq!(a.strength[k], 1.0);
+        assert!(a.intact[k]);
+        // the base: the lower end of the axis segment
+        assert_eq!(a.local[k], DVec3::new(0.0, 0.0, -c.half_length[cap]));
+        let m_eff = c.mass[cap] * w.spheres.mass[a.sphere[k] as usize]
+            / (c.mass[cap] + w.spheres.mass[a.sphere[k] as usize]);
+        assert!((a.damping[k] - 0.5 * 2.0 * (100.0 * m_eff).sqrt()).abs() < 1e-15);
+        // the three spheres are the nearest of all
+        let p = a.point(k, c);
+        let d = |j: usize| (w.spheres.position[j] - p).length();
+        let own: Vec<usize> = (0..3).map(|i| a.sphere[3 * (k / 3) + i] as usize).collect();
+        let farthest = own.iter().map(|&j| d(j)).fold(0.0, f64::max);
+        let closer = (0..w.spheres.len()).filter(|j| !own.contains(j) && d(*j) < farthest).count();
+        assert_eq!(closer, 0, "piece {cap}: a sphere nearer than its anchors");
+    }
+    // a hundred more steps: held, nothing broke
+    w.run_steps(100).unwrap();
+    assert_eq!(w.anchors.intact_count(), 18);
+    // errors name the key
+    let err = |extra: &str| {
+        let text = layers
+            .replace("spring = { stiffness = \"300 N/m\", strength = \"3 N\", damping = 0.5 }\n", extra);
+        match parse(&scenario(&text, "20 deg", "17 deg"), "r.toml") {
+            Ok(_) => panic!("expected an error:\n{text}"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let e = err("");
+    assert!(e.contains("residue[0].anchor") && e.contains("needs spring"), "{e}");
+    let e = err("spring = { stiffness = \"300 N/m\", spheres = 0 }\n");
+    assert!(e.contains("residue[0].spring.spheres"), "{e}");
+    let e = err("spring = { stiffness = \"-3 N/m\" }\n");
+    assert!(e.contains("stiffness"), "{e}");
+    let text = layers.replace("anchor = \"spring\"\n", "");
+    let e = parse(&scenario(&text, "20 deg", "17 deg"), "r.toml").unwrap_err().to_string();
+    assert!(e.contains("residue[0].spring") && e.contains("anchor = \"spring\""), "{e}");
+}

@@ -54,6 +54,7 @@ pub struct Contacts<'a> {
     pub bonds: &'a Bonds,
     pub walls: &'a WallContacts,
     pub capsules: &'a CapsuleContacts,
+    pub anchors: &'a crate::anchors::Anchors,
 }
 
 /// Caller-owned stiffness sums (no allocation in the step loop): per sphere translation
@@ -204,7 +205,15 @@ pub fn critical(b: Bodies<'_>, c: Contacts<'_>, scratch: &mut Scratch) -> Critic
             listed.add(s, i, wall_stiffness(law, s.radius[i], &[0.0]));
         }
     }
-    let capsule_dt = capsules(b, c.capsules, kt, kr, capsule_k);
+    let mut capsule_dt = capsules(b, c.capsules, kt, kr, capsule_k);
+    // an anchor bounds both its bodies as a single spring each (anchors are soft beside
+    // the contacts: a bound, not a sum)
+    let an = c.anchors;
+    for a in (0..an.len()).filter(|&a| an.intact[a]) {
+        let k = an.stiffness[a];
+        capsule_dt = capsule_dt.min(capsule_single_step(b.capsules, an.capsule[a] as usize, (k, 0.0)));
+        listed.add(s, an.sphere[a] as usize, (k, 0.0));
+    }
     let hertz = any_hertz(mats);
     let mut best = CriticalStep { dt: capsule_dt, slot: usize::MAX };
     if listed.dt < best.dt {

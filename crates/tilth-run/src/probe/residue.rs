@@ -160,6 +160,16 @@ pub struct ResidueSummary {
     pub tracer_displacements: Vec<TracerResult>,
     /// Steps in which a residue axis crossed a tool triangle (should be 0).
     pub axis_piercings: u64,
+    /// Springs tying standing pieces to the soil (`anchor = "spring"`): installed, and
+    /// of them broken by the end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub anchors: Option<AnchorCount>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AnchorCount {
+    pub installed: usize,
+    pub broken: usize,
 }
 
 /// Watches the residue of a run during the tool's stage.
@@ -433,6 +443,10 @@ impl ResidueProbe {
             incorporation_rate_percent: self.rate,
             tracer_displacements: displacements,
             axis_piercings: w.capsule_piercings(),
+            anchors: (!w.anchors.is_empty()).then(|| AnchorCount {
+                installed: w.anchors.len(),
+                broken: w.anchors.len() - w.anchors.intact_count(),
+            }),
         };
         Ok((summary, plots))
     }
@@ -503,6 +517,9 @@ fn lines(summary: &ResidueSummary, plots: &[PathBuf]) -> Vec<String> {
             "tracer plots: {}",
             plots.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
         ));
+    }
+    if let Some(a) = summary.anchors {
+        lines.push(format!("anchors: {} of {} springs to the soil broke", a.broken, a.installed));
     }
     if summary.axis_piercings > 0 {
         lines.push(format!(
