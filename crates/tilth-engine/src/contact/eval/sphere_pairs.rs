@@ -185,6 +185,26 @@ impl CarryLanes {
 /// Four lanes of f64: exact IEEE operations, so each lane gives what the scalar code gives.
 type V = f64x4;
 
+/// Each lane's linear stiffness (k_n, k_s), with the operations of
+/// `LinearParams::stiffness_for` in its order (fixed, or either deformability form).
+#[inline(always)]
+fn lane_stiffness(st: &LinearStiffness, r1: V, r2: V) -> (V, V) {
+    let shear = |kn: V, kratio: f64| if kratio > 0.0 { kn / V::from(kratio) } else { V::from(0.0) };
+    match *st {
+        LinearStiffness::Fixed { kn, ks } => (V::from(kn), V::from(ks)),
+        LinearStiffness::Deformability { emod, kratio } => {
+            // `deformability_lengths`: r = the smaller radius, L = r₁ + r₂
+            let r = r1.cmp_lt(r2).blend(r1, r2);
+            let kn = V::from(std::f64::consts::PI) * r * r * V::from(emod) / (r1 + r2);
+            (kn, shear(kn, kratio))
+        }
+        LinearStiffness::DeformabilityEq63 { emod, kratio } => {
+            let kn = V::from(2.0) * (r1 + r2) * V::from(emod);
+            (kn, shear(kn, kratio))
+        }
+    }
+}
+
 #[inline(always)]
 fn load(a: &Lanes, i: usize) -> V {
     V::new([a[i], a[i + 1], a[i + 2], a[i + 3]])
@@ -363,7 +383,7 @@ impl Batch {
     }
 
     /// The linear law (`law::linear::update` through `resolve_split`) and the pair's loads
-    /// in lanes, when every batched pair has the same linear model of fixed stiffness;
+    /// in lanes, when every batched pair has the same linear model (fixed or deformability stiffness);
     /// with `bond`, the parallel bond of the bonded lanes too (`parallel_bond::update`,
     /// after the stored bond load is carried as in `pair`). Marks in `done` the lanes that
     /// touch or (with `bond`) are bonded and were carried in lanes; the others run pair by
@@ -371,14 +391,14 @@ impl Batch {
     /// are those of one pair at a time, bit for bit.
     #[inline(always)]
     fn linear(&mut self, lp: &LinearParams, bond: Option<&BondLanes>, dt: f64) {
-        let LinearStiffness::Fixed { kn, ks } = lp.stiffness else { return };
         let (zero, one, half) = (V::from(0.0), V::from(1.0), V::from(0.5));
-        let (kn, ks, dt, rgap, fric) =
-            (V::from(kn), V::from(ks), V::from(dt), V::from(lp.rgap), V::from(lp.fric));
+        let (dt, rgap, fric) = (V::from(dt), V::from(lp.rgap), V::from(lp.fric));
         let mut touching = 0u32;
         let mut slips = 0u32;
         let (mut tension, mut sheared) = (0u32, 0u32);
         for i in (0..BATCH).step_by(4) {
+            let (r1, r2) = (load(&self.r1, i), load(&self.r2, i));
+            let (kn, ks) = lane_stiffness(&lp.stiffness, r1, r2);
             let gap = load(&self.gap, i);
             touching |= ((gap - rgap).cmp_le(zero).move_mask() as u32 & 0xf) << i;
             let overlap = rgap - gap;
@@ -431,7 +451,6 @@ impl Batch {
             let total = fnorm + dash_n;
             let n = load3(&self.n, i);
             let mut f2 = [0, 1, 2].map(|c| n[c] * total + (shear[c] + dash_s[c]));
-            let (r1, r2) = (load(&self.r1, i), load(&self.r2, i));
             let mut moment2 = [zero; 3];
             if let Some(bond) = bond {
                 let (bf, bm, failed) = self.bond(i, bond, active, dn, ds, dt, r1, r2);
@@ -898,6 +917,14 @@ mod tests {
         let mut checked = [0usize; 2];
         for case in 0..64 {
             let mut lp = LinearParams::stiff(1e5 * (0.5 + rnd()), 1e5 * (0.5 + rnd()));
+            // deformability stiffness too (k_n from the radii, lane by lane), both forms,
+            // with and without a shear stiffness
+            let kratio = if case % 4 == 0 { 0.0 } else { 1.0 + rnd() };
+            match case % 3 {
+                1 => lp.stiffness = LinearStiffness::Deformability { emod: 1.3e7 * (0.5 + rnd()), kratio },
+                2 => lp.stiffness = LinearStiffness::DeformabilityEq63 { emod: 5e6 * (0.5 + rnd()), kratio },
+                _ => {}
+            }
             lp.fric = if case % 5 == 0 { 0.0 } else { rnd() };
             lp.rgap = if case % 3 == 0 { 1e-4 * rnd() } else { 0.0 };
             lp.lin_mode = if case % 2 == 0 { LinMode::Absolute } else { LinMode::Incremental };
@@ -1008,6 +1035,14 @@ mod tests {
         let mut outcomes = [0usize; 4]; // unbonded, intact, tension, shear
         for case in 0..48 {
             let mut lp = LinearParams::stiff(1e5 * (0.5 + rnd()), 1e5 * (0.5 + rnd()));
+            // deformability stiffness too (k_n from the radii, lane by lane), both forms,
+            // with and without a shear stiffness
+            let kratio = if case % 4 == 0 { 0.0 } else { 1.0 + rnd() };
+            match case % 3 {
+                1 => lp.stiffness = LinearStiffness::Deformability { emod: 1.3e7 * (0.5 + rnd()), kratio },
+                2 => lp.stiffness = LinearStiffness::DeformabilityEq63 { emod: 5e6 * (0.5 + rnd()), kratio },
+                _ => {}
+            }
             lp.fric = rnd();
             lp.rgap = if case % 3 == 0 { 1e-4 * rnd() } else { 0.0 };
             lp.lin_mode = if case % 2 == 0 { LinMode::Absolute } else { LinMode::Incremental };
