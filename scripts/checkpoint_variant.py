@@ -3,6 +3,7 @@
 edited, so that the remaining stages run from the very same state with another setting
 (docs/studies/ch6.md: the vane's rotation rate from one inserted bed):
 
+    tilth run SCENARIO --out BASE --stop-before STAGE     # IN.tcp = BASE/checkpoint.tcp
     python3 scripts/checkpoint_variant.py IN.tcp OUT.tcp 'spin = "20 rpm"=>spin = "5 rpm"' ...
     tilth run --resume OUT.tcp --out RUN_DIR --threads 1
 

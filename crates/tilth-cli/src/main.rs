@@ -44,6 +44,11 @@ enum Command {
         /// in pieces, e.g. under a cluster's wall-time limit).
         #[arg(long, value_name = "SECONDS")]
         stop_at: Option<f64>,
+        /// Stop when this stage is about to begin, writing the stage-boundary checkpoint: a
+        /// state to continue from, e.g. with other settings for the remaining stages
+        /// (scripts/checkpoint_variant.py).
+        #[arg(long, value_name = "STAGE")]
+        stop_before: Option<String>,
     },
     /// Validate a scenario (and build its world) without running it.
     Check { scenario: PathBuf },
@@ -190,7 +195,7 @@ fn message_chain(e: &anyhow::Error) -> String {
 
 fn run_command(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { scenario, resume, out, overwrite, threads, quiet, stop_at } => {
+        Command::Run { scenario, resume, out, overwrite, threads, quiet, stop_at, stop_before } => {
             let pool = thread_pool(threads)?;
             let n = pool.current_num_threads();
             let start = match (scenario, resume) {
@@ -206,7 +211,8 @@ fn run_command(cli: Cli) -> Result<()> {
             }
             let existing =
                 if overwrite { tilth_run::Existing::Overwrite } else { tilth_run::Existing::Refuse };
-            pool.install(|| run::run(start, out, existing, n, quiet, stop_at))?;
+            let stops = run::Stops { at: stop_at, before: stop_before };
+            pool.install(|| run::run(start, out, existing, n, quiet, stops))?;
         }
         Command::Check { scenario } => run::check(&scenario)?,
         Command::Report { run, window, section_behind } => {

@@ -88,6 +88,12 @@ pub fn check(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Where `tilth run` stops early, with a checkpoint: at a simulated time, before a stage.
+pub struct Stops {
+    pub at: Option<f64>,
+    pub before: Option<String>,
+}
+
 /// `tilth run`: Ctrl-C asks the run to stop; it then checkpoints and exits cleanly.
 pub fn run(
     start: Start,
@@ -95,9 +101,15 @@ pub fn run(
     existing: Existing,
     threads: usize,
     quiet: bool,
-    stop_at: Option<f64>,
+    stops: Stops,
 ) -> Result<PathBuf> {
-    let opts = RunOptions { out, stop_at, existing, ..RunOptions::new(threads) };
+    let opts = RunOptions {
+        out,
+        stop_at: stops.at,
+        stop_before: stops.before,
+        existing,
+        ..RunOptions::new(threads)
+    };
     let stop = opts.stop.clone();
     let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
     let outcome = tilth_run::run(start, opts, &mut Terminal::new(quiet))?;

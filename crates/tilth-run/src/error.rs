@@ -33,6 +33,9 @@ pub enum RunError {
     /// A probe failed while the stage ran: the run stops there.
     #[error("writing the run's outputs: {0}")]
     Outputs(Box<RunError>),
+    /// A run option that does not fit the scenario (e.g. `--stop-before` an unknown stage).
+    #[error("{0}")]
+    Invalid(String),
     /// `tilth bin build` of a scenario without bin stages.
     #[error("{}: no stage is marked bin = true, so there is no soil bin to build", .0.display())]
     NoBin(PathBuf),

@@ -33,6 +33,10 @@ pub struct RunOptions {
     pub threads: usize,
     /// Stop (with a checkpoint) once this much time is simulated [s].
     pub stop_at: Option<f64>,
+    /// Stop (with the stage-boundary checkpoint) when this stage is about to begin: a
+    /// state to continue from with other settings for the remaining stages (a sweep
+    /// forked from one settled or inserted bed).
+    pub stop_before: Option<String>,
     /// Set by the caller (e.g. on Ctrl-C) to stop with a checkpoint at the next report.
     pub stop: Arc<AtomicBool>,
     /// What to do with a run directory that already holds files.
@@ -45,6 +49,7 @@ impl RunOptions {
             out: None,
             threads,
             stop_at: None,
+            stop_before: None,
             stop: Arc::new(AtomicBool::new(false)),
             existing: Existing::Refuse,
         }
@@ -350,12 +355,29 @@ impl Run {
         };
         let setup = Setup { sc: &self.sc, dir: &self.dir, world: &self.world, resumed: header };
         let mut probes = probe::standard(&setup)?;
+        let stop_before = self.stop_before_stage()?;
         let mut reports = Vec::new();
         for k in self.first_stage..self.sc.stages.len() {
             let resume = match &self.mode {
                 Mode::Resumed { stage, .. } if k == self.first_stage => *stage,
                 _ => None,
             };
+            if stop_before == Some(k) && resume.is_none() {
+                let ckpt =
+                    Checkpointer { path: self.checkpoint_path(), sc: &self.sc, threads: self.opts.threads };
+                let here = StageResume { start_time: self.world.time, start_steps: self.world.steps };
+                ckpt.write(&self.world, &mut probes, k, here, false)?;
+                log.line(
+                    obs,
+                    &format!(
+                        "stopped before stage '{}' at t = {:.6} s: checkpoint written; continue with\n  tilth run --resume {}",
+                        self.sc.stages[k].name,
+                        self.world.time,
+                        self.checkpoint_path().display()
+                    ),
+                )?;
+                return Ok(Outcome::Stopped { dir: self.dir.clone(), checkpoint: self.checkpoint_path() });
+            }
             match self.stage(k, resume, &mut probes, &mut log, obs)? {
                 Some(report) => reports.push(report),
                 None => {
@@ -365,6 +387,32 @@ impl Run {
         }
         let summary = self.finish(reports, &mut probes, &mut log, obs)?;
         Ok(Outcome::Finished { dir: self.dir.clone(), summary: Box::new(summary) })
+    }
+
+    /// The index of the `stop_before` stage, checked: it must exist and not have begun.
+    fn stop_before_stage(&self) -> Result<Option<usize>> {
+        let Some(name) = &self.opts.stop_before else { return Ok(None) };
+        let names: Vec<&str> = self.sc.stages.iter().map(|s| s.name.as_str()).collect();
+        let Some(k) = names.iter().position(|n| n == name) else {
+            return Err(RunError::Invalid(format!(
+                "--stop-before {name}: no such stage (stages: {})",
+                names.join(", ")
+            )));
+        };
+        let begun = match &self.mode {
+            Mode::Resumed { stage, .. } => k < self.first_stage || (k == self.first_stage && stage.is_some()),
+            _ => k < self.first_stage,
+        };
+        if begun {
+            return Err(RunError::Invalid(format!(
+                "--stop-before {name}: that stage has already begun in this run (it is stage {} of {}; the run starts at stage {}{})",
+                k + 1,
+                names.len(),
+                self.first_stage + 1,
+                if matches!(self.mode, Mode::FromBin { .. }) { ", after the saved bin's stages" } else { "" }
+            )));
+        }
+        Ok(Some(k))
     }
 
     fn checkpoint_path(&self) -> PathBuf {
