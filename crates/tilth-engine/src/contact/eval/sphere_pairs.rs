@@ -133,12 +133,15 @@ struct Batch {
 }
 
 /// The bonded lanes of a batch: per lane the bond's slot, 1.0 where a bond holds the pair
-/// (0.0 elsewhere), its stored load (normal, shear, twist, bend), which the bond replaces
+/// (0.0 elsewhere), its model's tensile and shear strengths (a layered bed's bonds differ
+/// only in these), its stored load (normal, shear, twist, bend), which the bond replaces
 /// with the updated one, and which lanes failed in tension or in shear.
 #[derive(Default)]
 struct BondBatch {
     slot: [u32; BATCH],
     is_bonded: Lanes,
+    ten: Lanes,
+    coh: Lanes,
     normal: Lanes,
     shear: [Lanes; 3],
     twist: Lanes,
@@ -147,7 +150,8 @@ struct BondBatch {
     failed_shear: u32,
 }
 
-/// The parallel bond of a batch's bonded lanes, when all have the same bond model.
+/// The parallel bond of a batch's bonded lanes, when their bond models differ at most in
+/// the strengths (those are per lane, in `BondBatch`; `p`'s are not read).
 struct BondLanes {
     p: BondParams,
     /// tan φ̄, once per batch instead of once per bond (`parallel_bond::stresses`).
@@ -532,14 +536,14 @@ impl Batch {
         let bend = [0, 1, 2].map(|c| bend[c] - dtb[c] * (kbn * inertia));
         // `parallel_bond::stresses` and the failure tests, tension first
         let mcf = V::from(p.pb_mcf);
-        let ten = V::from(p.pb_ten);
+        let ten = load(&self.pb.ten, i);
         let sn = neg(normal) * inv_area;
         let sigma = sn + mcf * dot(bend, bend).sqrt() * r_over_inertia;
         let tau = dot(shear, shear).sqrt() * inv_area + mcf * twist.abs() * r_over_polar;
         let strength = if p.pb_fa == 0.0 {
-            V::from(p.pb_coh)
+            load(&self.pb.coh, i)
         } else {
-            V::from(p.pb_coh) - sn.cmp_lt(ten).blend(sn, ten) * V::from(bond.tan_fa)
+            load(&self.pb.coh, i) - sn.cmp_lt(ten).blend(sn, ten) * V::from(bond.tan_fa)
         };
         let tension = sigma.cmp_ge(ten);
         let sheared = !tension & tau.cmp_ge(strength);
@@ -700,7 +704,15 @@ fn finish(
             let bk = bond as usize;
             // SAFETY: as in `evaluate` (the bond is this pair's)
             let (bm, load) = unsafe { (*cx.bond_model.get_unchecked(bk), *cx.loads.get(bk)) };
-            bond_model = if bond_model == u16::MAX || bond_model == bm { bm } else { u16::MAX - 1 };
+            bond_model = match bond_model {
+                u16::MAX => bm,
+                b if b == bm || b == u16::MAX - 1 => b,
+                b if same_but_strengths(cx.materials, b, bm) => b,
+                _ => u16::MAX - 1,
+            };
+            if let Some(bp) = &cx.materials.model(bm).bond {
+                (batch.pb.ten[i], batch.pb.coh[i]) = (bp.pb_ten, bp.pb_coh);
+            }
             batch.pb.slot[i] = bond;
             batch.pb.normal[i] = load.normal;
             batch.pb.twist[i] = load.twist;
@@ -725,9 +737,13 @@ fn finish(
     batch.lanes(cx.dt);
     batch.done = 0;
     let model = batch.model[0];
-    if batch.model[..batch.len].iter().all(|&m| m == model) {
-        if let ContactLaw::Linear(lp) = &cx.materials.model(model).law {
-            // the bonded lanes' bond in lanes too when they share one bond model
+    let law = &cx.materials.model(model).law;
+    // one law for all lanes: the same model, or models with the same law (a layered bed's
+    // pairs across a layer boundary have their own model but the same linear part)
+    if batch.model[..batch.len].iter().all(|&m| m == model || cx.materials.model(m).law == *law) {
+        if let ContactLaw::Linear(lp) = law {
+            // the bonded lanes' bond in lanes too when their bond models differ at most in
+            // their strengths (per lane, `BondBatch::ten`, `coh`)
             let bond = (bond_model < u16::MAX - 1)
                 .then(|| cx.materials.model(bond_model).bond)
                 .flatten()
@@ -766,6 +782,18 @@ fn finish(
         }
     }
     batch.len = 0;
+}
+
+/// Whether bond models `a` and `b` have the same parallel bond but for the tensile and
+/// shear strengths (which the lanes take per lane).
+#[inline]
+fn same_but_strengths(materials: &MaterialTable, a: u16, b: u16) -> bool {
+    match (&materials.model(a).bond, &materials.model(b).bond) {
+        (Some(p), Some(q)) => {
+            BondParams { pb_ten: 0.0, pb_coh: 0.0, ..*p } == BondParams { pb_ten: 0.0, pb_coh: 0.0, ..*q }
+        }
+        _ => false,
+    }
 }
 
 /// Stores the load of bonded lane `i` whose bond ran in lanes, or breaks the bond.
@@ -1091,6 +1119,8 @@ mod tests {
                 let bonded = i % 4 != 1;
                 b.bonded |= (bonded as u32) << i;
                 b.pb.is_bonded[i] = if bonded { 1.0 } else { 0.0 };
+                // each lane its own strengths (a layered bed's bonds), ±30 % about 5e4 Pa
+                (b.pb.ten[i], b.pb.coh[i]) = (5e4 * (0.7 + 0.6 * rnd()), 5e4 * (0.7 + 0.6 * rnd()));
                 // bond stresses up to about twice the strengths
                 let area = std::f64::consts::PI * (bp.pb_rmul * r1.min(r2)).powi(2);
                 let load = if bonded {
@@ -1152,6 +1182,7 @@ mod tests {
                     let (kbn, kbs) = bp.stiffness_for(r1, r2);
                     let sec = bp.section(r1, r2);
                     let (w1, w2) = (Batch::vec(&b.w1, i), Batch::vec(&b.w2, i));
+                    let bp = BondParams { pb_ten: b.pb.ten[i], pb_coh: b.pb.coh[i], ..bp };
                     failure = parallel_bond::update(
                         &bp,
                         kbn,
