@@ -86,9 +86,7 @@ impl Anchors {
         let keep: Vec<usize> =
             (0..self.len()).filter(|&a| new_slot[self.sphere[a] as usize] != u32::MAX).collect();
         if keep.len() < self.len() {
-            fn pick<T: Clone>(v: &mut Vec<T>, keep: &[usize]) {
-                *v = keep.iter().map(|&k| v[k].clone()).collect();
-            }
+            use crate::bonds::pick;
             pick(&mut self.capsule, &keep);
             pick(&mut self.sphere, &keep);
             pick(&mut self.local, &keep);

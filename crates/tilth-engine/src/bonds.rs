@@ -84,6 +84,11 @@ impl Adjacency {
     }
 }
 
+/// `v[i] = old v[order[i]]`: a column of a structure of arrays reordered (or thinned).
+pub(crate) fn pick<T: Clone>(v: &mut Vec<T>, order: &[usize]) {
+    *v = order.iter().map(|&k| v[k].clone()).collect();
+}
+
 /// All installed bonds (structure of arrays). Ends are sphere slots; end 1 has the lower
 /// stable id. A bond is evaluated together with the linear part of its sphere pair (the
 /// pair list always holds every intact bond's pair), sharing its geometry and normal.
@@ -144,9 +149,6 @@ impl Bonds {
             .collect();
         keep.sort_unstable();
         let order: Vec<usize> = keep.into_iter().map(|(_, _, k)| k).collect();
-        fn pick<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
-            *v = order.iter().map(|&k| v[k]).collect();
-        }
         pick(&mut self.end1, &order);
         pick(&mut self.end2, &order);
         pick(&mut self.model, &order);

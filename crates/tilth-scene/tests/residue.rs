@@ -198,22 +198,21 @@ fn residue_errors_name_the_key() {
 /// (lines at x = 0.15, 0.30, 0.45 m), 30 pieces: ten a row, upright, their bases 10 mm below
 /// the lattice bed's top, a tracer line T0 … T3 every 95 mm toward −y from
 /// (0.3, 0.35) first (tags 1 … 4); and lying straw within ±20 mm of three rows along travel.
+/// A layer of `count` standing 3.62 × 210 mm stubbles over x 0.1 … 0.5 m, with `extra` keys.
+fn stubble(count: u32, extra: &str) -> String {
+    format!(
+        "[[residue]]\nname = \"stubble\"\nmaterial = \"residue\"\ndiameter = \"3.62 mm\"\nlength = \"210 mm\"\n\
+         count = {count}\nmin = [\"0.1 m\", \"0.0 m\"]\nmax = [\"0.5 m\", \"0.4 m\"]\nstanding = true\n{extra}\
+         stage = \"residue\"\n"
+    )
+}
+
 #[test]
 fn standing_stubble_in_rows_with_a_tracer_line() {
-    let layers = r#"
-[[residue]]
-name = "stubble"
-material = "residue"
-diameter = "3.62 mm"
-length = "210 mm"
-count = 30
-min = ["0.1 m", "0.0 m"]
-max = ["0.5 m", "0.4 m"]
-standing = true
-rows = { count = 3, spacing = "150 mm", along = "lateral" }
-tracer_line = { start = ["0.3 m", "0.35 m"], count = 4 }
-stage = "residue"
-
+    let rows = "rows = { count = 3, spacing = \"150 mm\", along = \"lateral\" }\n\
+                tracer_line = { start = [\"0.3 m\", \"0.35 m\"], count = 4 }\n";
+    let layers = stubble(30, rows)
+        + r#"
 [[residue]]
 name = "straw"
 material = "residue"
@@ -225,7 +224,7 @@ max = ["0.6 m", "0.4 m"]
 rows = { count = 3, spacing = "100 mm", along = "travel", width = "40 mm" }
 stage = "residue"
 "#;
-    let s = parse(&scenario(layers, "20 deg", "17 deg"), "r.toml").unwrap();
+    let s = parse(&scenario(&layers, "20 deg", "17 deg"), "r.toml").unwrap();
     let mut w = build_world(&s).unwrap();
     let before = w.spheres.len();
     let top = (0..w.spheres.len()).map(|k| w.spheres.position[k].z + w.spheres.radius[k]).fold(0.0, f64::max);
@@ -322,22 +321,12 @@ fn stubble_rows_errors_name_the_key() {
 /// with the critical-share dashpot; the socket is made as with "socket".
 #[test]
 fn spring_anchors_tie_each_standing_base_to_its_nearest_spheres() {
-    let layers = r#"
-[[residue]]
-name = "stubble"
-material = "residue"
-diameter = "3.62 mm"
-length = "210 mm"
-count = 6
-min = ["0.1 m", "0.0 m"]
-max = ["0.5 m", "0.4 m"]
-standing = true
-rows = { count = 2, spacing = "150 mm", along = "lateral" }
-anchor = "spring"
-spring = { stiffness = "300 N/m", strength = "3 N", damping = 0.5 }
-stage = "residue"
-"#;
-    let s = parse(&scenario(layers, "20 deg", "17 deg"), "r.toml").unwrap();
+    let layers = stubble(
+        6,
+        "rows = { count = 2, spacing = \"150 mm\", along = \"lateral\" }\nanchor = \"spring\"\n\
+         spring = { stiffness = \"300 N/m\", strength = \"3 N\", damping = 0.5 }\n",
+    );
+    let s = parse(&scenario(&layers, "20 deg", "17 deg"), "r.toml").unwrap();
     let mut w = build_world(&s).unwrap();
     run_stage(&mut w, &s, 0, &mut |_, _| {}).unwrap();
     let (c, a) = (&w.capsules, &w.anchors);
