@@ -26,6 +26,12 @@ enum Command {
         /// result is bit-identical to an uninterrupted run.
         #[arg(long, conflicts_with = "scenario")]
         resume: Option<PathBuf>,
+        /// Start the scenario from another scenario's stage-boundary checkpoint (written by
+        /// --stop-before STAGE), running only the stages from STAGE on: a sweep over the
+        /// later stages' settings from one settled or inserted bed. Refused unless both
+        /// scenarios agree on everything the earlier stages depend on.
+        #[arg(long, value_name = "CHECKPOINT", requires = "scenario")]
+        from: Option<PathBuf>,
         /// Run directory (default: runs/<scenario name>). A folder that already holds files
         /// is refused, so results of two runs never mix (see --overwrite).
         #[arg(long)]
@@ -46,7 +52,7 @@ enum Command {
         stop_at: Option<f64>,
         /// Stop when this stage is about to begin, writing the stage-boundary checkpoint: a
         /// state to continue from, e.g. with other settings for the remaining stages
-        /// (scripts/checkpoint_variant.py).
+        /// (--from).
         #[arg(long, value_name = "STAGE")]
         stop_before: Option<String>,
     },
@@ -195,13 +201,14 @@ fn message_chain(e: &anyhow::Error) -> String {
 
 fn run_command(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { scenario, resume, out, overwrite, threads, quiet, stop_at, stop_before } => {
+        Command::Run { scenario, resume, from, out, overwrite, threads, quiet, stop_at, stop_before } => {
             let pool = thread_pool(threads)?;
             let n = pool.current_num_threads();
-            let start = match (scenario, resume) {
-                (_, Some(c)) => tilth_run::Start::Resume(c),
-                (Some(s), None) => tilth_run::Start::Scenario(s),
-                (None, None) => anyhow::bail!("give a scenario file, or --resume CHECKPOINT"),
+            let start = match (scenario, resume, from) {
+                (_, Some(c), _) => tilth_run::Start::Resume(c),
+                (Some(s), None, Some(c)) => tilth_run::Start::Fork { checkpoint: c, scenario: s },
+                (Some(s), None, None) => tilth_run::Start::Scenario(s),
+                (None, None, _) => anyhow::bail!("give a scenario file, or --resume CHECKPOINT"),
             };
             if let Some(t) = stop_at {
                 anyhow::ensure!(

@@ -149,6 +149,7 @@ pub fn main(action: StudyAction) -> Result<()> {
                 );
             };
             let t = crate::checked_threads(threads)?.unwrap_or_else(cores);
+            cases::check_fork(&st, &plans)?;
             let (s, ran) = cases::run_case(&st, p, t, &Simulator)?;
             match (s.status, ran) {
                 (tilth_study::Status::Done, false) => println!("case {case}: already done"),
@@ -166,6 +167,20 @@ pub fn main(action: StudyAction) -> Result<()> {
             anyhow::ensure!(cpus_per_task >= 1, "--cpus-per-task must be at least 1");
             let (st, plans) = load(&study)?;
             cases::prepare(&st, &plans)?;
+            if let Some(stage) = &st.fork_before {
+                cases::check_fork(&st, &plans)?;
+                let ready = std::fs::read_to_string(cases::fork_dir(&st).join("scenario.toml"))
+                    .is_ok_and(|t| cases::fork_ready(&st, &t).is_some());
+                anyhow::ensure!(
+                    ready,
+                    "{}: every case starts from the study's fork (the stages before '{stage}'), which is not made yet: \
+                     make it first with `tilth study run-case {} --case 0` (it makes {} and runs case 0), so the \
+                     array's tasks do not each make it at once",
+                    study.display(),
+                    study.display(),
+                    cases::fork_dir(&st).display()
+                );
+            }
             let exe = std::env::current_exe().context("cannot find the tilth executable")?;
             let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
             let opts = tilth_study::slurm::SlurmOptions {
@@ -228,7 +243,14 @@ fn dry(st: &Study, plans: &[cases::CasePlan]) -> Result<()> {
         }
     }
     cases::validate(plans)?;
+    cases::check_fork(st, plans)?;
     println!("all {} case scenarios load", plans.len());
+    if let Some(stage) = &st.fork_before {
+        println!(
+            "every case starts from one run of the stages before '{stage}' ({})",
+            cases::fork_dir(st).display()
+        );
+    }
     Ok(())
 }
 
@@ -255,6 +277,11 @@ fn run_mpi(st: &Study, plans: &[cases::CasePlan], threads: Option<usize>) -> Res
     let per = crate::checked_threads(threads)?.unwrap_or_else(|| (cores() / size.max(1) as usize).max(1));
     if rank == 0 {
         cases::prepare(st, plans)?;
+        // a forked study's shared run, once, before any worker starts a case from it
+        if let (Some(_), Some(p)) = (&st.fork_before, plans.iter().find(|p| !cases::is_done(p))) {
+            cases::check_fork(st, plans)?;
+            cases::ensure_fork(st, p, per, &Simulator)?;
+        }
     }
     world.barrier();
     let mut failed = 0u64;

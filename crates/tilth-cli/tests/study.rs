@@ -134,3 +134,60 @@ fn analyse_before_any_case_has_run_says_so() {
     assert!(e.contains("no case has results yet (0 of 6 done)") && e.contains("tilth study run"), "{e}");
     assert!(!e.contains("panicked"), "{e}");
 }
+
+/// `study.fork_before`: the stages before the named one run once in `cases/fork/`, every
+/// case starts from its checkpoint and ends in the state of its own scenario run from the
+/// start; a factor of the shared stages is refused by name before anything runs.
+#[test]
+fn a_forked_study_runs_the_shared_stages_once_and_each_case_ends_as_its_own_run() {
+    let file = tiny("fork");
+    let d = file.parent().unwrap().to_path_buf();
+    // the drop in two stages; the factor is the second stage's damping
+    let drop = std::fs::read_to_string(d.join("tiny/drop.toml")).unwrap().replace(
+        "duration = \"0.25 s\"",
+        "duration = \"0.03 s\"\n\n[[stage]]\nname = \"rest\"\nduration = \"0.01 s\"\ndamp = [{ material = \"soil\", damp = 0.7 }]",
+    );
+    std::fs::write(d.join("tiny/drop.toml"), drop).unwrap();
+    let study = |factor_key: &str| {
+        format!(
+            "[study]\nname = \"forked\"\nscenario = \"tiny/drop.toml\"\nseed = 11\nseeds = \"common\"\nfork_before = \"rest\"\n\n\
+             [[factor]]\nname = \"damp\"\nset = [{{ key = \"{factor_key}\" }}]\nlevels = [0.1, 0.9]\n\n\
+             [design]\ntype = \"full_factorial\"\n\n[[output]]\nname = \"KE\"\nunit = \"J\"\npath = \"kinetic_energy_j\"\n"
+        )
+    };
+    std::fs::write(&file, study("stage[name=rest].damp[0].damp")).unwrap();
+    let f = file.to_str().unwrap();
+    let out = ok(tilth().args(["study", "run", "--dry-run", f]));
+    assert!(out.contains("every case starts from one run of the stages before 'rest'"), "{out}");
+    let out = ok(tilth().args(["study", "run", f, "--jobs", "2", "--threads", "2"]));
+    assert!(out.contains("fork ready") && out.contains("ran 2 case(s)"), "{out}");
+    let cases = d.join("forked/cases");
+    let fork_log = std::fs::read_to_string(cases.join("fork/log.txt")).unwrap();
+    assert!(fork_log.contains("stopped before stage 'rest'"), "{fork_log}");
+    let hash = |dir: &Path| {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        s["state_hash"].as_str().unwrap().to_string()
+    };
+    let mut hashes = Vec::new();
+    for c in ["case_000", "case_001"] {
+        let log = std::fs::read_to_string(cases.join(c).join("log.txt")).unwrap();
+        assert!(log.contains("fork/checkpoint.tcp") && !log.contains("stage 'drop'"), "{log}");
+        // the same case scenario from the start, in one run
+        let whole = d.join(format!("whole_{c}"));
+        ok(tilth()
+            .args(["run", cases.join(c).join("scenario.toml").to_str().unwrap(), "--quiet", "--out"])
+            .arg(&whole));
+        assert_eq!(hash(&cases.join(c)), hash(&whole), "{c}");
+        hashes.push(hash(&whole));
+    }
+    assert_ne!(hashes[0], hashes[1], "the factor acts after the fork");
+    // a factor of the shared stage: refused before anything runs, naming the cases and stage
+    std::fs::write(&file, study("material[0].damp")).unwrap();
+    let o = tilth().args(["study", "run", "--dry-run", f]).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("case(s) 1 differ from case 0 in what the stages before 'rest'"),
+        "{e}"
+    );
+}

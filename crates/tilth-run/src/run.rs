@@ -22,6 +22,15 @@ use tilth_scene::{Scenario, StageProgress, StageReport, StageResume};
 pub enum Start {
     Scenario(PathBuf),
     Resume(PathBuf),
+    /// Start `scenario` from `checkpoint`, another scenario's run stopped when a stage was
+    /// about to begin (`--stop-before`): the stages before it are not run again, so a sweep
+    /// over settings of the later stages starts every case from the very same bed. Refused
+    /// unless both scenarios agree on everything those stages depend on
+    /// ([`Scenario::fork_key`]).
+    Fork {
+        checkpoint: PathBuf,
+        scenario: PathBuf,
+    },
 }
 
 /// How a run is carried out.
@@ -144,6 +153,8 @@ pub struct Run {
     replaced_previous: bool,
     /// The sanity checks' warnings (logged at the start, listed in the summary).
     warnings: Vec<String>,
+    /// Started from another scenario's checkpoint ([`Start::Fork`]), not this run's own.
+    forked: bool,
 }
 
 /// Runs `start` to its end (or until stopped): [`Run::open`] then [`Run::execute`].
@@ -174,7 +185,70 @@ impl Run {
         match start {
             Start::Scenario(path) => Self::fresh(&path, opts, started),
             Start::Resume(ckpt) => Self::resume(ckpt, opts, started),
+            Start::Fork { checkpoint, scenario } => Self::fork(checkpoint, &scenario, opts, started),
         }
+    }
+
+    fn fork(ckpt: PathBuf, path: &Path, opts: RunOptions, started: Instant) -> Result<Run> {
+        let (mut h, state) = checkpoint::read(&ckpt)?;
+        let from =
+            tilth_scene::parse(&h.scenario_text, &h.scenario_path).map_err(|e| relative_hint(e, &h))?;
+        let sc = tilth_scene::load(path)?;
+        let n = h.stage;
+        let refuse =
+            |why: String| RunError::Invalid(format!("{} from {}: {why}", path.display(), ckpt.display()));
+        if h.stage_started || n >= from.stages.len() {
+            return Err(refuse(format!(
+                "the checkpoint was taken {}; a run starts from another scenario's checkpoint only at a stage \
+                 boundary (tilth run SCENARIO --stop-before STAGE writes one)",
+                if n >= from.stages.len() { "at the end of its run".to_string() } else {
+                    format!("inside stage '{}'", from.stages[n].name)
+                }
+            )));
+        }
+        if n >= sc.stages.len() {
+            return Err(refuse(format!(
+                "the scenario has {} stage(s), the checkpoint is at stage {}: nothing is left to run",
+                sc.stages.len(),
+                n + 1
+            )));
+        }
+        if from.fork_key(n) != sc.fork_key(n) {
+            let names: Vec<&str> = from.stages[..n].iter().map(|s| s.name.as_str()).collect();
+            return Err(refuse(format!(
+                "the scenarios differ in what the stages before '{}' ({}) depend on; only the later stages, the \
+                 tools' motion in them, the outputs, the name and (while no bonds exist) the bond parameters may differ",
+                from.stages[n].name,
+                names.join(", ")
+            )));
+        }
+        let (dir, existing) = match &opts.out {
+            Some(d) => (d.clone(), opts.existing),
+            None => (PathBuf::from("runs").join(&sc.simulation.name), Existing::Overwrite),
+        };
+        let replaced_previous = claim_dir(&dir, existing)?;
+        write_scenario_files(&dir, &sc)?;
+        let mut world = tilth_scene::build_world(&sc)?;
+        world.restore_state(&state).map_err(|error| RunError::State {
+            what: format!("cannot start from {}", ckpt.display()),
+            error,
+        })?;
+        // from here on the run is this scenario's: its checkpoints carry its text
+        h.scenario_text = sc.text.clone();
+        h.scenario_path = sc.source_path.clone();
+        let mode = Mode::Resumed { checkpoint: ckpt, header: Box::new(h), stage: None };
+        Ok(Run {
+            sc,
+            world,
+            dir,
+            mode,
+            first_stage: n,
+            opts,
+            started,
+            replaced_previous,
+            warnings: Vec::new(),
+            forked: true,
+        })
     }
 
     fn fresh(path: &Path, opts: RunOptions, started: Instant) -> Result<Run> {
@@ -217,7 +291,18 @@ impl Run {
                 }
             }
         }
-        Ok(Run { sc, world, dir, mode, first_stage, opts, started, replaced_previous, warnings })
+        Ok(Run {
+            sc,
+            world,
+            dir,
+            mode,
+            first_stage,
+            opts,
+            started,
+            replaced_previous,
+            warnings,
+            forked: false,
+        })
     }
 
     fn resume(ckpt: PathBuf, opts: RunOptions, started: Instant) -> Result<Run> {
@@ -246,7 +331,18 @@ impl Run {
             .then_some(StageResume { start_time: h.stage_start_time, start_steps: h.stage_start_steps });
         let first_stage = h.stage;
         let mode = Mode::Resumed { checkpoint: ckpt, header: Box::new(h), stage };
-        Ok(Run { sc, world, dir, mode, first_stage, opts, started, replaced_previous, warnings: Vec::new() })
+        Ok(Run {
+            sc,
+            world,
+            dir,
+            mode,
+            first_stage,
+            opts,
+            started,
+            replaced_previous,
+            warnings: Vec::new(),
+            forked: false,
+        })
     }
 
     pub fn scenario(&self) -> &Scenario {
@@ -275,7 +371,12 @@ impl Run {
                 return log.line(
                     obs,
                     &format!(
-                        "resumed from {} at t = {:.6} s (stage {} of {}{})",
+                        "{} {} at t = {:.6} s (stage {} of {}{})",
+                        if self.forked {
+                            "started from another scenario's checkpoint"
+                        } else {
+                            "resumed from"
+                        },
                         checkpoint.display(),
                         world.time,
                         self.first_stage + 1,

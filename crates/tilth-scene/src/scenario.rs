@@ -991,17 +991,9 @@ impl Scenario {
             self.materials.iter().filter(|m| used.contains(&m.name.as_str())).collect();
         let contacts: Vec<&ContactDef> =
             self.contacts.iter().filter(|c| c.materials.iter().all(|m| used.contains(&m.as_str()))).collect();
-        let mut contacts = serde_json::to_value(contacts).unwrap_or_default();
-        // Bond parameters only act on bonded pairs: when no bin stage installs bonds they
-        // cannot shape the bin, so one bin serves every bond strength (a σ sweep). The key
-        // of a bin whose stages do install bonds is unchanged.
-        if !self.stages[..n].iter().any(|st| st.install_bonds.is_some()) {
-            for c in contacts.as_array_mut().into_iter().flatten() {
-                if let Some(b) = c.get_mut("bond").filter(|b| !b.is_null()) {
-                    *b = serde_json::Value::Bool(true);
-                }
-            }
-        }
+        // one bin serves every bond strength (a σ sweep) when no bin stage installs bonds;
+        // the key of a bin whose stages do install bonds is unchanged
+        let contacts = contacts_key(&contacts, self.bonds_before(n));
         let key = serde_json::json!({
             "format": 1,
             "simulation": [sim.seed, serde_json::to_value(&sim.timestep).ok(), sim.gravity, sim.skin, sim.max_speed, sim.reorder_every],
@@ -1014,6 +1006,61 @@ impl Scenario {
         });
         let text = key.to_string();
         Some(format!("{:016x}", tilth_engine::hash::fnv1a64(text.as_bytes())))
+    }
+
+    /// Whether bonds can exist before stage `n` begins: a stage before it installs them, or
+    /// the scenario lays out bonded stalks (their bonds come with their stage).
+    fn bonds_before(&self, n: usize) -> bool {
+        !self.stalks.is_empty() || self.stages[..n].iter().any(|st| st.install_bonds.is_some())
+    }
+
+    /// Identity of everything the first `n` stages of a run depend on, so a run can start
+    /// from another scenario's checkpoint taken when stage `n` was about to begin (a
+    /// sweep forked from one settled or inserted bed) only when both agree on it: the
+    /// whole scenario but its name, its outputs, the stages from `n` on, the tools' motion
+    /// from stage `n` on and (when no bonds exist before stage `n`) the bond parameters.
+    pub fn fork_key(&self, n: usize) -> String {
+        let n = n.min(self.stages.len());
+        let mut simulation = serde_json::to_value(&self.simulation).unwrap_or_default();
+        simulation["name"] = serde_json::Value::Null;
+        let contacts: Vec<&ContactDef> = self.contacts.iter().collect();
+        let tools: Vec<serde_json::Value> = self
+            .tools
+            .iter()
+            .map(|t| {
+                let mut v = serde_json::to_value(t).unwrap_or_default();
+                let later = |x: &serde_json::Value| {
+                    x.get("stage_index").and_then(|i| i.as_u64()).is_some_and(|i| i as usize >= n)
+                };
+                if let Some(m) = v.get_mut("motion").and_then(|m| m.as_array_mut()) {
+                    m.retain(|p| !later(p));
+                }
+                if v.get("lift").is_some_and(later) {
+                    v["lift"] = serde_json::Value::Null;
+                }
+                if t.stage_index >= n {
+                    for k in ["velocity", "spin", "angular_speed", "speed", "stage", "stage_index"] {
+                        v[k] = serde_json::Value::Null;
+                    }
+                }
+                v
+            })
+            .collect();
+        let key = serde_json::json!({
+            "format": 1,
+            "simulation": simulation,
+            "materials": &self.materials,
+            "contacts": contacts_key(&contacts, self.bonds_before(n)),
+            "walls": &self.walls,
+            "tools": tools,
+            "spheres": &self.spheres,
+            "stages": &self.stages[..n],
+            "residue": &self.residue,
+            "tracers": &self.tracers,
+            "stalks": &self.stalks,
+            "bin": &self.bin,
+        });
+        format!("{:016x}", tilth_engine::hash::fnv1a64(key.to_string().as_bytes()))
     }
 
     /// An error at `line` of this scenario's file.
@@ -1074,4 +1121,19 @@ impl Scenario {
     pub fn has_contact(&self, a: &str, b: &str) -> bool {
         crate::resolve::pair_has_model(&self.contacts, a, b)
     }
+}
+
+/// The contacts as a key: with `bonds_matter` false every bond's parameters read as one
+/// placeholder (bond parameters act only on bonded pairs, so they cannot shape a world
+/// without bonds).
+fn contacts_key(contacts: &[&ContactDef], bonds_matter: bool) -> serde_json::Value {
+    let mut v = serde_json::to_value(contacts).unwrap_or_default();
+    if !bonds_matter {
+        for c in v.as_array_mut().into_iter().flatten() {
+            if let Some(b) = c.get_mut("bond").filter(|b| !b.is_null()) {
+                *b = serde_json::Value::Bool(true);
+            }
+        }
+    }
+    v
 }

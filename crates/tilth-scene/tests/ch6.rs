@@ -150,6 +150,32 @@ fn a_bin_without_bonds_serves_every_bond_strength() {
     assert_ne!(parse(&stiffer, "test.toml").unwrap().bin_hash().unwrap(), hash("1e5 Pa", false));
 }
 
+/// The fork key (`tilth run --from`): the stages before the fork point decide it, not the
+/// later ones, the tools' motion in them, or bond parameters before any bond exists.
+#[test]
+fn a_fork_key_holds_what_the_earlier_stages_depend_on() {
+    let key = |t: &str, n: usize| parse(t, "test.toml").unwrap().fork_key(n);
+    // the vane's spin in "turn" (stage 2) and that stage's length: not before stage 2
+    let v = vane("4 mm");
+    let faster = v.replace("spin = \"60 rpm\"", "spin = \"5 rpm\"").replace("steps = 10", "steps = 20");
+    assert_eq!(key(&v, 2), key(&faster, 2));
+    assert_ne!(key(&v, 3), key(&faster, 3));
+    // the insertion speed is used in stage 1
+    let slower = v.replace("\"-1 m/s\"", "\"-0.5 m/s\"");
+    assert_eq!(key(&v, 1), key(&slower, 1));
+    assert_ne!(key(&v, 2), key(&slower, 2));
+    // σ before the bond stage (index 1) installs bonds: free; after it, or with bonds made in
+    // the settle stage: part of the key
+    assert_eq!(key(&bonded("1e5 Pa", false), 1), key(&bonded("2e5 Pa", false), 1));
+    assert_ne!(key(&bonded("1e5 Pa", false), 2), key(&bonded("2e5 Pa", false), 2));
+    assert_ne!(key(&bonded("1e5 Pa", true), 1), key(&bonded("2e5 Pa", true), 1));
+    // a run's name is no part of it, a contact's stiffness is
+    let renamed = bonded("1e5 Pa", false).replacen("[simulation]\n", "[simulation]\nname = \"renamed\"\n", 1);
+    assert_eq!(key(&bonded("1e5 Pa", false), 1), key(&renamed, 1));
+    let stiffer = bonded("1e5 Pa", false).replacen("kn = \"1e4 N/m\"", "kn = \"2e4 N/m\"", 1);
+    assert_ne!(key(&bonded("1e5 Pa", false), 1), key(&stiffer, 1));
+}
+
 /// The calibrated-parameters file round trip: a layered scenario's contacts take σ = τ from
 /// the file by reference (`pb_from`), one layer's value or the mean of several, arithmetic
 /// or weighted by thickness, relative to the scenario's folder.

@@ -64,15 +64,19 @@ pub struct CaseStatus {
     pub host: Option<String>,
 }
 
-/// What a runner is asked to do: run `scenario` (or continue from `resume`) into `dir`
-/// with `threads` threads, writing `summary.json` there.
-#[derive(Clone, Debug)]
+/// What a runner is asked to do: run `scenario` (or continue from `resume`, or start it
+/// from the study's fork checkpoint `from`) into `dir` with `threads` threads, writing
+/// `summary.json` there — or, with `stop_before`, stop when that stage is about to begin
+/// (the study's fork run).
+#[derive(Clone, Debug, Default)]
 pub struct CaseJob {
     pub index: usize,
     pub scenario: PathBuf,
     pub dir: PathBuf,
     pub threads: usize,
     pub resume: Option<PathBuf>,
+    pub from: Option<PathBuf>,
+    pub stop_before: Option<String>,
 }
 
 /// Why a case run failed; its message becomes the case's `error` in `status.json`.
@@ -109,15 +113,19 @@ pub struct Simulator;
 
 impl CaseRunner for Simulator {
     fn run(&self, job: &CaseJob) -> Result<(), CaseError> {
-        let start = match &job.resume {
-            Some(c) => tilth_run::Start::Resume(c.clone()),
-            None => tilth_run::Start::Scenario(job.scenario.clone()),
+        let start = match (&job.resume, &job.from) {
+            (Some(c), _) => tilth_run::Start::Resume(c.clone()),
+            (None, Some(c)) => {
+                tilth_run::Start::Fork { checkpoint: c.clone(), scenario: job.scenario.clone() }
+            }
+            (None, None) => tilth_run::Start::Scenario(job.scenario.clone()),
         };
         let threads = job.threads.max(1);
         // the case folder holds the study's scenario and status: the study owns it
         let opts = tilth_run::RunOptions {
             out: Some(job.dir.clone()),
             existing: tilth_run::Existing::Managed,
+            stop_before: job.stop_before.clone(),
             ..tilth_run::RunOptions::new(threads)
         };
         tilth_run::with_threads(threads, || tilth_run::run(start, opts, &mut tilth_run::Silent))??;
@@ -495,8 +503,20 @@ pub fn run_case(
         .ok()
         .or_else(|| std::fs::read_to_string("/etc/hostname").ok().map(|h| h.trim().to_string()));
     write_status(&p.dir, &st)?;
+    let from = match (&resume, &study.fork_before) {
+        (None, Some(_)) => Some(ensure_fork(study, p, threads, runner)?),
+        _ => None,
+    };
     let t0 = Instant::now();
-    let job = CaseJob { index: p.index, scenario: path, dir: p.dir.clone(), threads, resume };
+    let job = CaseJob {
+        index: p.index,
+        scenario: path,
+        dir: p.dir.clone(),
+        threads,
+        resume,
+        from,
+        ..Default::default()
+    };
     let r = runner.run(&job);
     st.wall_time_s = Some(t0.elapsed().as_secs_f64());
     st.finished_unix_s = Some(now_unix());
@@ -514,6 +534,125 @@ pub fn run_case(
     }
     write_status(&p.dir, &st)?;
     Ok((st, true))
+}
+
+/// The folder of a forked study's shared run (`study.fork_before`): beside the case
+/// folders, so the file names the study re-pointed into a case's scenario hold there too.
+pub fn fork_dir(study: &Study) -> PathBuf {
+    study.out_dir().join("cases").join("fork")
+}
+
+/// The fork's checkpoint when its run has stopped before the stage `study.fork_before`
+/// with the scenario text `text`.
+pub fn fork_ready(study: &Study, text: &str) -> Option<PathBuf> {
+    let ckpt = fork_dir(study).join("checkpoint.tcp");
+    let (h, _) = tilth_run::checkpoint::read(&ckpt).ok()?;
+    let want = tilth_scene::parse(text, "fork.toml")
+        .ok()?
+        .stages
+        .iter()
+        .position(|s| Some(&s.name) == study.fork_before.as_ref())?;
+    (!h.stage_started && h.stage == want && h.scenario_text == text).then_some(ckpt)
+}
+
+/// The checkpoint case `p` of a forked study starts from: the run of `p`'s own scenario up
+/// to the stage `study.fork_before`, made once in [`fork_dir`] (continued when it was cut
+/// off; made again when the scenario of its stages changed). Each case's start checks its
+/// earlier stages against the fork's (`tilth_run::Start::Fork`), so a factor that changes
+/// them fails that case by name instead of borrowing another setting's bed.
+pub fn ensure_fork(
+    study: &Study,
+    p: &CasePlan,
+    threads: usize,
+    runner: &Runner,
+) -> Result<PathBuf, StudyError> {
+    let stage = study.fork_before.clone().expect("a forked study");
+    let dir = fork_dir(study);
+    let path = dir.join("scenario.toml");
+    // the fork is the run of the first case that needs it; its text stays, so later cases
+    // whose earlier stages agree with it start there
+    let text = std::fs::read_to_string(&path).ok().filter(|t| {
+        tilth_scene::parse(t, &path.display().to_string()).is_ok_and(|a| {
+            tilth_scene::parse(&p.scenario_text, &path.display().to_string()).is_ok_and(|b| {
+                let k = a.stages.iter().position(|s| s.name == stage).unwrap_or(usize::MAX);
+                k < a.stages.len() && a.fork_key(k) == b.fork_key(k)
+            })
+        })
+    });
+    if let Some(t) = &text {
+        if let Some(ckpt) = fork_ready(study, t) {
+            return Ok(ckpt);
+        }
+    }
+    let ckpt = dir.join("checkpoint.tcp");
+    // cut off while running: continue it; else (none, or of stages that changed) start afresh
+    let resume = text.as_ref().filter(|_| ckpt.exists()).map(|_| ckpt.clone());
+    if resume.is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        write_atomic(&path, p.scenario_text.as_bytes())?;
+    }
+    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+    let job = CaseJob {
+        index: p.index,
+        scenario: path,
+        dir: dir.clone(),
+        threads,
+        resume,
+        stop_before: Some(stage.clone()),
+        ..Default::default()
+    };
+    runner
+        .run(&job)
+        .map_err(|e| StudyError::Invalid(format!("the study's fork run ({}) failed: {e}", dir.display())))?;
+    fork_ready(study, &text).ok_or_else(|| {
+        StudyError::Invalid(format!(
+            "the study's fork run ({}) did not stop before stage '{stage}' (see its log.txt); run the study again to continue it",
+            dir.display()
+        ))
+    })
+}
+
+/// A forked study's cases must agree on everything the stages before `fork_before` depend
+/// on (`Scenario::fork_key`); the error names the cases that do not and the stage.
+pub fn check_fork(study: &Study, plans: &[CasePlan]) -> Result<(), StudyError> {
+    let Some(stage) = &study.fork_before else { return Ok(()) };
+    let mut first: Option<(usize, String)> = None;
+    let mut differ = Vec::new();
+    for p in plans {
+        let Ok(sc) = tilth_scene::parse(&p.scenario_text, &p.scenario_path().display().to_string()) else {
+            continue;
+        };
+        let Some(k) = sc.stages.iter().position(|s| &s.name == stage) else {
+            let names: Vec<&str> = sc.stages.iter().map(|s| s.name.as_str()).collect();
+            return Err(StudyError::Invalid(format!(
+                "{}: study.fork_before = \"{stage}\": the scenario has no such stage (stages: {})",
+                study.file.display(),
+                names.join(", ")
+            )));
+        };
+        if k == 0 {
+            return Err(StudyError::Invalid(format!(
+                "{}: study.fork_before = \"{stage}\" is the first stage: there is nothing to share; name a later stage",
+                study.file.display()
+            )));
+        }
+        let key = sc.fork_key(k);
+        match &first {
+            None => first = Some((p.index, key)),
+            Some((_, k0)) if *k0 != key => differ.push(p.index.to_string()),
+            Some(_) => {}
+        }
+    }
+    if let (Some((i0, _)), false) = (&first, differ.is_empty()) {
+        return Err(StudyError::Invalid(format!(
+            "{}: study.fork_before = \"{stage}\": case(s) {} differ from case {i0} in what the stages before '{stage}' \
+             depend on, so they cannot start from one run: a factor may set only what the stages from '{stage}' on use",
+            study.file.display(),
+            differ.join(", ")
+        )));
+    }
+    Ok(())
 }
 
 /// The manifest entry of one case.
@@ -625,6 +764,14 @@ pub fn run_local(
     let skipped = plans.len() - todo.len();
     if skipped > 0 {
         log(&format!("{skipped} of {} case(s) already done: kept", plans.len()));
+    }
+    if let (Some(stage), Some(p)) = (&study.fork_before, todo.first()) {
+        // once, before the jobs start (side by side they would each make it)
+        check_fork(study, plans)?;
+        let t0 = Instant::now();
+        log(&format!("fork: the stages before '{stage}' run once → {}", fork_dir(study).display()));
+        ensure_fork(study, p, threads * jobs.max(1).min(todo.len()), runner)?;
+        log(&format!("fork ready in {:.1} s; every case starts from it", t0.elapsed().as_secs_f64()));
     }
     let next = AtomicUsize::new(0);
     let summary = Mutex::new(RunSummary { skipped, ..Default::default() });

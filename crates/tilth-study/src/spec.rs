@@ -30,6 +30,7 @@ struct RawStudy {
     seed: Option<u64>,
     seeds: Option<String>,
     description: Option<String>,
+    fork_before: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -274,6 +275,10 @@ pub struct Study {
     /// The base scenario (resolved against the study file's folder).
     pub scenario: PathBuf,
     pub seeds: SeedMode,
+    /// `study.fork_before = "STAGE"`: the stages before STAGE run once, in
+    /// `cases/fork/`, and every case starts from that run's checkpoint (the same settled or
+    /// inserted bed for every level of a factor of the later stages).
+    pub fork_before: Option<String>,
     pub factors: Vec<Factor>,
     pub design: DesignKind,
     /// The design's runs: one raw value per factor.
@@ -318,6 +323,12 @@ impl Study {
         }
         let scenario = crate::resolve_relative(path, &s.scenario);
         let seeds = parse_seeds(s.seeds.as_deref(), s.seed).map_err(err)?;
+        if let (Some(stage), SeedMode::PerCase(_)) = (&s.fork_before, seeds) {
+            return Err(err(format!(
+                "study.fork_before = \"{stage}\": every case starts from one run, so every case needs one seed: \
+                 seeds = \"common\" or \"scenario\", not \"per_case\""
+            )));
+        }
         let factors = parse_factors(raw.factor).map_err(err)?;
         let (design, runs) = parse_design(raw.design, &factors, seeds).map_err(err)?;
         let outputs = parse_outputs(raw.output, &factors).map_err(err)?;
@@ -328,6 +339,7 @@ impl Study {
             description: s.description,
             scenario,
             seeds,
+            fork_before: s.fork_before,
             factors,
             design,
             runs,
