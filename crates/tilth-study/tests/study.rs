@@ -294,12 +294,17 @@ fn shipped_studies_plan_and_their_case_scenarios_load() {
         ("ch4_calibration", 20),
         ("ch4_calibration_brittle", 20),
         ("ch4_calibration_scaled", 11),
+        ("ch6_vane_L1", 21),
+        ("ch6_vane_small_rate", 4),
+        ("ch6_vane_small_stiffness", 3),
     ] {
         let file = repo().join(format!("studies/{name}.toml"));
         let study = Study::load(&file).unwrap_or_else(|e| panic!("{e}"));
         let plans = cases::plan(&study).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(plans.len(), n, "{name}");
         cases::validate(&plans).unwrap_or_else(|e| panic!("{name}: {e}"));
+        // a forked study's factors act only from its fork stage on
+        cases::check_fork(&study, &plans).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
     // Table 3.4 run 3 is (α, β) = (10°, 25°)
     let study = Study::load(&repo().join("studies/ch3_angles.toml")).unwrap();
