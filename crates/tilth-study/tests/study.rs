@@ -295,8 +295,10 @@ fn shipped_studies_plan_and_their_case_scenarios_load() {
         ("ch4_calibration_brittle", 20),
         ("ch4_calibration_scaled", 11),
         ("ch6_vane_L1", 21),
+        ("ch6_vane_L1_rate_check", 2),
         ("ch6_vane_small_rate", 4),
         ("ch6_vane_small_stiffness", 3),
+        ("ch6_vane_small_setting", 1),
     ] {
         let file = repo().join(format!("studies/{name}.toml"));
         let study = Study::load(&file).unwrap_or_else(|e| panic!("{e}"));
