@@ -171,6 +171,20 @@ pub fn with_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> Re
     Ok(pool.install(f))
 }
 
+/// The folder of a run that starts `sc` afresh (or from another scenario's checkpoint),
+/// claimed and holding the scenario files; whether a previous run's outputs were cleared.
+/// tilth's own folder runs/<name> takes the scenario's latest run: a rerun replaces the
+/// previous one there (and says so); a folder given with --out is the user's.
+fn claim_run_dir(opts: &RunOptions, sc: &Scenario) -> Result<(PathBuf, bool)> {
+    let (dir, existing) = match &opts.out {
+        Some(d) => (d.clone(), opts.existing),
+        None => (PathBuf::from("runs").join(&sc.simulation.name), Existing::Overwrite),
+    };
+    let replaced_previous = claim_dir(&dir, existing)?;
+    write_scenario_files(&dir, sc)?;
+    Ok((dir, replaced_previous))
+}
+
 fn write_scenario_files(dir: &Path, sc: &Scenario) -> Result<()> {
     let p = dir.join("scenario.toml");
     std::fs::write(&p, &sc.text).map_err(io(&p))?;
@@ -222,12 +236,7 @@ impl Run {
                 names.join(", ")
             )));
         }
-        let (dir, existing) = match &opts.out {
-            Some(d) => (d.clone(), opts.existing),
-            None => (PathBuf::from("runs").join(&sc.simulation.name), Existing::Overwrite),
-        };
-        let replaced_previous = claim_dir(&dir, existing)?;
-        write_scenario_files(&dir, &sc)?;
+        let (dir, replaced_previous) = claim_run_dir(&opts, &sc)?;
         let mut world = tilth_scene::build_world(&sc)?;
         world.restore_state(&state).map_err(|error| RunError::State {
             what: format!("cannot start from {}", ckpt.display()),
@@ -253,14 +262,7 @@ impl Run {
 
     fn fresh(path: &Path, opts: RunOptions, started: Instant) -> Result<Run> {
         let sc = tilth_scene::load(path)?;
-        // tilth's own folder runs/<name> takes the scenario's latest run: a rerun replaces the
-        // previous one there (and says so); a folder given with --out is the user's
-        let (dir, existing) = match &opts.out {
-            Some(d) => (d.clone(), opts.existing),
-            None => (PathBuf::from("runs").join(&sc.simulation.name), Existing::Overwrite),
-        };
-        let replaced_previous = claim_dir(&dir, existing)?;
-        write_scenario_files(&dir, &sc)?;
+        let (dir, replaced_previous) = claim_run_dir(&opts, &sc)?;
         let world = tilth_scene::build_world(&sc).map_err(RunError::from).and_then(|mut w| {
             w.prepare()?;
             Ok(w)

@@ -571,14 +571,13 @@ pub fn ensure_fork(
     let path = dir.join("scenario.toml");
     // the fork is the run of the first case that needs it; its text stays, so later cases
     // whose earlier stages agree with it start there
-    let text = std::fs::read_to_string(&path).ok().filter(|t| {
-        tilth_scene::parse(t, &path.display().to_string()).is_ok_and(|a| {
-            tilth_scene::parse(&p.scenario_text, &path.display().to_string()).is_ok_and(|b| {
-                let k = a.stages.iter().position(|s| s.name == stage).unwrap_or(usize::MAX);
-                k < a.stages.len() && a.fork_key(k) == b.fork_key(k)
-            })
-        })
-    });
+    let name = path.display().to_string();
+    let key = |t: &str| {
+        let sc = tilth_scene::parse(t, &name).ok()?;
+        sc.stages.iter().position(|s| s.name == stage).map(|k| sc.fork_key(k))
+    };
+    let want = key(&p.scenario_text);
+    let text = std::fs::read_to_string(&path).ok().filter(|t| want.is_some() && key(t) == want);
     if let Some(t) = &text {
         if let Some(ckpt) = fork_ready(study, t) {
             return Ok(ckpt);
