@@ -421,3 +421,71 @@ fn calibration_writes_the_best_level_per_group_into_the_parameters_file() {
     let e = Study::load(&bad).unwrap_err().to_string();
     assert!(e.contains("layers: 1 name(s) for 2 group(s)"), "{e}");
 }
+
+/// `analyse --confirm`: the chosen root of an inverse runs as one extra case at the root's
+/// factor values (back-transformed from log10), and its RE (Eq. 3.1) is the mean of the
+/// outputs' |sim − meas| / |meas|. The F_floor surface here leaves out the stand-in's
+/// kn·damp term, so the root of the fitted surfaces misses the truth and the confirmation's
+/// RE is a known non-zero number; a second analysis reuses the finished case.
+#[test]
+fn inverse_confirmation_runs_the_root_and_reports_its_relative_error() {
+    let extra = r#"
+[[analysis]]
+type = "surface"
+name = "floor_lin"
+output = "F_floor"
+terms = ["1", "kn", "damp"]
+
+[[analysis]]
+type = "surface"
+name = "ke"
+output = "KE"
+terms = ["1", "kn", "damp"]
+
+[[analysis]]
+type = "inverse"
+name = "calib"
+surfaces = ["floor_lin", "ke"]
+targets = [-1.5, 1.2]
+"#;
+    let file = tiny("confirm", |t| t + extra);
+    let study = Study::load(&file).unwrap();
+    let plans = cases::plan(&study).unwrap();
+    cases::run_local(&study, &plans, 2, 1, &fake_run, &quiet).unwrap();
+    let res = results::collect(&study, &plans).unwrap();
+    let calls = Mutex::new(Vec::<PathBuf>::new());
+    let counting = |job: &CaseJob| {
+        calls.lock().unwrap().push(job.dir.clone());
+        fake_run(job)
+    };
+    let a = tilth_study::analysis::run(&study, &res, Some((&counting, 1))).unwrap();
+    let inv = &a.inverses[0];
+    let k = inv.chosen.expect("a root is chosen");
+    let root = &inv.roots[k];
+    let c = inv.confirmation.as_ref().expect("confirmation ran");
+    assert_eq!(calls.lock().unwrap().len(), 1, "one confirmation case");
+    assert!(c.status.starts_with("done"), "{}", c.status);
+    let (kn, damp) = (root.raw["kn"], root.raw["damp"]);
+    assert_eq!(c.values, root.raw);
+    // the case's scenario carries the root's values, kn back in N/m
+    let text = std::fs::read_to_string(Path::new(&c.dir).join("scenario.toml")).unwrap();
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    let set_kn: f64 = v["contact"][0]["kn"].as_str().unwrap().trim_end_matches(" N/m").parse().unwrap();
+    assert!((set_kn - kn).abs() <= 1e-9 * kn, "{set_kn} vs {kn}");
+    assert!((v["material"][0]["damp"].as_float().unwrap() - damp).abs() < 1e-12);
+    // the simulated outputs are the truth at the root, the RE their mean relative error
+    let (ke, floor) = truth(kn, damp);
+    let (sim_floor, sim_ke) = (c.compared[0].1.unwrap(), c.compared[1].1.unwrap());
+    assert!((sim_floor - floor).abs() < 1e-9 && (sim_ke - ke).abs() < 1e-9, "{:?}", c.compared);
+    let re = 0.5 * ((floor + 1.5).abs() / 1.5 + (ke - 1.2).abs() / 1.2) * 100.0;
+    assert!((c.re_percent.unwrap() - re).abs() < 1e-9, "{:?} vs {re}", c.re_percent);
+    assert!(re > 0.1, "the left-out term makes the root miss the truth: RE {re} %");
+    // the KE surface is exact, so its output matches its target
+    assert!(c.compared[1].3.unwrap() < 1e-6, "{:?}", c.compared[1]);
+    let md = std::fs::read_to_string(tilth_study::report::write(&study, &res, &a).unwrap()).unwrap();
+    assert!(md.contains(&format!("{:.2}", c.re_percent.unwrap())), "{md}");
+    // analysing again reuses the finished confirmation case
+    let b = tilth_study::analysis::run(&study, &res, Some((&counting, 1))).unwrap();
+    assert_eq!(calls.lock().unwrap().len(), 1, "no second run");
+    assert_eq!(b.inverses[0].confirmation.as_ref().unwrap().re_percent, c.re_percent);
+}
