@@ -136,16 +136,16 @@ impl Bonds {
     }
 
     /// Keeps the bonds whose ends both survive; `new_slot[old]` is the new slot or `u32::MAX`.
-    /// The kept bonds are re-sorted by their (lower, higher) slot, the order in which the
-    /// neighbour list meets their pairs, so the pair kernel reads bond data in sequence.
+    /// The kept bonds are re-sorted by the slots of (end 1, end 2), end 1 being the lower
+    /// stable id as in the pair list, which is grouped by its end-1 slot: the pair kernel
+    /// then reads bond data in sequence. (Sorted by lower and higher slot, as before, the
+    /// bonds whose end 1 had the higher slot once the spheres were reordered were read out
+    /// of sequence.)
     pub(crate) fn remap(&mut self, new_slot: &[u32], bodies: usize) {
         let slot = |e: u32| new_slot[e as usize];
         let mut keep: Vec<(u32, u32, usize)> = (0..self.len())
             .filter(|&k| slot(self.end1[k]) != u32::MAX && slot(self.end2[k]) != u32::MAX)
-            .map(|k| {
-                let (a, b) = (slot(self.end1[k]), slot(self.end2[k]));
-                (a.min(b), a.max(b), k)
-            })
+            .map(|k| (slot(self.end1[k]), slot(self.end2[k]), k))
             .collect();
         keep.sort_unstable();
         let order: Vec<usize> = keep.into_iter().map(|(_, _, k)| k).collect();

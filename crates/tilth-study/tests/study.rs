@@ -48,6 +48,24 @@ fn fake_run(job: &CaseJob) -> Result<(), String> {
 
 fn quiet(_: &str) {}
 
+/// The KE surface of the stand-in (exact: KE is linear in x and damp).
+const KE_SURFACE: &str = r#"
+[[analysis]]
+type = "surface"
+name = "ke"
+output = "KE"
+terms = ["1", "kn", "damp"]
+"#;
+
+/// Runs every case of a study with the stand-in and collects the results.
+fn run_all(file: &Path) -> (Study, tilth_study::results::Results) {
+    let study = Study::load(file).unwrap();
+    let plans = cases::plan(&study).unwrap();
+    cases::run_local(&study, &plans, 2, 1, &fake_run, &quiet).unwrap();
+    let res = results::collect(&study, &plans).unwrap();
+    (study, res)
+}
+
 #[test]
 fn case_scenarios_carry_overrides_distinct_seeds_and_load() {
     let file = tiny("plan", |t| t);
@@ -212,12 +230,6 @@ fn analysis_of_a_known_response_recovers_it_and_writes_the_report() {
 fn inverse_and_pareto_from_the_study_file() {
     let extra = r#"
 [[analysis]]
-type = "surface"
-name = "ke"
-output = "KE"
-terms = ["1", "kn", "damp"]
-
-[[analysis]]
 type = "inverse"
 name = "calib"
 surfaces = ["floor_load", "ke"]
@@ -229,11 +241,8 @@ name = "best"
 objectives = [{ surface = "floor_load", goal = "max" }, { surface = "ke", goal = "min" }]
 grid = 81
 "#;
-    let file = tiny("inverse", |t| t + extra);
-    let study = Study::load(&file).unwrap();
-    let plans = cases::plan(&study).unwrap();
-    cases::run_local(&study, &plans, 2, 1, &fake_run, &quiet).unwrap();
-    let res = results::collect(&study, &plans).unwrap();
+    let file = tiny("inverse", |t| t + KE_SURFACE + extra);
+    let (study, res) = run_all(&file);
     let a = tilth_study::analysis::run(&study, &res, None).unwrap();
     let inv = &a.inverses[0];
     // every root satisfies both equations; solve the linear one for d and check the other
@@ -393,10 +402,7 @@ fn calibration_writes_the_best_level_per_group_into_the_parameters_file() {
         "# kept\n[[layer]]\nname = \"soft\"\nkn = \"1 N/m\"\n\n[[layer]]\nname = \"firm\"\nkn = \"1 N/m\"\nother = 3\n",
     )
     .unwrap();
-    let study = Study::load(&file).unwrap();
-    let plans = cases::plan(&study).unwrap();
-    cases::run_local(&study, &plans, 2, 1, &fake_run, &quiet).unwrap();
-    let res = results::collect(&study, &plans).unwrap();
+    let (study, res) = run_all(&file);
     let a = tilth_study::analysis::run(&study, &res, None).unwrap();
     let c = &a.calibrations[0];
     // F = −2.7 + 0.36 x (damp 0.2) and −1.95 + 0.26 x (0.7), x = log10 kn: |F| falls with
@@ -437,22 +443,13 @@ output = "F_floor"
 terms = ["1", "kn", "damp"]
 
 [[analysis]]
-type = "surface"
-name = "ke"
-output = "KE"
-terms = ["1", "kn", "damp"]
-
-[[analysis]]
 type = "inverse"
 name = "calib"
 surfaces = ["floor_lin", "ke"]
 targets = [-1.5, 1.2]
 "#;
-    let file = tiny("confirm", |t| t + extra);
-    let study = Study::load(&file).unwrap();
-    let plans = cases::plan(&study).unwrap();
-    cases::run_local(&study, &plans, 2, 1, &fake_run, &quiet).unwrap();
-    let res = results::collect(&study, &plans).unwrap();
+    let file = tiny("confirm", |t| t + KE_SURFACE + extra);
+    let (study, res) = run_all(&file);
     let calls = Mutex::new(Vec::<PathBuf>::new());
     let counting = |job: &CaseJob| {
         calls.lock().unwrap().push(job.dir.clone());

@@ -86,10 +86,18 @@ pub const SPHERES_PER_TASK: usize = 128;
 /// The pair kernel's tasks sorted into colours: the tasks of colour `c` are
 /// `task[start[c]..start[c + 1]]`, in task order, and touch disjoint sets of spheres; the
 /// colours run one after the other.
+///
+/// `sweep` is the same work for one thread in an order close to plain task order. Run
+/// colour by colour, each colour walks the whole sphere range again, so a bed larger than
+/// the cache fetches every sphere's state once per colour. Any order in which every pair
+/// of tasks that share a sphere keeps its colour-schedule order gives each sphere its
+/// loads in the same order, so the sums are the same bit for bit: `sweep` is such an
+/// order, the lowest-numbered task whose predecessors are done coming first.
 #[derive(Clone, Debug, Default)]
 pub struct TaskColours {
     pub task: Vec<u32>,
     pub start: Vec<u32>,
+    pub sweep: Vec<u32>,
 }
 
 impl TaskColours {
@@ -130,7 +138,64 @@ impl TaskColours {
             task.push(t);
             start.push(task.len() as u32);
         }
-        TaskColours { task, start }
+        let sweep = Self::sweep(&task, start1, end1, end2, groups, bodies, used);
+        TaskColours { task, start, sweep }
+    }
+
+    /// A one-thread order of the tasks that keeps the schedule order (`task`) of every
+    /// two tasks sharing a sphere: the edges p → t join each task to the task before it
+    /// in the schedule at each of its spheres; of the tasks whose predecessors are done
+    /// the lowest-numbered runs next.
+    fn sweep(
+        schedule: &[u32],
+        start1: &[u32],
+        end1: &[u32],
+        end2: &[u32],
+        groups: usize,
+        bodies: usize,
+        last: &mut Vec<u64>,
+    ) -> Vec<u32> {
+        let tasks = schedule.len();
+        const NONE: u64 = u64::MAX;
+        last.clear();
+        last.resize(bodies, NONE);
+        // predecessors per task (deduplicated: a task meets the same one at many spheres)
+        let mut before: Vec<Vec<u32>> = vec![Vec::new(); tasks];
+        for &t in schedule {
+            let (a0, a1) = (t as usize * SPHERES_PER_TASK, ((t as usize + 1) * SPHERES_PER_TASK).min(groups));
+            for k in start1[a0] as usize..start1[a1] as usize {
+                for s in [end1[k] as usize, end2[k] as usize] {
+                    let p = last[s];
+                    if p != t as u64 {
+                        if p != NONE && !before[t as usize].contains(&(p as u32)) {
+                            before[t as usize].push(p as u32);
+                        }
+                        last[s] = t as u64;
+                    }
+                }
+            }
+        }
+        let mut waiting: Vec<u32> = before.iter().map(|b| b.len() as u32).collect();
+        let mut after: Vec<Vec<u32>> = vec![Vec::new(); tasks];
+        for (t, b) in before.iter().enumerate() {
+            for &p in b {
+                after[p as usize].push(t as u32);
+            }
+        }
+        let mut ready: std::collections::BinaryHeap<std::cmp::Reverse<u32>> =
+            (0..tasks as u32).filter(|&t| waiting[t as usize] == 0).map(std::cmp::Reverse).collect();
+        let mut order = Vec::with_capacity(tasks);
+        while let Some(std::cmp::Reverse(t)) = ready.pop() {
+            order.push(t);
+            for &n in &after[t as usize] {
+                waiting[n as usize] -= 1;
+                if waiting[n as usize] == 0 {
+                    ready.push(std::cmp::Reverse(n));
+                }
+            }
+        }
+        debug_assert_eq!(order.len(), tasks, "the schedule order has no cycle");
+        order
     }
 
     /// The colours, each the tasks that may run side by side.
@@ -385,6 +450,61 @@ mod tests {
         assert!(seen.iter().all(|&n| n == 1), "every task exactly once");
         // long-range pairs (a tenth of them) make conflicts, but far fewer colours than tasks
         assert!(colours > 1 && colours < 64, "{colours} colours");
+    }
+
+    /// Every sphere's touching tasks in the order a schedule runs them.
+    fn order_at_spheres(p: &PairList, bodies: usize, schedule: &[u32]) -> Vec<Vec<u32>> {
+        let mut at = vec![Vec::new(); bodies];
+        for &t in schedule {
+            let mut mine = touched(p, t as usize);
+            mine.sort();
+            mine.dedup();
+            for s in mine {
+                at[s as usize].push(t);
+            }
+        }
+        at
+    }
+
+    /// The one-thread sweep runs every task once, and at every sphere its tasks in the
+    /// colour schedule's order (which is what keeps the sums bit for bit), while staying
+    /// closer to plain task order than colour by colour.
+    #[test]
+    fn the_sweep_keeps_the_schedule_order_at_every_sphere() {
+        for (bodies, pairs, seed) in [(20_000, 60_000, 7), (5_000, 20_000, 3)] {
+            let p = list(bodies, pairs, seed);
+            let c = &p.colours;
+            let tasks = bodies.div_ceil(SPHERES_PER_TASK);
+            let mut sorted = c.sweep.clone();
+            sorted.sort();
+            assert_eq!(sorted, (0..tasks as u32).collect::<Vec<_>>(), "every task once");
+            assert_eq!(order_at_spheres(&p, bodies, &c.sweep), order_at_spheres(&p, bodies, &c.task));
+        }
+        // a bed's pairs are local in slot order: there the sweep walks the tasks almost in
+        // order (colour by colour walks the whole range once per colour)
+        let bodies = 20_000;
+        let mut p = PairList::default();
+        for a in 0..bodies - 1 {
+            for d in [1, 37, 290] {
+                if a + d < bodies {
+                    p.end1.push(a as u32);
+                    p.end2.push((a + d) as u32);
+                }
+            }
+        }
+        p.model = vec![0; p.end1.len()];
+        p.bond = vec![NO_BOND; p.end1.len()];
+        p.history = vec![PairHistory::default(); p.end1.len()];
+        p.group(bodies);
+        let c = &p.colours;
+        assert_eq!(order_at_spheres(&p, bodies, &c.sweep), order_at_spheres(&p, bodies, &c.task));
+        // how far from its place in plain task order each task runs
+        let displaced =
+            |o: &[u32]| o.iter().enumerate().map(|(i, &t)| (i as i64 - t as i64).abs()).max().unwrap();
+        let tasks = bodies.div_ceil(SPHERES_PER_TASK) as i64;
+        assert!(c.iter().count() > 1);
+        assert!(displaced(&c.sweep) <= 16, "{}", displaced(&c.sweep));
+        assert!(displaced(&c.task) > tasks / 2, "{} of {tasks}", displaced(&c.task));
     }
 
     #[test]

@@ -595,26 +595,29 @@ pub fn evaluate(
     let start1 = &p.start1;
     // spheres past the grouped list (none once the list is built) have no end-1 pairs
     let groups = start1.len().saturating_sub(1);
+    let task = |batch: &mut Batch, t: u32| {
+        let a0 = t as usize * SPHERES_PER_TASK;
+        let a1 = (a0 + SPHERES_PER_TASK).min(groups);
+        let mut broke = 0;
+        for a in a0..a1 {
+            for k in start1[a] as usize..start1[a + 1] as usize {
+                if screen(&cx, a, k, &history, &force2, batch) {
+                    finish(&cx, batch, &history, &force2, &mut broke);
+                }
+            }
+        }
+        finish(&cx, batch, &history, &force2, &mut broke);
+        broke
+    };
+    if rayon::current_num_threads() == 1 {
+        // one thread: the sweep order, the same sums as colour by colour (`TaskColours`)
+        let mut batch = Batch::new();
+        return p.colours.sweep.iter().map(|&t| task(&mut batch, t)).sum();
+    }
     let mut broke = 0;
     for colour in p.colours.iter() {
-        broke += colour
-            .par_iter()
-            // one batch per worker's run of tasks (a batch is empty between tasks)
-            .map_init(Batch::new, |batch, &t| {
-                let a0 = t as usize * SPHERES_PER_TASK;
-                let a1 = (a0 + SPHERES_PER_TASK).min(groups);
-                let mut broke = 0;
-                for a in a0..a1 {
-                    for k in start1[a] as usize..start1[a + 1] as usize {
-                        if screen(&cx, a, k, &history, &force2, batch) {
-                            finish(&cx, batch, &history, &force2, &mut broke);
-                        }
-                    }
-                }
-                finish(&cx, batch, &history, &force2, &mut broke);
-                broke
-            })
-            .sum::<usize>();
+        // one batch per worker's run of tasks (a batch is empty between tasks)
+        broke += colour.par_iter().map_init(Batch::new, |batch, &t| task(batch, t)).sum::<usize>();
     }
     broke
 }
