@@ -456,10 +456,7 @@ mod tests {
     fn order_at_spheres(p: &PairList, bodies: usize, schedule: &[u32]) -> Vec<Vec<u32>> {
         let mut at = vec![Vec::new(); bodies];
         for &t in schedule {
-            let mut mine = touched(p, t as usize);
-            mine.sort();
-            mine.dedup();
-            for s in mine {
+            for s in touched(p, t as usize) {
                 at[s as usize].push(t);
             }
         }
