@@ -1,5 +1,7 @@
 //! `tilth bench`: fixed workloads, particle-steps per second. Set-up (settling, trimming,
-//! bonding) is not timed; only the final fixed number of steps is.
+//! bonding) is not timed; only the final fixed number of steps is. The timed steps keep
+//! no per-pair forces (`World::step_keeping_pair_forces_if`), as a run's steps between
+//! its outputs keep none.
 
 use anyhow::{bail, Result};
 use serde::Serialize;
@@ -81,7 +83,9 @@ pub fn run(name: &str, threads: usize, opt: Options) -> Result<BenchResult> {
     let mut wall_s = 0.0;
     for _ in 0..2 {
         let t1 = Instant::now();
-        world.run_steps(opt.steps / 2)?;
+        for _ in 0..opt.steps / 2 {
+            world.step_keeping_pair_forces_if(|_, _| false)?;
+        }
         wall_s += t1.elapsed().as_secs_f64();
         counts.push(world.active_contacts());
     }

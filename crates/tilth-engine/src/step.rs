@@ -48,8 +48,21 @@ impl PhaseClock {
 const TIMESTEP_EVERY: u64 = 50;
 
 impl World {
-    /// Advances one step.
+    /// Advances one step, keeping its sphere-pair forces for the output views.
     pub fn step(&mut self) -> Result<(), EngineError> {
+        self.step_keeping_pair_forces_if(|_, _| true)
+    }
+
+    /// Advances one step; `keep(t_end, dt)`, asked once the step's Δt is known (`t_end`
+    /// is the time the step ends at), says whether it keeps its sphere-pair forces for
+    /// the output views (`contact_force_magnitudes`, `for_each_pair_force`). Storing them
+    /// costs memory traffic on every listed pair, so a run that reads them only at its
+    /// outputs keeps them only on the steps before those; after a step that does not, the
+    /// views hold an older step's forces (or zeros) and must not be read.
+    pub fn step_keeping_pair_forces_if(
+        &mut self,
+        keep: impl FnOnce(f64, f64) -> bool,
+    ) -> Result<(), EngineError> {
         if !self.prepared {
             self.prepare()?;
         }
@@ -88,6 +101,7 @@ impl World {
             &mut self.pairs,
             &mut self.bonds,
             self.track_equilibrium,
+            keep(self.time + self.dt, self.dt),
         );
         if broke > 0 {
             self.log_bond_breaks();

@@ -554,7 +554,14 @@ impl World {
 
 /// Read-only views for outputs (probes never change the physics).
 impl World {
-    /// Σ|F_c| over each sphere's contacts (pairs with their bonds, walls) in the last step.
+    /// Whether the last step kept its sphere-pair forces, which `contact_force_magnitudes`
+    /// and `for_each_pair_force` read (`step_keeping_pair_forces_if`).
+    pub fn pair_forces_kept(&self) -> bool {
+        self.pairs.force2_kept
+    }
+
+    /// Σ|F_c| over each sphere's contacts (pairs with their bonds, walls) in the last step
+    /// (which must have kept its pair forces: `pair_forces_kept`).
     pub fn contact_force_magnitudes(&self) -> Vec<f64> {
         let mut m = vec![0.0; self.spheres.len()];
         for k in 0..self.pairs.len() {

@@ -191,3 +191,47 @@ fn restored_state_continues_bit_identically() {
     let e = other.restore_state(&saved).unwrap_err().to_string();
     assert!(e.contains("wall counts"), "{e}");
 }
+
+/// The pair forces kept on a few steps only (as a run keeps them for its outputs) are the
+/// ones a run keeping them on every step shows at those steps, bit for bit, also for
+/// pairs that opened in between; the motion does not depend on them at all.
+#[test]
+fn pair_forces_kept_on_some_steps_equal_those_kept_on_every_step() {
+    let (mut every, mut some) = (busy_world(), busy_world());
+    let forces = |w: &World| {
+        let mut v = Vec::new();
+        w.for_each_pair_force(|a, b, f| {
+            v.push((w.spheres.id[a], w.spheres.id[b], f.to_array().map(f64::to_bits)))
+        });
+        v.sort_unstable();
+        v
+    };
+    let mut before: Vec<(u32, u32, [u64; 3])> = Vec::new();
+    let (mut opened, mut kept) = (0, 0);
+    for step in 1..=3000u64 {
+        every.step().unwrap();
+        let keep = step % 7 == 0;
+        some.step_keeping_pair_forces_if(|_, _| keep).unwrap();
+        assert_eq!(some.pair_forces_kept(), keep);
+        if !keep {
+            continue;
+        }
+        kept += 1;
+        let now = forces(&some);
+        assert_eq!(now, forces(&every), "step {step}: pair forces");
+        let bits = |m: Vec<f64>| m.into_iter().map(f64::to_bits).collect::<Vec<_>>();
+        assert_eq!(
+            bits(some.contact_force_magnitudes()),
+            bits(every.contact_force_magnitudes()),
+            "step {step}"
+        );
+        // pairs that carried a force at the last kept step and none now: they opened
+        // while the forces were not kept, and must not show the old force
+        opened +=
+            before.iter().filter(|p| now.binary_search_by(|q| (q.0, q.1).cmp(&(p.0, p.1))).is_err()).count();
+        before = now;
+    }
+    assert_eq!(kept, 428);
+    assert!(opened > 100, "the drop must open contacts between kept steps, {opened} opened");
+    assert_eq!(some.state_hash(), every.state_hash());
+}

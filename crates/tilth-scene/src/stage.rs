@@ -289,7 +289,16 @@ pub fn run_stage_with(
         }
         let check = (done + 1) % RATIO_EVERY == 0;
         world.track_equilibrium = check;
-        let result = world.step();
+        // the pair forces are read only where this loop hands the world to `control`
+        // (below, and after the last step), so only those steps keep them
+        let report = check || (done + 1) % report_every == 0;
+        let result = world.step_keeping_pair_forces_if(|t_end, dt| {
+            let last = match st.end {
+                StageEnd::Steps(n) => done + 1 >= n,
+                StageEnd::Duration(d) => t_end - t0 + 0.5 * dt >= d,
+            };
+            report || last || (interval > 0.0 && t_end >= next_sample - 1e-9 * interval)
+        });
         world.track_equilibrium = false;
         result.map_err(engine)?;
         end_ramps(world, s, index);

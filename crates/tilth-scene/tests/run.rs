@@ -228,3 +228,32 @@ fn quickstart_disc_rests_then_rolls() {
     assert!((w.walls[disc].velocity.x - 8.0 / 3.6).abs() < 1e-12);
     assert!((w.walls[disc].spin.length() - 8.0 / 3.6 / 0.254).abs() < 1e-9);
 }
+
+/// A stage keeps the pair forces only on the steps whose end it hands to `control` (the
+/// reports, the sample times, the ratio checks and the last step), and on every one of
+/// those: a probe never reads an older step's forces.
+#[test]
+fn the_world_handed_to_control_has_kept_its_pair_forces() {
+    // 200 spheres that land in two layers; samples every 0.37 ms (3.7 steps), a stage
+    // that ends by its duration between report steps
+    let text = edit(
+        "max = [\"0.1 m\", \"0.1 m\", \"0.1 m\"]\ncount = 50",
+        "max = [\"0.1 m\", \"0.1 m\", \"0.06 m\"]\ncount = 200",
+    )
+    .replace("duration = \"0.01 s\"\n", "duration = \"0.2345 s\"\n\n[output]\ninterval = \"0.37 ms\"\n");
+    let s = parse(&text, "drop.toml").unwrap();
+    let mut w = build_world(&s).unwrap();
+    let (mut calls, mut touching) = (0, 0);
+    let r = run_stage(&mut w, &s, 0, &mut |_, world| {
+        assert!(world.pair_forces_kept(), "control at step {} sees older pair forces", world.steps);
+        calls += 1;
+        let mut n = 0;
+        world.for_each_pair_force(|_, _, _| n += 1);
+        touching += (n > 0) as usize;
+    })
+    .unwrap();
+    assert!(w.pair_forces_kept(), "the last step must keep its forces");
+    assert_eq!(r.steps, 2345);
+    assert!(calls > 600 && (calls as u64) < r.steps, "{calls} calls");
+    assert!(touching > 100, "the spheres must touch for the forces to matter ({touching} calls)");
+}

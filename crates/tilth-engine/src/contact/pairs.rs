@@ -65,6 +65,10 @@ pub struct PairList {
     /// Force on end 2 of each pair in the last step (zero for a pair apart), for outputs.
     #[serde(skip)]
     pub force2: Vec<DVec3>,
+    /// Whether `force2` holds the last step's forces (that step kept them, and the list has
+    /// not been rebuilt since).
+    #[serde(skip)]
+    pub(crate) force2_kept: bool,
     /// Per sphere slot: the sums of its pair loads in the last step, one cache line each.
     #[serde(skip)]
     pub sums: Vec<PairSums>,
@@ -291,6 +295,7 @@ impl PairList {
         self.colours = TaskColours::build(&self.start1, &self.end1, &self.end2, bodies, &mut self.taken);
         self.force2.clear();
         self.force2.resize(self.len(), DVec3::ZERO);
+        self.force2_kept = false;
         self.sums.clear();
         self.sums.resize(bodies, PairSums::default());
     }

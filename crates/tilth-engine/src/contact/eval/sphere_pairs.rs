@@ -60,6 +60,8 @@ struct Ctx<'a> {
     /// Each sphere's sums of its pair loads (and of their magnitudes while `track`).
     sums: DisjointSlice<'a, PairSums>,
     track: bool,
+    /// Write each pair's force on end 2 (`PairList::force2`, read only by outputs).
+    record: bool,
 }
 
 /// Pairs evaluated together, stage by stage: the geometry, the relative velocity and the
@@ -558,7 +560,8 @@ impl Batch {
 }
 
 /// Evaluates every listed sphere pair: each sphere's `PairList::sums` become the sums of
-/// its pairs' loads (the motion update adds the rest), with their Σ|F| when `track`.
+/// its pairs' loads (the motion update adds the rest), with their Σ|F| when `track`, and
+/// each pair's force on end 2 is kept in `PairList::force2` when `record`.
 /// Returns how many bonds broke this step.
 pub fn evaluate(
     spheres: &mut Spheres,
@@ -567,10 +570,12 @@ pub fn evaluate(
     p: &mut PairList,
     b: &mut Bonds,
     track: bool,
+    record: bool,
 ) -> usize {
     let Spheres { position, velocity, spin, radius, mass, .. } = spheres;
     p.sums.clear();
     p.sums.resize(position.len(), PairSums::default());
+    p.force2_kept = record;
     // SAFETY (below): each pair belongs to one task and each bond to exactly one listed
     // pair, so tasks touch disjoint pair and bond slots; tasks of one colour touch
     // disjoint spheres (`TaskColours`), and colours run one after the other.
@@ -589,6 +594,7 @@ pub fn evaluate(
         fresh: DisjointSlice::new(&mut b.fresh),
         sums: DisjointSlice::new(&mut p.sums),
         track,
+        record,
     };
     let history = DisjointSlice::new(&mut p.history);
     let force2 = DisjointSlice::new(&mut p.force2);
@@ -766,7 +772,9 @@ fn finish(
                 bond_done(cx, batch, i, broke);
             }
             let f2 = Batch::vec(&batch.f2, i);
-            *out = f2;
+            if cx.record {
+                *out = f2;
+            }
             (f2, Batch::vec(&batch.t1, i), Batch::vec(&batch.t2, i))
         } else {
             pair(cx, batch, i, hist, out, broke)
@@ -916,12 +924,16 @@ fn pair(
     // torques of f2 at the contact point: (p − x_b) × f2 = −l2 n̂ × f2 on end 2 and
     // (p − x_a) × (−f2) = −l1 n̂ × f2 on end 1
     let nf = g.normal.cross(f2);
-    *out = f2;
+    if cx.record {
+        *out = f2;
+    }
     (f2, -(nf * l1) - moment2, moment2 - nf * l2)
 }
 
 /// An inactive pair carries no history and no load (PFC `resetForcesAndMoments`). The
-/// load is zeroed once, when the pair opens, to spare memory traffic.
+/// load is zeroed once, when the pair opens, to spare memory traffic; also on a step that
+/// keeps no pair forces, so that a later step that keeps them shows zero for every pair
+/// apart (a pair only carries a force while active).
 #[inline]
 fn separate(hist: &mut PairHistory, out: &mut DVec3) {
     if hist.active {
