@@ -1,6 +1,6 @@
 //! `tilth bench`: fixed workloads, particle-steps per second. Set-up (settling, trimming,
 //! bonding) is not timed; only the final fixed number of steps is. The timed steps keep
-//! no per-pair forces (`World::step_keeping_pair_forces_if`), as a run's steps between
+//! no per-pair forces (`World::step_keeping_loads_if`), as a run's steps between
 //! its outputs keep none.
 
 use anyhow::{bail, Result};
@@ -84,7 +84,7 @@ pub fn run(name: &str, threads: usize, opt: Options) -> Result<BenchResult> {
     for _ in 0..2 {
         let t1 = Instant::now();
         for _ in 0..opt.steps / 2 {
-            world.step_keeping_pair_forces_if(|_, _| false)?;
+            world.step_keeping_loads_if(|_, _| false)?;
         }
         wall_s += t1.elapsed().as_secs_f64();
         counts.push(world.active_contacts());

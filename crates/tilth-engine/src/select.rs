@@ -30,7 +30,7 @@ impl World {
 
     /// Calls `f(slot 1, slot 2, force on end 2)` for every sphere–sphere pair that carried
     /// a force in the last step (bonded pairs include their bond force; the step must have
-    /// kept its pair forces: `pair_forces_kept`).
+    /// kept its pair forces: `loads_kept`).
     pub fn for_each_pair_force(&self, mut f: impl FnMut(usize, usize, DVec3)) {
         for k in 0..self.pairs.len() {
             let force = self.pairs.force2(k);

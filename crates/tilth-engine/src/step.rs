@@ -48,21 +48,20 @@ impl PhaseClock {
 const TIMESTEP_EVERY: u64 = 50;
 
 impl World {
-    /// Advances one step, keeping its sphere-pair forces for the output views.
+    /// Advances one step, keeping its loads for the output views.
     pub fn step(&mut self) -> Result<(), EngineError> {
-        self.step_keeping_pair_forces_if(|_, _| true)
+        self.step_keeping_loads_if(|_, _| true)
     }
 
     /// Advances one step; `keep(t_end, dt)`, asked once the step's Δt is known (`t_end`
-    /// is the time the step ends at), says whether it keeps its sphere-pair forces for
-    /// the output views (`contact_force_magnitudes`, `for_each_pair_force`). Storing them
-    /// costs memory traffic on every listed pair, so a run that reads them only at its
-    /// outputs keeps them only on the steps before those; after a step that does not, the
-    /// views hold an older step's forces (or zeros) and must not be read.
-    pub fn step_keeping_pair_forces_if(
-        &mut self,
-        keep: impl FnOnce(f64, f64) -> bool,
-    ) -> Result<(), EngineError> {
+    /// is the time the step ends at), says whether it keeps its loads for the outputs:
+    /// each sphere pair's force (`contact_force_magnitudes`, `for_each_pair_force`) and
+    /// each sphere's unbalanced force and moment (`Spheres::force`, `torque`; also kept on
+    /// `track_equilibrium` steps, whose ratios read them). Storing them costs memory
+    /// traffic on every listed pair and sphere, so a run that reads them only at its
+    /// outputs keeps them only on the steps before those; after a step that does not,
+    /// they hold an older step's values (or zeros) and must not be read (`loads_kept`).
+    pub fn step_keeping_loads_if(&mut self, keep: impl FnOnce(f64, f64) -> bool) -> Result<(), EngineError> {
         if !self.prepared {
             self.prepare()?;
         }
@@ -94,6 +93,7 @@ impl World {
             }
         }
         clock.lap(&mut self.timings.neighbours);
+        let keep = keep(self.time + self.dt, self.dt);
         let broke = eval::sphere_pairs::evaluate(
             &mut self.spheres,
             &self.materials,
@@ -101,7 +101,7 @@ impl World {
             &mut self.pairs,
             &mut self.bonds,
             self.track_equilibrium,
-            keep(self.time + self.dt, self.dt),
+            keep,
         );
         if broke > 0 {
             self.log_bond_breaks();
@@ -119,6 +119,7 @@ impl World {
             gravity: self.settings.gravity,
             damping: &self.damping_of_material,
             track: self.track_equilibrium,
+            keep: keep || self.track_equilibrium,
         };
         let stats = leapfrog::spheres(&mut self.spheres, loads, step, &mut self.applied_sum);
         let capsules = leapfrog::capsules(&mut self.capsules, &self.damping_of_material, self.dt);

@@ -554,14 +554,15 @@ impl World {
 
 /// Read-only views for outputs (probes never change the physics).
 impl World {
-    /// Whether the last step kept its sphere-pair forces, which `contact_force_magnitudes`
-    /// and `for_each_pair_force` read (`step_keeping_pair_forces_if`).
-    pub fn pair_forces_kept(&self) -> bool {
+    /// Whether the last step kept its loads for the outputs (`step_keeping_loads_if`): the
+    /// sphere-pair forces that `contact_force_magnitudes` and `for_each_pair_force` read,
+    /// and each sphere's unbalanced force and moment (`Spheres::force`, `torque`).
+    pub fn loads_kept(&self) -> bool {
         self.pairs.force2_kept
     }
 
     /// Σ|F_c| over each sphere's contacts (pairs with their bonds, walls) in the last step
-    /// (which must have kept its pair forces: `pair_forces_kept`).
+    /// (which must have kept its pair forces: `loads_kept`).
     pub fn contact_force_magnitudes(&self) -> Vec<f64> {
         let mut m = vec![0.0; self.spheres.len()];
         for k in 0..self.pairs.len() {

@@ -192,11 +192,12 @@ fn restored_state_continues_bit_identically() {
     assert!(e.contains("wall counts"), "{e}");
 }
 
-/// The pair forces kept on a few steps only (as a run keeps them for its outputs) are the
-/// ones a run keeping them on every step shows at those steps, bit for bit, also for
-/// pairs that opened in between; the motion does not depend on them at all.
+/// The loads kept on a few steps only (as a run keeps them for its outputs: pair forces,
+/// each sphere's unbalanced force and moment) are the ones a run keeping them on every
+/// step shows at those steps, bit for bit, also for pairs that opened in between; the
+/// motion does not depend on them at all.
 #[test]
-fn pair_forces_kept_on_some_steps_equal_those_kept_on_every_step() {
+fn loads_kept_on_some_steps_equal_those_kept_on_every_step() {
     let (mut every, mut some) = (busy_world(), busy_world());
     let forces = |w: &World| {
         let mut v = Vec::new();
@@ -211,8 +212,8 @@ fn pair_forces_kept_on_some_steps_equal_those_kept_on_every_step() {
     for step in 1..=3000u64 {
         every.step().unwrap();
         let keep = step % 7 == 0;
-        some.step_keeping_pair_forces_if(|_, _| keep).unwrap();
-        assert_eq!(some.pair_forces_kept(), keep);
+        some.step_keeping_loads_if(|_, _| keep).unwrap();
+        assert_eq!(some.loads_kept(), keep);
         if !keep {
             continue;
         }
@@ -225,6 +226,10 @@ fn pair_forces_kept_on_some_steps_equal_those_kept_on_every_step() {
             bits(every.contact_force_magnitudes()),
             "step {step}"
         );
+        let unbalanced = |w: &World| {
+            w.spheres.force.iter().chain(&w.spheres.torque).flat_map(|v| v.to_array()).collect::<Vec<_>>()
+        };
+        assert_eq!(bits(unbalanced(&some)), bits(unbalanced(&every)), "step {step}: unbalanced loads");
         // pairs that carried a force at the last kept step and none now: they opened
         // while the forces were not kept, and must not show the old force
         opened +=

@@ -128,7 +128,7 @@ pub fn expected_runtime(sc: &Scenario, world: &mut World) -> Result<Option<Strin
     let steps = 20;
     let t0 = Instant::now();
     // as a run's steps between its outputs: no pair forces kept
-    if let Err(e) = (0..steps).try_for_each(|_| world.step_keeping_pair_forces_if(|_, _| false)) {
+    if let Err(e) = (0..steps).try_for_each(|_| world.step_keeping_loads_if(|_, _| false)) {
         // not the check's verdict: the run itself will stop with this diagnosis
         return Ok(Some(format!(
             "expected runtime: not measured — the world blew up within its first {steps} steps:\n{e}"

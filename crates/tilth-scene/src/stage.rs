@@ -292,7 +292,7 @@ pub fn run_stage_with(
         // the pair forces are read only where this loop hands the world to `control`
         // (below, and after the last step), so only those steps keep them
         let report = check || (done + 1) % report_every == 0;
-        let result = world.step_keeping_pair_forces_if(|t_end, dt| {
+        let result = world.step_keeping_loads_if(|t_end, dt| {
             let last = match st.end {
                 StageEnd::Steps(n) => done + 1 >= n,
                 StageEnd::Duration(d) => t_end - t0 + 0.5 * dt >= d,

@@ -245,14 +245,14 @@ fn the_world_handed_to_control_has_kept_its_pair_forces() {
     let mut w = build_world(&s).unwrap();
     let (mut calls, mut touching) = (0, 0);
     let r = run_stage(&mut w, &s, 0, &mut |_, world| {
-        assert!(world.pair_forces_kept(), "control at step {} sees older pair forces", world.steps);
+        assert!(world.loads_kept(), "control at step {} sees older pair forces", world.steps);
         calls += 1;
         let mut n = 0;
         world.for_each_pair_force(|_, _, _| n += 1);
         touching += (n > 0) as usize;
     })
     .unwrap();
-    assert!(w.pair_forces_kept(), "the last step must keep its forces");
+    assert!(w.loads_kept(), "the last step must keep its forces");
     assert_eq!(r.steps, 2345);
     assert!(calls > 600 && (calls as u64) < r.steps, "{calls} calls");
     assert!(touching > 100, "the spheres must touch for the forces to matter ({touching} calls)");

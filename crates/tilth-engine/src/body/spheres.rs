@@ -51,9 +51,10 @@ pub struct Spheres {
     pub inertia: Vec<f64>,
     pub material: Vec<MaterialId>,
     pub(crate) fixity: Vec<u8>,
-    /// Unbalanced force of the last step: contacts + gravity + applied, before damping.
+    /// Unbalanced force of the last step: contacts + gravity + applied, before damping
+    /// (stored only by a step that keeps its loads: `World::loads_kept`).
     pub force: Vec<DVec3>,
-    /// Unbalanced moment of the last step, before damping.
+    /// Unbalanced moment of the last step, before damping (as `force`).
     pub torque: Vec<DVec3>,
     /// Externally applied force, held until changed [N].
     pub applied_force: Vec<DVec3>,

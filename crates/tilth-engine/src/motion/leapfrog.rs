@@ -66,6 +66,9 @@ pub struct SphereStep<'a> {
     pub damping: &'a [f64],
     /// Compute Σ|F_c| + |m g| + |F_applied| per sphere into `applied_sum`.
     pub track: bool,
+    /// Store each sphere's unbalanced force and moment (`Spheres::force`, `torque`), which
+    /// only outputs and the equilibrium ratios read.
+    pub keep: bool,
 }
 
 /// Spheres per task of the sphere update: long enough that a task's loop runs on plain
@@ -79,7 +82,7 @@ pub fn spheres(
     step: SphereStep<'_>,
     applied_sum: &mut Vec<f64>,
 ) -> MotionStats {
-    let SphereStep { dt, gravity: g, damping, track } = step;
+    let SphereStep { dt, gravity: g, damping, track, keep } = step;
     let n = s.len();
     let (mass, inertia, material, fixity, applied, at_build) =
         (&s.mass, &s.inertia, &s.material, &s.fixity, &s.applied_force, &s.position_at_build);
@@ -114,8 +117,10 @@ pub fn spheres(
                 let mut f = m * g + applied[i];
                 let mut t = DVec3::ZERO;
                 let fsum = loads.gather(k, track, &mut f, &mut t);
-                force[i] = f;
-                torque[i] = t;
+                if keep {
+                    force[i] = f;
+                    torque[i] = t;
+                }
                 if track {
                     applied_sum[i] = fsum + (m * g).length() + applied[i].length();
                 }
