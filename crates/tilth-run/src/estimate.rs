@@ -127,7 +127,7 @@ pub fn expected_runtime(sc: &Scenario, world: &mut World) -> Result<Option<Strin
     }
     let steps = 20;
     let t0 = Instant::now();
-    // as a run's steps between its outputs: no pair forces kept
+    // as a run's steps between its outputs: no loads kept for outputs
     if let Err(e) = (0..steps).try_for_each(|_| world.step_keeping_loads_if(|_, _| false)) {
         // not the check's verdict: the run itself will stop with this diagnosis
         return Ok(Some(format!(

@@ -289,7 +289,7 @@ pub fn run_stage_with(
         }
         let check = (done + 1) % RATIO_EVERY == 0;
         world.track_equilibrium = check;
-        // the pair forces are read only where this loop hands the world to `control`
+        // the loads kept for outputs are read only where this loop hands the world to `control`
         // (below, and after the last step), so only those steps keep them
         let report = check || (done + 1) % report_every == 0;
         let result = world.step_keeping_loads_if(|t_end, dt| {
