@@ -1,7 +1,7 @@
 //! `tilth bench`: fixed workloads, particle-steps per second. Set-up (settling, trimming,
 //! bonding) is not timed; only the final fixed number of steps is. The timed steps keep
-//! no per-pair forces (`World::step_keeping_loads_if`), as a run's steps between
-//! its outputs keep none.
+//! no loads for outputs (`World::step_keeping_loads_if`), as a run's steps between its
+//! outputs keep none.
 
 use anyhow::{bail, Result};
 use serde::Serialize;

@@ -278,26 +278,26 @@ pub fn run_stage_with(
         steps: world.steps - steps0,
         ratio_average: ratio,
     };
+    // whether the stage is over after `done` steps, at time `t` with step `dt`
+    let over = |done: u64, t: f64, dt: f64| match st.end {
+        StageEnd::Steps(n) => done >= n,
+        StageEnd::Duration(d) => t - t0 + 0.5 * dt >= d,
+    };
+    // whether time `t` has reached the sample time `next`
+    let sample_at = |t: f64, next: f64| interval > 0.0 && t >= next - 1e-9 * interval;
     loop {
         let done = world.steps - steps0;
-        let finished = match st.end {
-            StageEnd::Steps(n) => done >= n,
-            StageEnd::Duration(d) => world.time - t0 + 0.5 * world.dt >= d,
-        };
-        if finished {
+        if over(done, world.time, world.dt) {
             break;
         }
         let check = (done + 1) % RATIO_EVERY == 0;
         world.track_equilibrium = check;
-        // the loads kept for outputs are read only where this loop hands the world to `control`
-        // (below, and after the last step), so only those steps keep them
+        // the loads kept for outputs are read only where this loop hands the world to
+        // `control` (below, and after the last step), so only those steps keep them: the
+        // same tests as below, asked with the step's end time and Δt
         let report = check || (done + 1) % report_every == 0;
         let result = world.step_keeping_loads_if(|t_end, dt| {
-            let last = match st.end {
-                StageEnd::Steps(n) => done + 1 >= n,
-                StageEnd::Duration(d) => t_end - t0 + 0.5 * dt >= d,
-            };
-            report || last || (interval > 0.0 && t_end >= next_sample - 1e-9 * interval)
+            report || over(done + 1, t_end, dt) || sample_at(t_end, next_sample)
         });
         world.track_equilibrium = false;
         result.map_err(engine)?;
@@ -318,7 +318,7 @@ pub fn run_stage_with(
                 }
             }
         }
-        let sample_due = interval > 0.0 && world.time >= next_sample - 1e-9 * interval;
+        let sample_due = sample_at(world.time, next_sample);
         if sample_due {
             next_sample = next_sample_after(world.time, interval);
         }
