@@ -1,8 +1,12 @@
 //! `tilth`: the command line over the tilth crates.
 
+mod alloc;
 mod bench;
 mod run;
 mod study;
+
+#[global_allocator]
+static ALLOCATOR: alloc::HugePages = alloc::HugePages;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
