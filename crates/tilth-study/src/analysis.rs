@@ -239,7 +239,25 @@ pub struct InverseResult {
     pub sampled: Vec<(f64, f64)>,
     pub roots: Vec<RootOut>,
     pub chosen: Option<usize>,
+    /// Where no root exists: the point of the sampled box where the surfaces come
+    /// closest to the targets (the confirmation then runs there).
+    pub compromise: Option<Compromise>,
     pub confirmation: Option<Confirmation>,
+}
+
+/// The best compromise of an inverse without a root: the point of the sampled box with the
+/// least mean relative error of the surfaces against the targets (Eq. 3.1 on the fitted
+/// surfaces). Searched in the sampled box only, where the surfaces rest on runs.
+#[derive(Clone, Debug, Serialize)]
+pub struct Compromise {
+    /// Variables in analysis units.
+    pub x: Vec<f64>,
+    /// Raw factor values (in their units).
+    pub raw: BTreeMap<String, f64>,
+    /// Each surface's value there, in the order of the inverse's surfaces.
+    pub predicted: Vec<f64>,
+    /// The predicted RE, Eq. 3.1 [%].
+    pub re_percent: f64,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -462,21 +480,20 @@ fn inverse_result(
         nfactors: vars.len(),
     };
     let roots = inverse::solve_all(&sys, &search, &sampled, v.starts.unwrap_or(15), &scale);
-    let roots: Vec<RootOut> = roots
-        .into_iter()
-        .map(|root| {
-            let raw = used
-                .iter()
-                .zip(&root.x)
-                .map(|(&u, &x)| (vars[u].clone(), study.factors[u].transform.invert(x)))
-                .collect();
-            RootOut { root, raw }
-        })
-        .collect();
+    let roots: Vec<RootOut> =
+        roots.into_iter().map(|root| RootOut { raw: raw_values(study, &used, &root.x), root }).collect();
     let chosen = choose_root(v, &roots, &sampled, notes);
-    let confirmation = match (confirm, chosen) {
-        (Some((runner, threads)), Some(k)) => {
-            Some(confirm_run(study, &v.name, &roots[k], &ss, &v.targets, runner, threads)?)
+    let compromise = roots.is_empty().then(|| {
+        let predicted = |x: &[f64]| -> Vec<f64> { ss.iter().map(|s| s.fit.eval(&sys.full(x))).collect() };
+        let re = |x: &[f64]| relative_error(&predicted(x), &v.targets);
+        let (x, re_percent) = optimise::minimise(&re, &sampled, 201);
+        let raw = raw_values(study, &used, &x);
+        Compromise { predicted: predicted(&x), raw, x, re_percent }
+    });
+    let at = chosen.map(|k| &roots[k].raw).or(compromise.as_ref().map(|c| &c.raw));
+    let confirmation = match (confirm, at) {
+        (Some((runner, threads)), Some(raw)) => {
+            Some(confirm_run(study, &v.name, raw, &ss, &v.targets, runner, threads)?)
         }
         _ => None,
     };
@@ -489,8 +506,23 @@ fn inverse_result(
         sampled,
         roots,
         chosen,
+        compromise,
         confirmation,
     })
+}
+
+/// The raw values (factor units) of the used factors at `x` (analysis units).
+fn raw_values(study: &Study, used: &[usize], x: &[f64]) -> BTreeMap<String, f64> {
+    used.iter()
+        .zip(x)
+        .map(|(&u, &x)| (study.factors[u].name.clone(), study.factors[u].transform.invert(x)))
+        .collect()
+}
+
+/// Eq. 3.1: the mean of |value − target| / |target| over the outputs, in percent.
+fn relative_error(values: &[f64], targets: &[f64]) -> f64 {
+    let n = values.len().max(1) as f64;
+    values.iter().zip(targets).map(|(v, t)| (v - t).abs() / t.abs()).sum::<f64>() / n * 100.0
 }
 
 /// The inverse's search box: `search` where given, else the sampled box widened by
@@ -654,17 +686,18 @@ fn trend_hold(study: &Study, t: &TrendSpec) -> BTreeMap<String, f64> {
     }
 }
 
-/// Runs (or reuses) the confirmation case of an inverse solution and its RE (Eq. 3.1).
+/// Runs (or reuses) the confirmation case of an inverse solution at `raw` (the chosen
+/// root's or the compromise's factor values) and its RE (Eq. 3.1).
 fn confirm_run(
     study: &Study,
     name: &str,
-    root: &RootOut,
+    raw: &BTreeMap<String, f64>,
     surfaces: &[SurfaceResult],
     targets: &[f64],
     runner: &Runner,
     threads: usize,
 ) -> Result<Confirmation, StudyError> {
-    let values: Vec<Option<f64>> = study.factors.iter().map(|f| root.raw.get(&f.name).copied()).collect();
+    let values: Vec<Option<f64>> = study.factors.iter().map(|f| raw.get(&f.name).copied()).collect();
     let dir = study.out_dir().join("confirm").join(name);
     let plan = cases::plan_one(
         study,
@@ -690,7 +723,7 @@ fn confirm_run(
         (res.len() == surfaces.len() && !res.is_empty()).then(|| res.iter().sum::<f64>() / res.len() as f64);
     Ok(Confirmation {
         dir: dir.display().to_string(),
-        values: root.raw.clone(),
+        values: raw.clone(),
         status: format!("{:?}", st.status).to_lowercase()
             + &st.error.map_or(String::new(), |e| format!(": {e}")),
         compared,

@@ -1,7 +1,7 @@
 //! `study_report.md` (with `analysis.json` beside it) and the PNG plots under `plots/`.
 
 use crate::analysis::{
-    AnalysisOutput, Confirmation, InverseResult, OptimiseResult, SurfaceResult, TrendResult,
+    AnalysisOutput, Compromise, Confirmation, InverseResult, OptimiseResult, SurfaceResult, TrendResult,
 };
 use crate::fit::fmt_sig;
 use crate::optimise::TwoObjective;
@@ -229,10 +229,14 @@ fn inverse_section(study: &Study, v: &InverseResult, w: &mut String) {
     } else {
         roots_table(study, v, w);
     }
+    if let Some(c) = &v.compromise {
+        compromise_table(study, v, c, w);
+    }
     match &v.confirmation {
         Some(c) => confirmation_table(c, w),
         None => {
-            let _ = writeln!(w, "\nNo confirmation run (run `tilth study analyse STUDY --confirm` to simulate the chosen root and get its RE, Eq. 3.1).");
+            let what = if v.compromise.is_some() { "the compromise" } else { "the chosen root" };
+            let _ = writeln!(w, "\nNo confirmation run (run `tilth study analyse STUDY --confirm` to simulate {what} and get its RE, Eq. 3.1).");
         }
     }
 }
@@ -264,6 +268,32 @@ fn roots_table(study: &Study, v: &InverseResult, w: &mut String) {
         w,
         "\nThe chosen root is the `choose` index of the study file if given, else the first inside the sampled box, else the one nearest its centre; discard roots that are not physically realistic by setting `choose`."
     );
+}
+
+/// The best compromise of an inverse without a root: where it lies and what the surfaces
+/// predict there against the targets.
+fn compromise_table(study: &Study, v: &InverseResult, c: &Compromise, w: &mut String) {
+    let at: Vec<String> = v
+        .variables
+        .iter()
+        .zip(&c.x)
+        .map(|(n, x)| format!("{n} = {} ({} in analysis units)", raw_text(study, n, c.raw[n]), fmt_sig(*x)))
+        .collect();
+    let _ = writeln!(
+        w,
+        "\nBest compromise (the least mean relative error, Eq. 3.1, of the surfaces against the targets over the sampled box): {}.\n\n| surface | predicted | target | RE [%] |\n|---|---|---|---|",
+        at.join(", ")
+    );
+    for ((s, p), t) in v.surfaces.iter().zip(&c.predicted).zip(&v.targets) {
+        let _ = writeln!(
+            w,
+            "| {s} | {} | {} | {:.2} |",
+            fmt_sig(*p),
+            fmt_sig(*t),
+            (p - t).abs() / t.abs() * 100.0
+        );
+    }
+    let _ = writeln!(w, "\nPredicted overall RE: {:.2} %.", c.re_percent);
 }
 
 /// The confirmation run's outputs against the targets and the overall RE (Eq. 3.1).
@@ -579,17 +609,24 @@ fn contour_points(study: &Study, s: &SurfaceResult, a: &AnalysisOutput) -> Conto
     // include inverse roots and optima that use this surface
     let mut marks = Vec::new();
     for inv in a.inverses.iter().filter(|i| i.surfaces.contains(&s.name)) {
+        let iu = inv.variables.iter().position(|n| *n == study.factors[u].name);
+        let iv = inv.variables.iter().position(|n| *n == study.factors[v].name);
+        let (Some(iu), Some(iv)) = (iu, iv) else { continue };
         for (k, r) in inv.roots.iter().enumerate() {
-            let iu = inv.variables.iter().position(|n| *n == study.factors[u].name);
-            let iv = inv.variables.iter().position(|n| *n == study.factors[v].name);
-            if let (Some(iu), Some(iv)) = (iu, iv) {
-                marks.push(Mark {
-                    x: r.root.x[iu],
-                    y: r.root.x[iv],
-                    label: format!("{} root {k}", inv.name),
-                    colour: RGBColor(213, 94, 0),
-                });
-            }
+            marks.push(Mark {
+                x: r.root.x[iu],
+                y: r.root.x[iv],
+                label: format!("{} root {k}", inv.name),
+                colour: RGBColor(213, 94, 0),
+            });
+        }
+        if let Some(c) = &inv.compromise {
+            marks.push(Mark {
+                x: c.x[iu],
+                y: c.x[iv],
+                label: format!("{} best compromise", inv.name),
+                colour: RGBColor(0, 114, 178),
+            });
         }
     }
     for m in &marks {

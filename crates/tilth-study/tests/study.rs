@@ -428,6 +428,61 @@ fn calibration_writes_the_best_level_per_group_into_the_parameters_file() {
     assert!(e.contains("layers: 1 name(s) for 2 group(s)"), "{e}");
 }
 
+/// An inverse whose targets the surfaces cannot both reach (KE = 10 J: the stand-in's KE is
+/// at most 1.9 J in the search box) has no root; its best compromise is the point of the
+/// sampled box with the least mean relative error of the surfaces (Eq. 3.1). Here F_floor's
+/// target −1 N is reached along a curve through the box, so the compromise is interior to
+/// the box's x range; it is checked against a brute-force search, and `--confirm` runs it.
+#[test]
+fn an_inverse_without_a_root_confirms_its_best_compromise() {
+    let extra = r#"
+[[analysis]]
+type = "inverse"
+name = "calib"
+surfaces = ["floor_load", "ke"]
+targets = [-1.0, 10.0]
+"#;
+    let file = tiny("compromise", |t| t + KE_SURFACE + extra);
+    let (study, res) = run_all(&file);
+    let a = tilth_study::analysis::run(&study, &res, Some((&fake_run, 1))).unwrap();
+    let inv = &a.inverses[0];
+    assert!(inv.roots.is_empty() && inv.chosen.is_none(), "{:?}", inv.roots);
+    let c = inv.compromise.as_ref().expect("a compromise without a root");
+    // brute force over the sampled box (x = log10 kn in [log10 5e3, log10 8e4], d in
+    // [0.2, 0.7]) on the exact surfaces
+    let re = |x: f64, d: f64| {
+        let (ke, floor) = (0.5 + 0.25 * x - 0.75 * d, -3.0 + 0.4 * x + 1.5 * d - 0.2 * x * d);
+        0.5 * ((floor + 1.0).abs() / 1.0 + (ke - 10.0).abs() / 10.0) * 100.0
+    };
+    let (x0, x1) = (5e3f64.log10(), 8e4f64.log10());
+    let n = 2000;
+    let (mut best, mut at) = (f64::INFINITY, (0.0, 0.0));
+    for i in 0..=n {
+        for j in 0..=n {
+            let (x, d) = (x0 + (x1 - x0) * i as f64 / n as f64, 0.2 + 0.5 * j as f64 / n as f64);
+            if re(x, d) < best {
+                (best, at) = (re(x, d), (x, d));
+            }
+        }
+    }
+    assert!(at.0 > x0 + 0.05 && at.0 < x1 - 0.05, "the optimum lies inside the x range: {at:?}");
+    assert!((c.x[0] - at.0).abs() < 2e-3 && (c.x[1] - at.1).abs() < 2e-3, "{:?} vs {at:?}", c.x);
+    assert!(c.re_percent <= best + 1e-9 && (c.re_percent - re(c.x[0], c.x[1])).abs() < 1e-9, "{c:?}");
+    assert!((c.raw["kn"] - 10f64.powf(c.x[0])).abs() < 1e-9 * c.raw["kn"] && c.raw["damp"] == c.x[1]);
+    // the confirmation runs at the compromise; the surfaces are exact, so it gives their RE
+    let conf = inv.confirmation.as_ref().expect("the compromise is confirmed");
+    assert_eq!(conf.values, c.raw);
+    assert!(
+        (conf.re_percent.unwrap() - c.re_percent).abs() < 1e-6,
+        "{:?} vs {}",
+        conf.re_percent,
+        c.re_percent
+    );
+    let md = std::fs::read_to_string(tilth_study::report::write(&study, &res, &a).unwrap()).unwrap();
+    assert!(md.contains("No root found") && md.contains("Best compromise"), "{md}");
+    assert!(md.contains(&format!("Predicted overall RE: {:.2} %", c.re_percent)), "{md}");
+}
+
 /// `analyse --confirm`: the chosen root of an inverse runs as one extra case at the root's
 /// factor values (back-transformed from log10), and its RE (Eq. 3.1) is the mean of the
 /// outputs' |sim − meas| / |meas|. The F_floor surface here leaves out the stand-in's
