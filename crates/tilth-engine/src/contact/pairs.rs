@@ -9,12 +9,48 @@ pub const NO_BOND: u32 = u32::MAX;
 
 /// History a contact carries from step to step. A sphere pair needs no stored previous
 /// normal: the leapfrog positions give it back exactly enough, x(n−1) = x(n) − v(n−½)Δt
-/// (to round-off), which keeps the history at 40 bytes — the pair loop is memory-bound.
+/// (to round-off), and the two flags share the padding after the 32 B linear state, which
+/// keeps the history at 40 bytes: the pair loop is memory-bound. Checkpoints and saved
+/// bins store it as before the flags moved (`StoredHistory`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(from = "StoredHistory", into = "StoredHistory")]
 pub struct PairHistory {
     pub linear: LinearState,
+    /// The shear reached the Coulomb limit in the last step (PFC's slip state).
+    pub slip: bool,
     /// Active in the previous step (for the activation correction).
     pub active: bool,
+}
+
+const _: () = assert!(std::mem::size_of::<PairHistory>() == 40);
+
+/// `PairHistory` as checkpoints and saved bins store it: the slip flag beside the linear
+/// state, as it was stored before it moved out of it.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct StoredHistory {
+    linear: StoredLinear,
+    active: bool,
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct StoredLinear {
+    normal: f64,
+    shear: DVec3,
+    slip: bool,
+}
+
+impl From<StoredHistory> for PairHistory {
+    fn from(s: StoredHistory) -> Self {
+        let StoredLinear { normal, shear, slip } = s.linear;
+        PairHistory { linear: LinearState { normal, shear }, slip, active: s.active }
+    }
+}
+
+impl From<PairHistory> for StoredHistory {
+    fn from(h: PairHistory) -> Self {
+        let LinearState { normal, shear } = h.linear;
+        StoredHistory { linear: StoredLinear { normal, shear, slip: h.slip }, active: h.active }
+    }
 }
 
 /// One sphere–wall contact's history: a wall's previous pose is not kept, so its normal is.
@@ -391,6 +427,38 @@ impl WallContacts {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Checkpoints and saved bins written before the slip flag moved out of the linear
+    /// state read back the same: a history has the bytes of the old layout (the linear
+    /// state with its slip flag, then the active flag), and those bytes read back to it.
+    #[test]
+    fn a_history_is_stored_in_the_layout_of_earlier_checkpoints() {
+        #[derive(serde::Serialize)]
+        struct OldLinear {
+            normal: f64,
+            shear: DVec3,
+            slip: bool,
+        }
+        #[derive(serde::Serialize)]
+        struct OldHistory {
+            linear: OldLinear,
+            active: bool,
+        }
+        for (slip, active) in [(true, false), (false, true), (true, true)] {
+            let h = PairHistory {
+                linear: LinearState { normal: 1.25, shear: DVec3::new(-0.5, 2.0, 3.5e-9) },
+                slip,
+                active,
+            };
+            let old = OldHistory {
+                linear: OldLinear { normal: 1.25, shear: DVec3::new(-0.5, 2.0, 3.5e-9), slip },
+                active,
+            };
+            let bytes = postcard::to_allocvec(&h).unwrap();
+            assert_eq!(bytes, postcard::to_allocvec(&old).unwrap());
+            assert_eq!(postcard::from_bytes::<PairHistory>(&bytes).unwrap(), h);
+        }
+    }
 
     /// A list of `pairs` of spheres near each other in slot order (as after the Morton
     /// reordering), with a few long-range ones, grouped as the kernel sees it.

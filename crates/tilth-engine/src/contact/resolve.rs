@@ -104,6 +104,7 @@ pub fn resolve_split(
             hertz_mindlin::update(hp, pieces.r1, pieces.r2, pieces.inertial_mass, &inc, &mut hist.linear)
         }
     };
+    hist.slip = f.slip;
     hist.active = true;
     Resolved { force2: t.normal * f.normal + f.shear, carry, dn: inc.dn, ds: inc.ds }
 }

@@ -54,9 +54,8 @@ pub fn update(
     let (shear, slip) = super::coulomb_cap(trial, limit);
     state.normal = f_el;
     state.shear = shear;
-    state.slip = slip;
     let dash_s = if slip { DVec3::ZERO } else { -inc.vs * (c * (st * inertial_mass).sqrt()) };
-    LinearForce { normal: f_el + dash_n, shear: shear + dash_s }
+    LinearForce { normal: f_el + dash_n, shear: shear + dash_s, slip }
 }
 
 /// (translational, rotational-shear) stiffness of one contact for the timestep estimate:
@@ -96,7 +95,7 @@ mod tests {
         let mut s = LinearState::default();
         let inc = Increments::at(1e-5, 0.0, DVec3::new(1e3, 0.0, 0.0), 1e-6);
         let f = update(&p, 0.01, 0.01, 1e-3, &inc, &mut s);
-        assert!(s.slip);
+        assert!(f.slip);
         assert!((f.shear.length() - 0.5 * s.normal).abs() < 1e-12 * s.normal);
         assert!(f.shear.x < 0.0);
     }

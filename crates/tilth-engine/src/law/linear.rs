@@ -5,12 +5,12 @@ use crate::material::{LinMode, LinearParams};
 use glam::DVec3;
 
 /// History of the linear part of one contact. `normal` is compression-positive; `shear`
-/// is the force on end 2, a world vector in the current contact plane.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+/// is the force on end 2, a world vector in the current contact plane. (Whether the
+/// contact slid is the step's result, `LinearForce::slip`, kept by `PairHistory`.)
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LinearState {
     pub normal: f64,
     pub shear: DVec3,
-    pub slip: bool,
 }
 
 /// One step's relative motion at a contact (PHYSICS.md §0.3).
@@ -38,11 +38,12 @@ impl Increments {
 }
 
 /// Force of the linear part this step: normal (compression +) and shear on end 2,
-/// dashpots included.
+/// dashpots included, and whether the shear reached the Coulomb limit (slip).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LinearForce {
     pub normal: f64,
     pub shear: DVec3,
+    pub slip: bool,
 }
 
 /// Advances the linear model one step. `just_activated`: the contact was inactive in the
@@ -76,7 +77,6 @@ pub fn update(
     let (shear, slip) = super::coulomb_cap(trial, limit);
     state.normal = fnorm;
     state.shear = shear;
-    state.slip = slip;
 
     let mut dash_n = 0.0;
     let mut dash_s = DVec3::ZERO;
@@ -91,7 +91,7 @@ pub fn update(
         let cs = 2.0 * p.dp_sratio * (inertial_mass * ks).sqrt();
         dash_s = -inc.vs * cs;
     }
-    LinearForce { normal: fnorm + dash_n, shear: shear + dash_s }
+    LinearForce { normal: fnorm + dash_n, shear: shear + dash_s, slip }
 }
 
 /// Effective stiffness for the timestep estimate, with the dashpot penalty
@@ -129,7 +129,7 @@ mod tests {
         // Fn = 1 N, trial shear 10 N → limited to 0.5 N opposite the increment
         assert!((f.normal - 1.0).abs() < 1e-12);
         assert!((f.shear - DVec3::new(-0.5, 0.0, 0.0)).length() < 1e-12);
-        assert!(s.slip);
+        assert!(f.slip);
     }
 
     #[test]

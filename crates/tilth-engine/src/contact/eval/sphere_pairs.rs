@@ -760,6 +760,13 @@ fn finish(
             batch.linear(lp, bond.as_ref(), cx.dt);
         }
     }
+    // End 1's sums stay in `acc` while the batch walks one end-1 group (its pairs are
+    // consecutive): no other pair of the group has that sphere as end 2, so the sums are
+    // those of adding to memory pair by pair, bit for bit, without a store and a reload
+    // per pair. They go back to memory before the next group's pairs, whose end 2 may be
+    // this end 1.
+    let mut held = usize::MAX;
+    let mut acc = PairSums::default();
     for i in 0..batch.len {
         let (k, a, j) = (batch.k[i] as usize, batch.a[i] as usize, batch.j[i] as usize);
         // SAFETY: as in `evaluate`
@@ -767,7 +774,7 @@ fn finish(
         let (f2, t1, t2) = if batch.done >> i & 1 == 1 {
             let shear = Batch::vec(&batch.new_shear, i);
             let slip = batch.slip >> i & 1 == 1;
-            *hist = PairHistory { linear: LinearState { normal: batch.fnorm[i], shear, slip }, active: true };
+            *hist = PairHistory { linear: LinearState { normal: batch.fnorm[i], shear }, slip, active: true };
             if batch.bonded >> i & 1 == 1 {
                 bond_done(cx, batch, i, broke);
             }
@@ -781,16 +788,26 @@ fn finish(
         };
         // SAFETY: no other task of this colour touches spheres `a` and `j` (`evaluate`)
         unsafe {
+            if a != held {
+                if held != usize::MAX {
+                    *cx.sums.get_mut(held) = acc;
+                }
+                (held, acc) = (a, *cx.sums.get(a));
+            }
             let m = if cx.track { f2.length() } else { 0.0 };
-            let sa = cx.sums.get_mut(a);
-            sa.force -= f2;
-            sa.torque += t1;
-            sa.magnitude += m;
+            acc.force -= f2;
+            acc.torque += t1;
+            acc.magnitude += m;
+            debug_assert_ne!(j, held);
             let sj = cx.sums.get_mut(j);
             sj.force += f2;
             sj.torque += t2;
             sj.magnitude += m;
         }
+    }
+    if held != usize::MAX {
+        // SAFETY: as above
+        unsafe { *cx.sums.get_mut(held) = acc };
     }
     batch.len = 0;
 }
@@ -1021,9 +1038,8 @@ mod tests {
                 let linear = LinearState {
                     normal: b.normal[i],
                     shear: if active { Batch::vec(&b.carried, i) } else { Batch::vec(&b.shear, i) },
-                    slip: false,
                 };
-                let mut h = PairHistory { linear, active };
+                let mut h = PairHistory { linear, slip: false, active };
                 // any carry: only whether there is one matters to the law
                 let carry = active.then(|| PlaneCarry::new(normal, normal, 0.0));
                 let t = Touch { normal, gap: b.gap[i], point: DVec3::ZERO };
@@ -1037,7 +1053,7 @@ mod tests {
                     bits(Batch::vec(&b.new_shear, i)),
                     "case {case} lane {i}: shear"
                 );
-                assert_eq!(h.linear.slip, b.slip >> i & 1 == 1, "case {case} lane {i}: slip");
+                assert_eq!(h.slip, b.slip >> i & 1 == 1, "case {case} lane {i}: slip");
                 assert_eq!(bits(r.force2), bits(Batch::vec(&b.f2, i)), "case {case} lane {i}: force");
                 let half_gap = 0.5 * b.gap[i];
                 let (l1, l2) = (b.r1[i] + half_gap, b.r2[i] + half_gap);
@@ -1172,8 +1188,8 @@ mod tests {
                 // the scalar path of `pair`
                 let normal = Batch::vec(&b.n, i);
                 let active = b.active[i] == 1.0;
-                let linear = LinearState { normal: b.normal[i], shear: Batch::vec(&b.shear, i), slip: false };
-                let mut h = PairHistory { linear, active };
+                let linear = LinearState { normal: b.normal[i], shear: Batch::vec(&b.shear, i) };
+                let mut h = PairHistory { linear, slip: false, active };
                 let mut carry = None;
                 if active {
                     let c = PlaneCarry::new(Batch::vec(&b.n_prev, i), normal, b.spin_angle[i]);
@@ -1221,7 +1237,7 @@ mod tests {
                 let at = format!("case {case} lane {i}");
                 assert_eq!(h.linear.normal.to_bits(), b.fnorm[i].to_bits(), "{at}: normal");
                 assert_eq!(bits(h.linear.shear), bits(Batch::vec(&b.new_shear, i)), "{at}: shear");
-                assert_eq!(h.linear.slip, b.slip >> i & 1 == 1, "{at}: slip");
+                assert_eq!(h.slip, b.slip >> i & 1 == 1, "{at}: slip");
                 assert_eq!(bits(f2), bits(Batch::vec(&b.f2, i)), "{at}: force");
                 assert_eq!(bits(-(nf * l1) - moment2), bits(Batch::vec(&b.t1, i)), "{at}: t1");
                 assert_eq!(bits(moment2 - nf * l2), bits(Batch::vec(&b.t2, i)), "{at}: t2");
