@@ -57,6 +57,13 @@ output = "KE"
 terms = ["1", "kn", "damp"]
 "#;
 
+/// The inverse `calib` of the floor_load and ke surfaces against the targets F_floor, KE.
+fn calib_inverse(floor: f64, ke: f64) -> String {
+    format!(
+        "\n[[analysis]]\ntype = \"inverse\"\nname = \"calib\"\nsurfaces = [\"floor_load\", \"ke\"]\ntargets = [{floor:?}, {ke:?}]\n"
+    )
+}
+
 /// Runs every case of a study with the stand-in and collects the results.
 fn run_all(file: &Path) -> (Study, tilth_study::results::Results) {
     let study = Study::load(file).unwrap();
@@ -228,20 +235,15 @@ fn analysis_of_a_known_response_recovers_it_and_writes_the_report() {
 /// are known: F_floor = −3 + 0.4x + 1.5d − 0.2xd and KE = 0.5 + 0.25x − 0.75d.
 #[test]
 fn inverse_and_pareto_from_the_study_file() {
-    let extra = r#"
-[[analysis]]
-type = "inverse"
-name = "calib"
-surfaces = ["floor_load", "ke"]
-targets = [-1.5, 1.2]
-
+    let extra = calib_inverse(-1.5, 1.2)
+        + r#"
 [[analysis]]
 type = "optimise"
 name = "best"
 objectives = [{ surface = "floor_load", goal = "max" }, { surface = "ke", goal = "min" }]
 grid = 81
 "#;
-    let file = tiny("inverse", |t| t + KE_SURFACE + extra);
+    let file = tiny("inverse", |t| t + KE_SURFACE + &extra);
     let (study, res) = run_all(&file);
     let a = tilth_study::analysis::run(&study, &res, None).unwrap();
     let inv = &a.inverses[0];
@@ -435,14 +437,7 @@ fn calibration_writes_the_best_level_per_group_into_the_parameters_file() {
 /// the box's x range; it is checked against a brute-force search, and `--confirm` runs it.
 #[test]
 fn an_inverse_without_a_root_confirms_its_best_compromise() {
-    let extra = r#"
-[[analysis]]
-type = "inverse"
-name = "calib"
-surfaces = ["floor_load", "ke"]
-targets = [-1.0, 10.0]
-"#;
-    let file = tiny("compromise", |t| t + KE_SURFACE + extra);
+    let file = tiny("compromise", |t| t + KE_SURFACE + &calib_inverse(-1.0, 10.0));
     let (study, res) = run_all(&file);
     let a = tilth_study::analysis::run(&study, &res, Some((&fake_run, 1))).unwrap();
     let inv = &a.inverses[0];
