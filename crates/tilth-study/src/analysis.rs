@@ -519,10 +519,15 @@ fn raw_values(study: &Study, used: &[usize], x: &[f64]) -> BTreeMap<String, f64>
         .collect()
 }
 
-/// Eq. 3.1: the mean of |value − target| / |target| over the outputs, in percent.
+/// One output's relative error |value − target| / |target| in percent (a term of Eq. 3.1).
+pub fn relative_error_percent(value: f64, target: f64) -> f64 {
+    (value - target).abs() / target.abs() * 100.0
+}
+
+/// Eq. 3.1: the mean of the outputs' relative errors, in percent.
 fn relative_error(values: &[f64], targets: &[f64]) -> f64 {
     let n = values.len().max(1) as f64;
-    values.iter().zip(targets).map(|(v, t)| (v - t).abs() / t.abs()).sum::<f64>() / n * 100.0
+    values.iter().zip(targets).map(|(&v, &t)| relative_error_percent(v, t)).sum::<f64>() / n
 }
 
 /// The inverse's search box: `search` where given, else the sampled box widened by
@@ -713,7 +718,7 @@ fn confirm_run(
     for (s, &meas) in surfaces.iter().zip(targets) {
         let o = study.outputs.iter().find(|o| o.name == s.output).expect("checked");
         let sim = summary.as_ref().and_then(|j| results::extract(j, &o.path).ok());
-        let re = sim.map(|v| (v - meas).abs() / meas.abs() * 100.0);
+        let re = sim.map(|v| relative_error_percent(v, meas));
         if let Some(r) = re {
             res.push(r);
         }

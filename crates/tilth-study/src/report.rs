@@ -1,7 +1,8 @@
 //! `study_report.md` (with `analysis.json` beside it) and the PNG plots under `plots/`.
 
 use crate::analysis::{
-    AnalysisOutput, Compromise, Confirmation, InverseResult, OptimiseResult, SurfaceResult, TrendResult,
+    relative_error_percent, AnalysisOutput, Compromise, Confirmation, InverseResult, OptimiseResult,
+    SurfaceResult, TrendResult,
 };
 use crate::fit::fmt_sig;
 use crate::optimise::TwoObjective;
@@ -290,7 +291,7 @@ fn compromise_table(study: &Study, v: &InverseResult, c: &Compromise, w: &mut St
             "| {s} | {} | {} | {:.2} |",
             fmt_sig(*p),
             fmt_sig(*t),
-            (p - t).abs() / t.abs() * 100.0
+            relative_error_percent(*p, *t)
         );
     }
     let _ = writeln!(w, "\nPredicted overall RE: {:.2} %.", c.re_percent);
