@@ -431,8 +431,10 @@ fn trend_section(study: &Study, t: &TrendResult, w: &mut String, plots: &Path, n
     let _ = writeln!(w, "\n## Trend {}: {} against {}\n", t.name, t.output, var_label(study, fi));
     let _ = writeln!(
         w,
-        "{} points (cases {}).\n",
+        "{} point{} (case{} {}).\n",
         t.x.len(),
+        if t.x.len() == 1 { "" } else { "s" },
+        if t.cases.len() == 1 { "" } else { "s" },
         t.cases.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")
     );
     let _ = writeln!(w, "| model | fit | R² |\n|---|---|---|");

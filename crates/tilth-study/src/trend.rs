@@ -156,8 +156,9 @@ pub fn fit(model: Model, x: &[f64], y: &[f64]) -> Result<TrendFit, String> {
     let need = if model == Model::Plateau { 4 } else { 3 };
     if n < need {
         return Err(format!(
-            "the {} model needs at least {need} points (one more than its parameters); there are {n}",
-            model.name()
+            "the {} model needs at least {need} points (one more than its parameters); {}",
+            model.name(),
+            if n == 1 { "there is 1".to_string() } else { format!("there are {n}") }
         ));
     }
     let params = match model {
@@ -242,6 +243,8 @@ mod tests {
         );
         // two points fix a line exactly: no fit to report
         assert!(fit(Model::Linear, &[1.0, 2.0], &[1.0, 2.0]).unwrap_err().contains("at least 3 points"));
+        // a sweep with one case done so far
+        assert!(fit(Model::Linear, &[1.0], &[1.0]).unwrap_err().ends_with("; there is 1"));
     }
 
     #[test]
