@@ -72,7 +72,11 @@ impl World {
                     && self.rebuilds.is_multiple_of(self.settings.reorder_every as u64)
                     && self.spheres.len() > 1;
                 if due {
-                    let perm = neighbours::morton_order(&self.spheres.position, &self.spheres.id);
+                    let perm = neighbours::slab_order(
+                        &self.spheres.position,
+                        &self.spheres.radius,
+                        &self.spheres.id,
+                    );
                     self.apply_permutation(&perm);
                 } else {
                     neighbours::rebuild(self, None, 0.0);

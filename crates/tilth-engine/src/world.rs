@@ -26,7 +26,8 @@ pub struct Settings {
     pub timestep: Timestep,
     /// Verlet skin [m]; default 0.4 × the smallest radius.
     pub skin: Option<f64>,
-    /// Reorder spheres along a Morton curve every this many neighbour rebuilds (0: never).
+    /// Reorder the sphere slots into slab order (`neighbours::slab_order`) every this many
+    /// neighbour rebuilds (0: never).
     pub reorder_every: u32,
     /// Speed [m/s] above which the run stops as blown up; default derived from the setup.
     pub max_speed: Option<f64>,

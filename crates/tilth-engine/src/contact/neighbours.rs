@@ -257,28 +257,33 @@ fn rebuild_wall_contacts(w: &mut World, perm: Option<&[u32]>, margin: f64) {
     w.wall_contacts = std::mem::replace(&mut w.spare_walls, old);
 }
 
-/// Morton (Z-order) permutation of the sphere slots, ties by stable id.
-pub(crate) fn morton_order(pos: &[DVec3], ids: &[u32]) -> Vec<u32> {
+/// Slab order of the sphere slots: cells one mean diameter wide, sorted with the bed's
+/// longest axis slowest and its shortest fastest (slabs across the longest axis, rows along
+/// the middle one); ties by stable id. A pair's end 2 then lies within about one slab of
+/// end 1 in slot order, so the pair kernel's one-thread sweep works in a window of two
+/// slabs (a few hundred kB for the 100k bench bed, inside the L2). A Morton curve puts the
+/// pairs across its high-level blocks far apart in memory; on beds larger than the L3 it
+/// was clearly slower (docs/benchmarks.md, 2026-12-25).
+pub(crate) fn slab_order(pos: &[DVec3], radius: &[f64], ids: &[u32]) -> Vec<u32> {
     let (lo, hi) =
         pos.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
             (lo.min(*p), hi.max(*p))
         });
-    let scale = (hi - lo).max_element().max(1e-300);
-    fn spread(mut x: u64) -> u64 {
-        x &= 0x1f_ffff;
-        x = (x | x << 32) & 0x1f00000000ffff;
-        x = (x | x << 16) & 0x1f0000ff0000ff;
-        x = (x | x << 8) & 0x100f00f00f00f00f;
-        x = (x | x << 4) & 0x10c30c30c30c30c3;
-        x = (x | x << 2) & 0x1249249249249249;
-        x
-    }
+    let mean_diameter = 2.0 * radius.iter().sum::<f64>() / radius.len().max(1) as f64;
+    let extent = (hi - lo).max(DVec3::ZERO);
+    let cell = mean_diameter.max(extent.max_element() * 1e-6).max(1e-300);
+    // axes from the longest extent to the shortest (ties: x before y before z)
+    let mut axes = [0usize, 1, 2];
+    axes.sort_by(|&a, &b| extent[b].total_cmp(&extent[a]));
+    // cells per axis, capped so that the code fits in 60 bits
+    let cells = |a: usize| ((extent[a] / cell) as u64 + 1).min(1 << 20);
+    let (n1, n2) = (cells(axes[1]), cells(axes[2]));
     let mut keyed: Vec<(u64, u32, u32)> = pos
         .iter()
         .enumerate()
         .map(|(k, p)| {
-            let q = ((*p - lo) / scale * 2_097_151.0).clamp(DVec3::ZERO, DVec3::splat(2_097_151.0));
-            let code = spread(q.x as u64) | spread(q.y as u64) << 1 | spread(q.z as u64) << 2;
+            let c = |a: usize| (((p[a] - lo[a]) / cell) as u64).min(cells(a) - 1);
+            let code = (c(axes[0]) * n1 + c(axes[1])) * n2 + c(axes[2]);
             (code, ids[k], k as u32)
         })
         .collect();
@@ -423,5 +428,49 @@ mod tests {
             w.step().unwrap();
         }
         assert!(touching > 100 && alone > 20, "{touching} touching pair-steps, {alone} renewals alone");
+    }
+
+    /// The slab order: a permutation; the longest axis slowest, then the middle one, then
+    /// the shortest; spheres of one cell by stable id; slots that come in any order give
+    /// the same spheres in the same order.
+    #[test]
+    fn the_slab_order_sorts_cells_longest_axis_slowest() {
+        use super::slab_order;
+        // a 12 × 6 × 3 lattice of 12 mm spheres at 24 mm (x longest, z shortest), each in
+        // the middle of its cell; a second sphere in each cell of the first row, and one at
+        // the origin (which sets the cell grid's corner)
+        let mut pos = Vec::new();
+        let mut ids = Vec::new();
+        for k in 0..12 * 6 * 3 {
+            let (i, j, l) = (k % 12, (k / 12) % 6, k / 72);
+            pos.push(DVec3::new(i as f64, j as f64, l as f64) * 0.024 + DVec3::splat(0.006));
+            ids.push(k as u32);
+        }
+        for i in 0..12 {
+            pos.push(DVec3::new(0.024 * i as f64 + 0.009, 0.009, 0.009));
+            ids.push(1000 + i as u32);
+        }
+        pos.push(DVec3::ZERO);
+        ids.push(5000);
+        let n = pos.len();
+        let shuffle: Vec<usize> = (0..n).map(|k| (k * 37) % n).collect();
+        let (pos_s, ids_s): (Vec<DVec3>, Vec<u32>) = shuffle.iter().map(|&k| (pos[k], ids[k])).unzip();
+        let radius = vec![0.006; n];
+        let perm = slab_order(&pos_s, &radius, &ids_s);
+        let mut sorted = perm.clone();
+        sorted.sort();
+        assert_eq!(sorted, (0..n as u32).collect::<Vec<_>>(), "a permutation");
+        let order: Vec<u32> = perm.iter().map(|&k| ids_s[k as usize]).collect();
+        // lattice sphere (i, j, l) comes before (i', j', l') iff (i, j, l) < (i', j', l')
+        let key = |id: u32| {
+            let k = id as usize % 1000;
+            let (i, j, l) = if id >= 1000 { (k % 12, 0, 0) } else { (k % 12, (k / 12) % 6, k / 72) };
+            (i, j, l, id)
+        };
+        let keys: Vec<_> = order.iter().map(|&id| key(id)).collect();
+        assert!(keys.windows(2).all(|w| w[0] < w[1]), "{keys:?}");
+        // the same spheres in another slot order: the same sequence of ids
+        let order2: Vec<u32> = slab_order(&pos, &radius, &ids).iter().map(|&k| ids[k as usize]).collect();
+        assert_eq!(order, order2);
     }
 }

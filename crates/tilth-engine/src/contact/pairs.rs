@@ -460,7 +460,7 @@ mod tests {
         }
     }
 
-    /// A list of `pairs` of spheres near each other in slot order (as after the Morton
+    /// A list of `pairs` of spheres near each other in slot order (as after the slab
     /// reordering), with a few long-range ones, grouped as the kernel sees it.
     fn list(bodies: usize, pairs: usize, seed: u64) -> PairList {
         let mut p = PairList::default();
