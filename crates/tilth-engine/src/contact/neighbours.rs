@@ -276,14 +276,13 @@ pub(crate) fn slab_order(pos: &[DVec3], radius: &[f64], ids: &[u32]) -> Vec<u32>
     let mut axes = [0usize, 1, 2];
     axes.sort_by(|&a, &b| extent[b].total_cmp(&extent[a]));
     // cells per axis, capped so that the code fits in 60 bits
-    let cells = |a: usize| ((extent[a] / cell) as u64 + 1).min(1 << 20);
-    let (n1, n2) = (cells(axes[1]), cells(axes[2]));
+    let cells = axes.map(|a| ((extent[a] / cell) as u64 + 1).min(1 << 20));
     let mut keyed: Vec<(u64, u32, u32)> = pos
         .iter()
         .enumerate()
         .map(|(k, p)| {
-            let c = |a: usize| (((p[a] - lo[a]) / cell) as u64).min(cells(a) - 1);
-            let code = (c(axes[0]) * n1 + c(axes[1])) * n2 + c(axes[2]);
+            let c = |i: usize| (((p[axes[i]] - lo[axes[i]]) / cell) as u64).min(cells[i] - 1);
+            let code = (c(0) * cells[1] + c(1)) * cells[2] + c(2);
             (code, ids[k], k as u32)
         })
         .collect();
